@@ -1,0 +1,77 @@
+"""Contact benchmark: microseconds per full contact-force step and per 64-ray visual observation.
+
+Runs the scripted insertion of ``hapticsim.scripted`` (free approach, rim face, bore edge, pressed on
+one wall, pressed on two opposite walls, inserted and free, pad) repeatedly. A force step is one
+haptic tick: detection (broad phase + FCL) + ray-cast normal estimation (Eq. 4-6) + Eq. 1-3, 7-9,
+timed inside C++ per tick (no Python in the timed region). Prints a per-phase table; the last line
+is one JSON object.
+
+Goals on the 2-core CI machines: force step <= 10 us median and <= 30 us p99; visual <= 40 us median.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+
+import numpy as np
+
+from hapticsim import _core
+from hapticsim.scripted import scripted_insertion
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=20, help="passes over the scripted insertion")
+    args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error("--repeats must be >= 1")
+
+    scene = _core.PipeScene()
+    step = _core.HapticStep(scene)
+    poses, segments = scripted_insertion(scene)
+    phase = np.concatenate([[k] * s.ticks for k, s in enumerate(segments)])
+
+    # Warm-up pass (page faults, thread-local scratch), then timed passes.
+    step.run(_core.HapticStepState(), np.eye(4), poses)
+    force_ns = []
+    contact = None
+    for _ in range(args.repeats):
+        trace = step.run(_core.HapticStepState(), np.eye(4), poses)
+        force_ns.append(trace["step_ns"])
+        contact = trace["in_collision"]
+    force_us = np.stack(force_ns) / 1e3  # (repeats, ticks)
+
+    _core.run_visual(step.ray_caster, np.eye(4), poses)
+    visual_ns = [_core.run_visual(step.ray_caster, np.eye(4), poses)[1] for _ in range(args.repeats)]
+    visual_us = np.stack(visual_ns) / 1e3
+
+    print(f"hapticsim contact benchmark on {platform.machine()}, {poses.shape[0]} ticks x {args.repeats} passes")
+    header = (f"{'phase':<38} {'ticks':>5} {'contact':>7} {'force med us':>12} {'force p99 us':>12} "
+              f"{'visual med us':>13}")
+    print(header)
+    print("-" * len(header))
+    for k, seg in enumerate(segments):
+        sel = phase == k
+        print(f"{seg.name:<38} {seg.ticks:>5} {int(contact[sel].sum()):>7} {np.median(force_us[:, sel]):>12.2f} "
+              f"{np.percentile(force_us[:, sel], 99):>12.2f} {np.median(visual_us[:, sel]):>13.2f}")
+    in_contact = force_us[:, contact]
+    print(f"{'all ticks':<38} {poses.shape[0]:>5} {int(contact.sum()):>7} {np.median(force_us):>12.2f} "
+          f"{np.percentile(force_us, 99):>12.2f} {np.median(visual_us):>13.2f}")
+    print(f"{'contact ticks only':<38} {'':>5} {int(contact.sum()):>7} {np.median(in_contact):>12.2f} "
+          f"{np.percentile(in_contact, 99):>12.2f}")
+    result = {
+        "force_step_us_median": round(float(np.median(force_us)), 3),
+        "force_step_us_p99": round(float(np.percentile(force_us, 99)), 3),
+        "visual_obs_us_median": round(float(np.median(visual_us)), 3),
+        "force_step_contact_us_median": round(float(np.median(in_contact)), 3),
+        "force_step_contact_us_p99": round(float(np.percentile(in_contact, 99)), 3),
+        "contact_tick_fraction": round(float(contact.mean()), 4),
+        "ticks": int(force_us.size),
+    }
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,95 @@
+// numpy <-> Eigen conversions for the bindings: shape checks whose messages name the argument
+// ("pose: expected (4, 4), got (3,)"), any real or integer dtype accepted and converted to float64.
+// No physics here.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <string>
+#include <vector>
+
+namespace hapticsim::bindings {
+
+namespace py = pybind11;
+
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+inline std::string ShapeString(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) {
+    s += std::to_string(a.shape(i));
+    if (a.ndim() == 1 || i + 1 < a.ndim()) s += (i + 1 < a.ndim()) ? ", " : ",";
+  }
+  return s + ")";
+}
+
+inline std::string ShapeString(const std::vector<py::ssize_t>& shape) {
+  std::string s = "(";
+  for (size_t i = 0; i < shape.size(); ++i) {
+    s += (shape[i] < 0 ? std::string("N") : std::to_string(shape[i]));
+    if (shape.size() == 1 || i + 1 < shape.size()) s += (i + 1 < shape.size()) ? ", " : ",";
+  }
+  return s + ")";
+}
+
+// Converts `obj` to a C-contiguous float64 array of the given shape (-1 = any length) or throws
+// ValueError "<name>: expected (4, 4), got (3,)". Rejects non-numeric dtypes with TypeError.
+inline DoubleArray AsArray(const py::handle& obj, const char* name, const std::vector<py::ssize_t>& shape) {
+  py::array raw = py::array::ensure(obj);
+  if (!raw) {
+    throw py::type_error(std::string(name) + ": expected an array-like of numbers");
+  }
+  const char kind = raw.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b') {
+    throw py::type_error(std::string(name) + ": expected a real numeric dtype, got " +
+                         std::string(py::str(raw.dtype())));
+  }
+  DoubleArray a = DoubleArray::ensure(raw);
+  bool ok = static_cast<size_t>(a.ndim()) == shape.size();
+  for (size_t i = 0; ok && i < shape.size(); ++i) {
+    ok = shape[i] < 0 || a.shape(static_cast<py::ssize_t>(i)) == shape[i];
+  }
+  if (!ok) {
+    throw py::value_error(std::string(name) + ": expected " + ShapeString(shape) + ", got " + ShapeString(a));
+  }
+  return a;
+}
+
+inline Eigen::Vector3d ToVector3(const py::handle& obj, const char* name) {
+  const DoubleArray a = AsArray(obj, name, {3});
+  return Eigen::Vector3d(a.at(0), a.at(1), a.at(2));
+}
+
+// A 4x4 homogeneous rigid transform. Rigidity and finiteness are checked by the core.
+inline Eigen::Isometry3d ToPose(const py::handle& obj, const char* name) {
+  const DoubleArray a = AsArray(obj, name, {4, 4});
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m(r, c) = a.at(r, c);
+  }
+  Eigen::Isometry3d pose;
+  pose.matrix() = m;
+  return pose;
+}
+
+inline py::array_t<double> FromVector3(const Eigen::Vector3d& v) {
+  py::array_t<double> out(3);
+  auto w = out.mutable_unchecked<1>();
+  for (int i = 0; i < 3; ++i) w(i) = v[i];
+  return out;
+}
+
+inline py::array_t<double> FromPose(const Eigen::Isometry3d& pose) {
+  py::array_t<double> out({4, 4});
+  auto w = out.mutable_unchecked<2>();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) w(r, c) = pose.matrix()(r, c);
+  }
+  return out;
+}
+
+}  // namespace hapticsim::bindings

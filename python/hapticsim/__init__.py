@@ -1,0 +1,37 @@
+"""hapticsim: haptic contact simulation for force-based imitation learning of pipe insertion.
+
+The C++ core (``hapticsim._core``) holds the pipe geometry, the FCL contact query, the Bullet ray
+caster (surface normals, 64-ray visual sensor) and the paper's Eq. 1-11 force and reward model.
+"""
+
+from __future__ import annotations
+
+from hapticsim import _core
+from hapticsim._core import (
+    ContactQuery,
+    ContactRequest,
+    ContactResult,
+    HapticStep,
+    HapticStepParams,
+    HapticStepState,
+    InnerPipeParams,
+    OuterPipeParams,
+    PipeScene,
+    PipeSceneParams,
+)
+
+__version__: str = _core.__version__
+
+__all__ = [
+    "ContactQuery",
+    "ContactRequest",
+    "ContactResult",
+    "HapticStep",
+    "HapticStepParams",
+    "HapticStepState",
+    "InnerPipeParams",
+    "OuterPipeParams",
+    "PipeScene",
+    "PipeSceneParams",
+    "__version__",
+]

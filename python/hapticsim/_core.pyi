@@ -1,0 +1,768 @@
+"""
+hapticsim C++ core: pipe geometry, FCL contacts, Bullet ray casting, Eq. 1-11 force model.
+"""
+from __future__ import annotations
+import numpy
+import numpy.typing
+import typing
+__all__: list[str] = ['AnchorMode', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'OuterPipeParams', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'split_contact_force', 'step_reward', 'task_progress_reward']
+class OuterPipeParams:
+    """
+    Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def bore_radius_m(self) -> float:
+        ...
+    @bore_radius_m.setter
+    def bore_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def length_m(self) -> float:
+        ...
+    @length_m.setter
+    def length_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def wall_thickness_m(self) -> float:
+        ...
+    @wall_thickness_m.setter
+    def wall_thickness_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class InnerPipeParams:
+    """
+    Inner (moving) pipe: outer radius, wall thickness, length, in metres.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def length_m(self) -> float:
+        ...
+    @length_m.setter
+    def length_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outer_radius_m(self) -> float:
+        ...
+    @outer_radius_m.setter
+    def outer_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def wall_thickness_m(self) -> float:
+        ...
+    @wall_thickness_m.setter
+    def wall_thickness_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PipeSceneParams:
+    """
+    Both pipes, the success pad and the mesh resolutions.
+    """
+    inner: InnerPipeParams
+    outer: OuterPipeParams
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field.
+        """
+    @property
+    def collision_segments(self) -> int:
+        ...
+    @collision_segments.setter
+    def collision_segments(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pad_depth_m(self) -> float:
+        ...
+    @pad_depth_m.setter
+    def pad_depth_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pad_thickness_m(self) -> float:
+        ...
+    @pad_thickness_m.setter
+    def pad_thickness_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ray_mesh_segments(self) -> int:
+        ...
+    @ray_mesh_segments.setter
+    def ray_mesh_segments(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class PipeScene:
+    """
+    Immutable pipe geometry. Frame O: outer pipe axis +x, mouth at x = 0. Frame I: inner pipe axis +x, tip at x = 0, body towards -x.
+    """
+    def __init__(self, params: PipeSceneParams = ...) -> None:
+        ...
+    def inner_plank_half_extents_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (axial, radial, tangential) half extents of an inner plank, metres.
+        """
+    def inner_plank_poses(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 4, 4) poses of the inner pipe's box planks in frame I.
+        """
+    def outer_pipe_mesh(self) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int32]]:
+        """
+        (vertices (V, 3) metres, triangles (T, 3)) of the outer pipe's ray-casting mesh in frame O.
+        """
+    def outer_plank_half_extents_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (axial, radial, tangential) half extents of an outer plank, metres.
+        """
+    def outer_plank_poses(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 4, 4) poses of the outer pipe's box planks in frame O.
+        """
+    @property
+    def inner_hollow_radius_m(self) -> float:
+        ...
+    @property
+    def inner_outer_radius_m(self) -> float:
+        ...
+    @property
+    def outer_bore_radius_m(self) -> float:
+        ...
+    @property
+    def outer_surface_radius_m(self) -> float:
+        ...
+    @property
+    def params(self) -> PipeSceneParams:
+        ...
+    @property
+    def radial_clearance_m(self) -> float:
+        ...
+class ContactRequest:
+    """
+    Options of a contact query.
+    """
+    check_pad: bool
+    @typing.overload
+    def __init__(self) -> None:
+        ...
+    @typing.overload
+    def __init__(self, *, max_contacts: typing.SupportsInt | typing.SupportsIndex = 4, check_pad: bool = True, broad_phase_margin_m: typing.SupportsFloat | typing.SupportsIndex = 0.0001) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def broad_phase_margin_m(self) -> float:
+        ...
+    @broad_phase_margin_m.setter
+    def broad_phase_margin_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_contacts(self) -> int:
+        ...
+    @max_contacts.setter
+    def max_contacts(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class ContactPoint:
+    """
+    One plank-pair contact: position (world, m), unit normal out of the outer pipe towards the inner pipe, penetration depth (m).
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def depth_m(self) -> float:
+        ...
+    @property
+    def inner_plank(self) -> int:
+        ...
+    @property
+    def normal_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def outer_plank(self) -> int:
+        ...
+    @property
+    def position_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ContactResult:
+    """
+    delta_coll, the contact set PT (deepest first) and the pad flag.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def closest_normal_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def closest_point_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def contacts(self) -> list[ContactPoint]:
+        ...
+    @property
+    def in_collision(self) -> bool:
+        ...
+    @property
+    def max_depth_m(self) -> float:
+        ...
+    @property
+    def narrow_phase_pairs(self) -> int:
+        ...
+    @property
+    def pad_contact(self) -> bool:
+        ...
+class ContactQuery:
+    """
+    Broad phase + FCL box-box narrow phase between the inner and the outer pipe.
+    """
+    def __init__(self, scene: PipeScene) -> None:
+        ...
+    def query(self, T_world_outer: typing.Any, T_world_inner: typing.Any, request: ContactRequest = ...) -> ContactResult:
+        """
+        Contacts between the pipes posed by 4x4 rigid transforms (frames O and I in the world).
+        """
+class RayHitType:
+    """
+    What a ray hit; the value is the one-hot column of the visual observation.
+    
+    Members:
+    
+      OUTER_PIPE
+    
+      PAD
+    
+      NOTHING
+    """
+    NOTHING: typing.ClassVar[RayHitType]
+    OUTER_PIPE: typing.ClassVar[RayHitType]
+    PAD: typing.ClassVar[RayHitType]
+    __members__: typing.ClassVar[dict[str, RayHitType]]
+    @typing.overload
+    def __eq__(self, other: RayHitType) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: RayHitType) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class RayHit:
+    """
+    Closest hit of one ray (world frame).
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def distance_m(self) -> float:
+        """
+        Distance from the origin (m); max_range_m when nothing was hit.
+        """
+    @property
+    def normal(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) outward unit normal of the solid hit; zeros when nothing was hit.
+        """
+    @property
+    def point_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) origin + distance * unit direction (m).
+        """
+    @property
+    def type(self) -> RayHitType:
+        ...
+class NormalEstimatorParams:
+    """
+    Ray-cast surface-normal estimator (paper Sec. 3.4.2, Eq. 4-6).
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field.
+        """
+    @property
+    def cone_half_angle_deg(self) -> float:
+        """
+        Largest angle between a ray and the approach direction (deg), in (0, 45); default 40.
+        """
+    @cone_half_angle_deg.setter
+    def cone_half_angle_deg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_hit_normal_angle_deg(self) -> float:
+        """
+        Reject hits whose normal is further than this from the reversed ray (deg), in (0, 90]; default 60.
+        """
+    @max_hit_normal_angle_deg.setter
+    def max_hit_normal_angle_deg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def num_rays(self) -> int:
+        """
+        n_ray, in [3, MAX_NORMAL_RAYS]; default 8.
+        """
+    @num_rays.setter
+    def num_rays(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ray_length_m(self) -> float:
+        """
+        Ray length from the origin (m), > standoff_m; default 0.012.
+        """
+    @ray_length_m.setter
+    def ray_length_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def standoff_m(self) -> float:
+        """
+        Ray origin = contact point - standoff_m * approach (m), > 0; default 0.004.
+        """
+    @standoff_m.setter
+    def standoff_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class NormalEstimate:
+    """
+    Result of RayCaster.estimate_normal (world frame).
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def centroid_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) Eq. 4 centroid of the valid hits (m); the contact point on fallback.
+        """
+    @property
+    def normal(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) unit normal out of the outer pipe's surface (normal . approach < 0).
+        """
+    @property
+    def num_hits(self) -> int:
+        ...
+    @property
+    def used_fallback(self) -> bool:
+        """
+        True when fewer than 3 usable hits: normal = -approach.
+        """
+class VisualSensorParams:
+    """
+    64-ray visual sensor on the inner pipe's axis (paper Sec. 3.4.2, Fig. 5b).
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field.
+        """
+    @property
+    def max_polar_angle_deg(self) -> float:
+        """
+        Outer edge of the 4 ring bands (deg), in (0, 90); rings at (2j+1)/8 of it; default 30.
+        """
+    @max_polar_angle_deg.setter
+    def max_polar_angle_deg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_range_m(self) -> float:
+        """
+        Ray length (m), > 0; default 1.5.
+        """
+    @max_range_m.setter
+    def max_range_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def mount_offset_m(self) -> float:
+        """
+        Sensor behind the tip along -x of frame I (m), >= 0; default 0.
+        """
+    @mount_offset_m.setter
+    def mount_offset_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class RayCaster:
+    """
+    Immutable Bullet ray scene of the outer pipe and the success pad, in frame O. Built once from a PipeScene (no reference to it is kept); every query takes the poses, so one RayCaster serves many environments. Queries release the GIL and are thread-safe.
+    """
+    @staticmethod
+    def visual_ray_directions(params: VisualSensorParams = ...) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (64, 3) unit ray directions of sense_visual in frame I, in row order.
+        """
+    def __init__(self, scene: PipeScene) -> None:
+        ...
+    def cast_ray(self, T_world_outer: typing.Any, origin_m: typing.Any, direction: typing.Any, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 1.5) -> RayHit:
+        """
+        Closest hit on the outer pipe or the pad along origin_m + t * direction, t in [0, max_range_m]. T_world_outer: (4, 4) pose of frame O; origin_m, direction: (3,) world frame (direction non-zero, normalised here).
+        """
+    def estimate_normal(self, T_world_outer: typing.Any, contact_point_m: typing.Any, approach_direction: typing.Any, params: NormalEstimatorParams = ...) -> NormalEstimate:
+        """
+        Eq. 4-6 surface normal of the outer pipe at a contact point. approach_direction: (3,) from the inner pipe into the outer pipe's surface (minus the FCL contact normal). Returns a NormalEstimate whose normal points out of the outer pipe, towards the inner pipe.
+        """
+    def sense_visual(self, T_world_outer: typing.Any, T_world_inner: typing.Any, params: VisualSensorParams = ...) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (64, 4) float64 visual observation. Row 16*j + k: ring j = 0..3 (innermost first) at polar angle max_polar_angle_deg*(2j+1)/8 about +x of frame I, azimuth 2*pi*k/16 from +y towards +z, from the sensor at (-mount_offset_m, 0, 0) in frame I. Columns: one-hot [outer pipe, pad, nothing], then the hit distance in metres (max_range_m when nothing is hit).
+        """
+    @property
+    def num_triangles(self) -> int:
+        ...
+class ContactForceParams:
+    """
+    Contact-force model parameters (Eq. 3): inner pipe mass.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field.
+        """
+    @property
+    def mass_kg(self) -> float:
+        """
+        Pre-defined mass m of the inner pipe (kg), > 0.
+        """
+    @mass_kg.setter
+    def mass_kg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class AnchorMode:
+    """
+    How x_0 of Eq. 1 behaves during a contact.
+    
+    Members:
+    
+      LATCHED : The paper's rule: latched at onset, held until separation.
+    
+      PROXY : Proxy on the surface with a Coulomb friction cone (anchor slips).
+    """
+    LATCHED: typing.ClassVar[AnchorMode]
+    PROXY: typing.ClassVar[AnchorMode]
+    __members__: typing.ClassVar[dict[str, AnchorMode]]
+    @typing.overload
+    def __eq__(self, other: AnchorMode) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: AnchorMode) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class ImpedanceParams:
+    """
+    Isotropic impedance of Eq. 1: K_c, B_c, M_c and the gravity compensation g_c.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field.
+        """
+    @property
+    def anchor_mode(self) -> AnchorMode:
+        """
+        AnchorMode.LATCHED (default) or PROXY.
+        """
+    @anchor_mode.setter
+    def anchor_mode(self, arg0: AnchorMode) -> None:
+        ...
+    @property
+    def damping_n_s_per_m(self) -> float:
+        """
+        B_c (N·s/m), >= 0.
+        """
+    @damping_n_s_per_m.setter
+    def damping_n_s_per_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def friction_coefficient(self) -> float:
+        """
+        mu of the PROXY friction cone, >= 0.
+        """
+    @friction_coefficient.setter
+    def friction_coefficient(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gravity_compensation_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        g_c, constant (3,) force (N) added to every rendered force.
+        """
+    @gravity_compensation_n.setter
+    def gravity_compensation_n(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def inertia_kg(self) -> float:
+        """
+        M_c (kg), >= 0.
+        """
+    @inertia_kg.setter
+    def inertia_kg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stiffness_n_per_m(self) -> float:
+        """
+        K_c (N/m), > 0.
+        """
+    @stiffness_n_per_m.setter
+    def stiffness_n_per_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tangential_motion_tolerance(self) -> float:
+        """
+        Eq. 2 counts m.c >= -tolerance as not moving away; in [0, 1), 0 = the paper's u(s >= 0).
+        """
+    @tangential_motion_tolerance.setter
+    def tangential_motion_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ImpedanceState:
+    """
+    Per-handle state of render_impedance: contact flag, anchor x_0, previous frame.
+    """
+    def __init__(self) -> None:
+        ...
+    def reset(self) -> None:
+        """
+        Back to the initial state (start of an episode).
+        """
+    @property
+    def anchor_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        x_0 (m); zeros while not in contact.
+        """
+    @property
+    def has_previous(self) -> bool:
+        ...
+    @property
+    def in_contact(self) -> bool:
+        ...
+    @property
+    def previous_displacement_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def previous_displacement_rate_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def previous_position_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class ImpedanceOutput:
+    """
+    One frame of render_impedance.
+    """
+    @property
+    def anchor_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def delta_coll(self) -> int:
+        ...
+    @property
+    def delta_mov(self) -> int:
+        """
+        Eq. 2 indicator (0 or 1); 0 without contact.
+        """
+    @property
+    def displacement_accel_m_per_s2(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def displacement_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        x_dis = x^t - x_0 (m).
+        """
+    @property
+    def displacement_rate_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        F of Eq. 1 rendered on the handle (N).
+        """
+class RewardParams:
+    """
+    Eq. 11 / task reward parameters.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field.
+        """
+    @property
+    def equal_tolerance_n(self) -> float:
+        """
+        Force norms within this (N) count as equal in Eq. 11, >= 0.
+        """
+    @equal_tolerance_n.setter
+    def equal_tolerance_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_steps(self) -> int:
+        """
+        MaxStep, >= 1.
+        """
+    @max_steps.setter
+    def max_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class HapticStepParams:
+    """
+    Haptic tick, contact request, estimator, Eq. 1-9 parameters.
+    """
+    contact: ContactRequest
+    contact_force: ContactForceParams
+    impedance: ImpedanceParams
+    normal_estimator: NormalEstimatorParams
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def dt_s(self) -> float:
+        ...
+    @dt_s.setter
+    def dt_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class HapticStepState:
+    """
+    Per-episode state of the haptic step (anchor latch, x^{t-1}).
+    """
+    def __init__(self) -> None:
+        ...
+    def reset(self) -> None:
+        ...
+    @property
+    def has_previous(self) -> bool:
+        ...
+    @property
+    def impedance(self) -> ImpedanceState:
+        ...
+    @property
+    def previous_in_collision(self) -> bool:
+        ...
+    @property
+    def previous_position_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class HapticStep:
+    """
+    One full contact-force step: FCL contacts, ray-cast normal (Eq. 4-6), Eq. 1-3, 7-9.
+    """
+    def __init__(self, scene: PipeScene, params: HapticStepParams = ...) -> None:
+        ...
+    def run(self, state: HapticStepState, T_world_outer: typing.Any, T_world_inner: typing.Any) -> dict:
+        """
+        Run one tick per pose of T_world_inner (N, 4, 4); returns a dict of stacked arrays, including step_ns, the C++ wall-clock nanoseconds of every tick.
+        """
+    def step(self, state: HapticStepState, T_world_outer: typing.Any, T_world_inner: typing.Any) -> dict:
+        """
+        Advance one haptic tick with the inner pipe at T_world_inner; returns a dict of the outputs.
+        """
+    @property
+    def contact_query(self) -> ContactQuery:
+        ...
+    @property
+    def params(self) -> HapticStepParams:
+        ...
+    @property
+    def ray_caster(self) -> RayCaster:
+        ...
+def eq11_reward(params: RewardParams, normal_n: typing.Any, friction_n: typing.Any, previous_normal_n: typing.Any, previous_friction_n: typing.Any) -> float:
+    """
+    Eq. 11: +1/MaxStep if both force norms decrease, 0 if both are equal (within equal_tolerance_n), -1/MaxStep otherwise.
+    """
+def handle_velocity(position_m: typing.Any, previous_position_m: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    v^t = (x^t - x^{t-1}) / T, a (3,) array in m/s.
+    """
+def impedance_force(params: ImpedanceParams, delta_mov: typing.SupportsInt | typing.SupportsIndex, delta_coll: typing.SupportsInt | typing.SupportsIndex, displacement_m: typing.Any, displacement_rate_m_per_s: typing.Any, displacement_accel_m_per_s2: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Eq. 1 (sign corrected to oppose x_dis): F = -delta_mov delta_coll (M a + B v + K x) + g_c, (3,) in N.
+    """
+def impulse_direction(velocity_m_per_s: typing.Any, normal: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Eq. 7 (read as a reflection of the unit velocity): d = v_hat - 2 (v_hat . n) n; n for v = 0. normal: unit (3,) pointing out of the outer pipe towards the inner pipe.
+    """
+def motion_indicator(previous_position_m: typing.Any, position_m: typing.Any, anchor_m: typing.Any, contact_normal: typing.Any, first_contact_frame: bool = False, tangential_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> int:
+    """
+    Eq. 2 (and Eq. 10): delta_mov = 1 while moving towards/into the contact or holding still, 0 when moving away. On the first contact frame, or when x^{t-1} = x_0, the collision direction is -n.
+    """
+def pre_collision_impulse(magnitude_n: typing.SupportsFloat | typing.SupportsIndex, direction: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Eq. 8: F_pre = F_pre * d, a (3,) array in N.
+    """
+def pre_collision_impulse_from_motion(params: ContactForceParams, position_m: typing.Any, previous_position_m: typing.Any, normal: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Eq. 3 + 7 + 8 for one frame: the impulse force vector (3,) in N.
+    """
+def pre_collision_impulse_magnitude(mass_kg: typing.SupportsFloat | typing.SupportsIndex, velocity_m_per_s: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    Eq. 3: F_pre = m |v| / T (N).
+    """
+def project_proxy_anchor(anchor_m: typing.Any, position_m: typing.Any, contact_normal: typing.Any, penetration_depth_m: typing.SupportsFloat | typing.SupportsIndex, friction_coefficient: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    PROXY anchor: x - x_0 gets normal part -depth*n and a tangential part no longer than mu*depth.
+    """
+def render_impedance(params: ImpedanceParams, state: ImpedanceState, position_m: typing.Any, in_collision: bool, contact_normal: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex, penetration_depth_m: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> ImpedanceOutput:
+    """
+    One control frame: latch x_0 at collision onset, release it on separation, Eq. 2 and Eq. 1. Updates `state` in place (untouched on error) and returns an ImpedanceOutput. contact_normal must be unit while in_collision (finite otherwise). penetration_depth_m (>= 0) is used by AnchorMode.PROXY.
+    """
+def run_visual(ray_caster: RayCaster, T_world_outer: typing.Any, T_world_inner: typing.Any, params: VisualSensorParams = ...) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int64]]:
+    """
+    Visual observations (N, 64, 4) along T_world_inner (N, 4, 4), and the C++ nanoseconds of each.
+    """
+def split_contact_force(force_n: typing.Any, normal: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    """
+    Eq. 9: (normal_n, friction_n) = ((F . n) n, F - (F . n) n), two (3,) arrays in N.
+    """
+def step_reward(params: RewardParams, normal_n: typing.Any, friction_n: typing.Any, previous_normal_n: typing.Any, previous_friction_n: typing.Any, success: bool) -> float:
+    """
+    eq11_reward + task_progress_reward.
+    """
+def task_progress_reward(params: RewardParams, success: bool) -> float:
+    """
+    +1 on the success step, -1/MaxStep on every step before it.
+    """
+MAX_NORMAL_RAYS: int = 64
+UNIT_NORMAL_TOLERANCE: float = 1e-06
+VISUAL_AZIMUTHS: int = 16
+VISUAL_RAYS: int = 64
+VISUAL_RINGS: int = 4
+__version__: str = '0.1.0'

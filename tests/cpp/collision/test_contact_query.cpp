@@ -1,0 +1,262 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "analytic_tubes.hpp"
+#include "hapticsim/collision/contact_query.hpp"
+
+namespace hapticsim {
+namespace {
+
+Eigen::Isometry3d Translation(double x, double y, double z) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(x, y, z);
+  return T;
+}
+
+Eigen::Isometry3d RandomRigid(std::mt19937_64& rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::Quaterniond q(g(rng), g(rng), g(rng), g(rng));
+  q.normalize();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() = Eigen::Vector3d(g(rng), g(rng), g(rng));
+  return T;
+}
+
+class ContactQueryTest : public ::testing::Test {
+ protected:
+  PipeScene scene_;
+  ContactQuery query_{scene_};
+  const Eigen::Isometry3d I_ = Eigen::Isometry3d::Identity();
+};
+
+TEST_F(ContactQueryTest, FreeApproachHasNoContact) {
+  const ContactResult r = query_.Query(I_, Translation(-0.05, 0.03, 0.0));
+  EXPECT_FALSE(r.in_collision);
+  EXPECT_TRUE(r.contacts.empty());
+  EXPECT_EQ(r.narrow_phase_pairs, 0);  // pruned by the whole-pipe broad phase
+}
+
+TEST_F(ContactQueryTest, TipOnRimFace) {
+  // Tip 2 mm past the mouth, 30 mm lateral: the tip face sits on the rim face.
+  const ContactResult r = query_.Query(I_, Translation(0.002, 0.03, 0.0));
+  ASSERT_TRUE(r.in_collision);
+  EXPECT_NEAR(r.max_depth_m, 0.002, 1e-9);
+  EXPECT_NEAR(r.contacts[0].normal_world.x(), -1.0, 1e-9);  // push back out of the mouth
+  EXPECT_NEAR(r.closest_point_world_m.x(), 0.001, 1e-9);   // midway between tip face and rim face
+  const double radius = std::hypot(r.closest_point_world_m.y(), r.closest_point_world_m.z());
+  EXPECT_GE(radius, 0.060 - 1e-9);
+  EXPECT_LE(radius, 0.070 + 1e-9);
+}
+
+TEST_F(ContactQueryTest, TipAtBoreEdge) {
+  // Tip 3 mm in, 0.3 mm radial overlap with the bore: the least push-out is radial (0.3 mm < 3 mm).
+  const ContactResult r = query_.Query(I_, Translation(0.003, 0.0053, 0.0));
+  ASSERT_TRUE(r.in_collision);
+  EXPECT_NEAR(r.max_depth_m, 0.0003, 1e-6);
+  EXPECT_NEAR(r.contacts[0].normal_world.y(), -1.0, 1e-6);
+  // Tip 0.2 mm in, 1 mm radial overlap: the least push-out is axial.
+  const ContactResult a = query_.Query(I_, Translation(0.0002, 0.006, 0.0));
+  ASSERT_TRUE(a.in_collision);
+  EXPECT_NEAR(a.max_depth_m, 0.0002, 1e-9);
+  EXPECT_NEAR(a.contacts[0].normal_world.x(), -1.0, 1e-9);
+}
+
+TEST_F(ContactQueryTest, InsertedPressedOnOneWall) {
+  // Tip 0.2 m in, pressed 0.2 mm into the bore wall towards +y.
+  const ContactResult r = query_.Query(I_, Translation(0.2, 0.0052, 0.0));
+  ASSERT_TRUE(r.in_collision);
+  EXPECT_NEAR(r.max_depth_m, 0.0002, 1e-9);
+  EXPECT_NEAR(r.contacts[0].normal_world.y(), -1.0, 1e-9);
+  // The face-on-face patch spans the overlap x in [0, 0.2]; its middle is reported.
+  EXPECT_NEAR(r.closest_point_world_m.x(), 0.1, 1e-6);
+  EXPECT_LE(r.narrow_phase_pairs, 8);
+  EXPECT_LE(static_cast<int>(r.contacts.size()), ContactRequest().max_contacts);
+}
+
+TEST_F(ContactQueryTest, InsertedPressedOnTwoOppositeWallsWhenTilted) {
+  // Inner pipe tilted about z by alpha around the point 0.15 m inside the mouth: its tip end
+  // presses the +y wall near x = 0.3 m and its body the -y bore edge at the mouth.
+  const double alpha = std::atan((0.0053 + 0.0) / 0.15);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  // Tip centre: pivot + 0.15 m along the tilted axis.
+  T.translation() = Eigen::Vector3d(0.15, 0.0, 0.0) + 0.15 * T.linear().col(0);
+  ContactRequest req;
+  req.max_contacts = 64;
+  const ContactResult r = query_.Query(I_, T, req);
+  ASSERT_TRUE(r.in_collision);
+  bool plus_side = false;
+  bool minus_side = false;
+  for (const ContactPoint& c : r.contacts) {
+    if (c.normal_world.y() < -0.99 && c.position_world_m.x() > 0.2) plus_side = true;
+    if (c.normal_world.y() > 0.99 && c.position_world_m.x() < 0.05) minus_side = true;
+    EXPECT_GT(c.depth_m, 0.0);
+    EXPECT_LT(c.depth_m, 0.002);
+  }
+  EXPECT_TRUE(plus_side);
+  EXPECT_TRUE(minus_side);
+}
+
+TEST_F(ContactQueryTest, InsertedAndFreeTestsNoPair) {
+  const ContactResult r = query_.Query(I_, Translation(0.4, 0.002, -0.002));
+  EXPECT_FALSE(r.in_collision);
+  EXPECT_EQ(r.narrow_phase_pairs, 0);
+}
+
+TEST_F(ContactQueryTest, OuterWallInsideTheInnerPipesHollow) {
+  // 65 mm off axis the outer wall enters the inner pipe's hollow; the tip is 1.5 mm past the mouth.
+  const ContactResult r = query_.Query(I_, Translation(0.0015, 0.0, 0.065));
+  ASSERT_TRUE(r.in_collision);
+  EXPECT_NEAR(r.max_depth_m, 0.0015, 1e-9);
+  EXPECT_NEAR(r.contacts[0].normal_world.x(), -1.0, 1e-9);
+}
+
+TEST_F(ContactQueryTest, PadContactReported) {
+  EXPECT_FALSE(query_.Query(I_, Translation(0.499, 0.0, 0.0)).pad_contact);
+  EXPECT_TRUE(query_.Query(I_, Translation(0.5005, 0.0, 0.0)).pad_contact);
+  EXPECT_TRUE(query_.Query(I_, Translation(0.5005, 0.004, 0.0)).pad_contact);
+  ContactRequest no_pad;
+  no_pad.check_pad = false;
+  EXPECT_FALSE(query_.Query(I_, Translation(0.5005, 0.0, 0.0), no_pad).pad_contact);
+}
+
+TEST_F(ContactQueryTest, ContactCapKeepsTheDeepest) {
+  ContactRequest all;
+  all.max_contacts = 1024;
+  ContactRequest two;
+  two.max_contacts = 2;
+  const Eigen::Isometry3d T = Translation(0.0015, 0.03, 0.004);
+  const ContactResult full = query_.Query(I_, T, all);
+  const ContactResult capped = query_.Query(I_, T, two);
+  ASSERT_GT(full.contacts.size(), 2u);
+  ASSERT_EQ(capped.contacts.size(), 2u);
+  EXPECT_DOUBLE_EQ(capped.max_depth_m, full.max_depth_m);
+  EXPECT_GE(capped.contacts[1].depth_m, full.contacts[1].depth_m - 1e-12);
+  EXPECT_LT(capped.narrow_phase_pairs, full.narrow_phase_pairs);
+  for (size_t i = 1; i < full.contacts.size(); ++i) {
+    EXPECT_LE(full.contacts[i].depth_m, full.contacts[i - 1].depth_m);
+  }
+}
+
+TEST_F(ContactQueryTest, RejectsBadInput) {
+  Eigen::Isometry3d bad = Translation(0.1, std::nan(""), 0.0);
+  try {
+    query_.Query(I_, bad);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("T_world_inner"), std::string::npos) << e.what();
+  }
+  Eigen::Isometry3d sheared = Eigen::Isometry3d::Identity();
+  sheared.linear()(0, 1) = 0.5;
+  EXPECT_THROW(query_.Query(sheared, I_), std::invalid_argument);
+  ContactRequest req;
+  req.max_contacts = 0;
+  try {
+    query_.Query(I_, I_, req);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_contacts"), std::string::npos);
+  }
+  EXPECT_THROW(query_.Query(I_, I_, ContactRequest(), nullptr), std::invalid_argument);
+}
+
+// The oracle comparison: >= 1000 random poses over all phases, inner axis parallel to the outer
+// axis (with random roll about it and a random world pose of the outer pipe).
+// Tessellation band: both tubes are 64-gons whose apothems are the true radii, so their surfaces
+// lie up to R(1/cos(pi/64) - 1) <= 85 um outside the true circles; we allow 0.2 mm.
+// Penetration depths up to 3 mm are covered: beyond that the pairwise plank depth is capped by the
+// plank's in-plane overlap (never reached: the impedance model holds penetration under 2 mm).
+TEST_F(ContactQueryTest, AgreesWithAnalyticTubesOverRandomPoses) {
+  constexpr double kBand_m = 2e-4;
+  constexpr double kDepthTol_m = 5e-4;
+  std::mt19937_64 rng(12345);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double c = scene_.radial_clearance_m();
+  const double rb = scene_.outer_bore_radius_m();
+  const double ro = scene_.outer_surface_radius_m();
+  const double ao = scene_.inner_outer_radius_m();
+  int phase_counts[6] = {0, 0, 0, 0, 0, 0};
+  int compared = 0;
+  int colliding = 0;
+  double worst_depth_err = 0.0;
+  double worst_normal_deg = 0.0;
+  ContactResult r;
+  for (int i = 0; i < 1800; ++i) {
+    const int phase = i % 6;
+    double tip = 0.0;
+    double d = 0.0;
+    switch (phase) {
+      case 0:  // free approach, anywhere in front of the mouth
+        tip = -0.3 * u01(rng);
+        d = 0.15 * u01(rng);
+        break;
+      case 1:  // tip on the rim face
+        tip = 0.003 * u01(rng);
+        d = rb - ao + 0.001 + (ro + ao - rb - 0.002) * u01(rng);
+        break;
+      case 2:  // tip at the bore edge
+        tip = 0.003 * u01(rng);
+        d = c - 0.001 + 0.004 * u01(rng);
+        break;
+      case 3:  // inserted, near or pressed on the wall
+        tip = 0.01 + 0.48 * u01(rng);
+        d = c - 0.002 + 0.005 * u01(rng);
+        break;
+      case 4:  // inserted and free
+        tip = 0.01 + 0.48 * u01(rng);
+        d = (c - 1e-4) * u01(rng);
+        break;
+      default:  // beside the pipe or straddling its wall, tip near the mouth
+        tip = -0.002 + 0.005 * u01(rng);
+        d = rb + 0.1 * u01(rng);
+        break;
+    }
+    const double phi = 2.0 * M_PI * u01(rng);
+    const double roll = (i % 2 == 0) ? 0.0 : 2.0 * M_PI * u01(rng);
+    const testing::AnalyticContact truth = testing::AnalyticTubeContact(scene_, tip, d);
+    if (truth.signed_depth_m > 0.003) continue;  // outside the covered depth range (see above)
+    ++phase_counts[phase];
+    Eigen::Isometry3d T_O_I = Translation(tip, d * std::cos(phi), d * std::sin(phi));
+    T_O_I.linear() = Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const Eigen::Isometry3d T_W_O = RandomRigid(rng);
+    query_.Query(T_W_O, T_W_O * T_O_I, ContactRequest(), &r);
+    ++compared;
+    if (std::abs(truth.signed_depth_m) <= kBand_m) continue;  // inside the tessellation band
+    const bool expect = truth.signed_depth_m > 0.0;
+    ASSERT_EQ(r.in_collision, expect) << "phase " << phase << " tip " << tip << " offset " << d
+                                      << " analytic depth " << truth.signed_depth_m;
+    if (!expect) continue;
+    ++colliding;
+    const double err = std::abs(r.max_depth_m - truth.signed_depth_m);
+    worst_depth_err = std::max(worst_depth_err, err);
+    EXPECT_LE(err, kDepthTol_m) << "phase " << phase << " tip " << tip << " offset " << d;
+    // Normal of the deepest contact against the analytic push-out direction, where it is unique.
+    if (std::abs(truth.axial_depth_m - truth.radial_depth_m) > 3e-4) {
+      Eigen::Vector3d n_O = T_W_O.linear().transpose() * r.contacts[0].normal_world;
+      Eigen::Vector3d expected_O;
+      if (truth.axial) {
+        expected_O = Eigen::Vector3d((truth.axial_depth_m == tip) ? -1.0 : 1.0, 0.0, 0.0);
+      } else {
+        const Eigen::Vector3d radial(0.0, std::cos(phi), std::sin(phi));
+        expected_O = ((truth.radial_depth_m == d + ao - rb) ? -1.0 : 1.0) * radial;
+      }
+      const double deg = std::acos(std::clamp(n_O.dot(expected_O), -1.0, 1.0)) * 180.0 / M_PI;
+      worst_normal_deg = std::max(worst_normal_deg, deg);
+      // A plank face normal is within half a plank pitch (2.8 deg) of the radial direction.
+      EXPECT_LE(deg, 180.0 / 64.0 + 0.1) << "phase " << phase << " tip " << tip << " offset " << d;
+    }
+  }
+  EXPECT_GE(compared, 1000);
+  EXPECT_GE(colliding, 300);
+  for (int p = 0; p < 6; ++p) EXPECT_GE(phase_counts[p], 100) << "phase " << p;
+  std::printf("[oracle] compared %d poses, %d colliding; worst depth error %.1f um, worst normal %.2f deg\n",
+              compared, colliding, worst_depth_err * 1e6, worst_normal_deg);
+}
+
+}  // namespace
+}  // namespace hapticsim
