@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnchorMode', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'OuterPipeParams', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'split_contact_force', 'step_reward', 'task_progress_reward']
+__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'split_contact_force', 'step_reward', 'task_progress_reward']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -704,6 +704,363 @@ class HapticStep:
     @property
     def ray_caster(self) -> RayCaster:
         ...
+class ObsMode:
+    """
+    Observation mode of the pipe-insertion task (Sec. 4).
+    
+    Members:
+    
+      FORCE : 8: F_normal (3), F_friction (3), depth, distance
+    
+      VISUAL : 258: 64 rays x [outer pipe, pad, nothing, distance], depth, distance
+    
+      POSITION : 2: depth, distance
+    """
+    FORCE: typing.ClassVar[ObsMode]
+    POSITION: typing.ClassVar[ObsMode]
+    VISUAL: typing.ClassVar[ObsMode]
+    __members__: typing.ClassVar[dict[str, ObsMode]]
+    @typing.overload
+    def __eq__(self, other: ObsMode) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ObsMode) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class HandleDynamicsParams:
+    """
+    Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, Eq. 1 contact impedance (proxy anchor) and contact request.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first bad field.
+        """
+    @property
+    def contact(self) -> ImpedanceParams:
+        """
+        Eq. 1 impedance of the contact (ImpedanceParams)
+        """
+    @contact.setter
+    def contact(self, arg0: ImpedanceParams) -> None:
+        ...
+    @property
+    def damping_n_s_per_m(self) -> float:
+        """
+        viscous damping b_h, >= 0
+        """
+    @damping_n_s_per_m.setter
+    def damping_n_s_per_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dt_s(self) -> float:
+        """
+        haptic tick (s), > 0
+        """
+    @dt_s.setter
+    def dt_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def mass_kg(self) -> float:
+        """
+        apparent mass m_h (kg), > 0
+        """
+    @mass_kg.setter
+    def mass_kg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def request(self) -> ContactRequest:
+        """
+        contact query options (ContactRequest)
+        """
+    @request.setter
+    def request(self, arg0: ContactRequest) -> None:
+        ...
+class HandleState:
+    """
+    Mutable handle state: tip position, velocity, impedance state.
+    """
+    def T_world_inner(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The inner pipe's pose (4, 4): a pure translation to position_m.
+        """
+    def __init__(self) -> None:
+        ...
+    def copy(self) -> HandleState:
+        """
+        An independent copy.
+        """
+    @property
+    def impedance(self) -> ImpedanceState:
+        """
+        Eq. 1/2 impedance state (read-only)
+        """
+    @property
+    def position_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        inner pipe tip centre, world (3,), m
+        """
+    @position_m.setter
+    def position_m(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def velocity_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        handle velocity, world (3,), m/s
+        """
+    @velocity_m_per_s.setter
+    def velocity_m_per_s(self, arg1: typing.Any) -> None:
+        ...
+class HandleDynamics:
+    """
+    Translating handle driven by a commanded force plus the Eq. 1 contact force (semi-implicit Euler at dt_s).
+    """
+    def __init__(self, scene: PipeScene, params: HandleDynamicsParams = ...) -> None:
+        ...
+    def tick(self, state: HandleState, T_world_outer: typing.Any, applied_force_n: typing.Any) -> dict:
+        """
+        Advance `state` one tick under applied_force_n (3,) N; returns a dict: in_collision, delta_mov, pad_contact, depth_m, contact_point_world_m, detection_normal_world, contact_force_n.
+        """
+    @property
+    def params(self) -> HandleDynamicsParams:
+        ...
+class PipeInsertionParams:
+    """
+    Parameters of the pipe-insertion task.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first bad field.
+        """
+    @property
+    def decision_period_ticks(self) -> int:
+        """
+        haptic ticks per policy step, >= 1
+        """
+    @decision_period_ticks.setter
+    def decision_period_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dynamics(self) -> HandleDynamicsParams:
+        """
+        HandleDynamicsParams
+        """
+    @dynamics.setter
+    def dynamics(self, arg0: HandleDynamicsParams) -> None:
+        ...
+    @property
+    def max_action_force_n(self) -> float:
+        """
+        force per axis for an action of 1 (N), > 0
+        """
+    @max_action_force_n.setter
+    def max_action_force_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_episode_steps(self) -> int:
+        """
+        episode limit (truncation) and the reward's MaxStep, >= 1
+        """
+    @max_episode_steps.setter
+    def max_episode_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def normal_estimator(self) -> NormalEstimatorParams:
+        """
+        Eq. 4-6 estimator of the observed normal (NormalEstimatorParams)
+        """
+    @normal_estimator.setter
+    def normal_estimator(self, arg0: NormalEstimatorParams) -> None:
+        ...
+    @property
+    def obs_mode(self) -> ObsMode:
+        """
+        ObsMode
+        """
+    @obs_mode.setter
+    def obs_mode(self, arg0: ObsMode) -> None:
+        ...
+    @property
+    def reward_equal_tolerance_n(self) -> float:
+        """
+        Eq. 11 'equal' tolerance (N), >= 0
+        """
+    @reward_equal_tolerance_n.setter
+    def reward_equal_tolerance_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def visual(self) -> VisualSensorParams:
+        """
+        64-ray visual sensor (VisualSensorParams)
+        """
+    @visual.setter
+    def visual(self, arg0: VisualSensorParams) -> None:
+        ...
+class StartState:
+    """
+    Episode start: outer pipe pose and inner pipe tip position (world).
+    """
+    def __init__(self, *, T_world_outer: typing.Any = None, inner_tip_position_m: typing.Any = None) -> None:
+        """
+        Defaults: identity outer pose, tip at (-0.2, 0.05, 0).
+        """
+    @property
+    def T_world_outer(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4)
+        """
+    @T_world_outer.setter
+    def T_world_outer(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def inner_tip_position_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,), m
+        """
+    @inner_tip_position_m.setter
+    def inner_tip_position_m(self, arg1: typing.Any) -> None:
+        ...
+class TaskState:
+    """
+    Per-episode state of one environment (read-only from Python).
+    """
+    def __init__(self) -> None:
+        ...
+    def copy(self) -> TaskState:
+        """
+        An independent copy.
+        """
+    @property
+    def T_world_inner(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def T_world_outer(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def contact_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        contact force on the handle at the last tick (N)
+        """
+    @property
+    def contact_point_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def depth_m(self) -> float:
+        """
+        penetration depth at the last tick (m)
+        """
+    @property
+    def done(self) -> bool:
+        ...
+    @property
+    def estimated_normal(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 4-6 normal of the last step (0 without contact)
+        """
+    @property
+    def in_collision(self) -> bool:
+        """
+        δ_coll at the last tick
+        """
+    @property
+    def pad_contact(self) -> bool:
+        ...
+    @property
+    def position_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def previous_friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def previous_normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def steps(self) -> int:
+        ...
+    @property
+    def velocity_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class PipeInsertionTask:
+    """
+    One pipe-insertion environment model (immutable; the episode lives in a TaskState).
+    """
+    def __init__(self, scene: PipeScene, params: PipeInsertionParams = ...) -> None:
+        ...
+    def observe(self, state: TaskState) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The observation of `state` as it stands (no physics).
+        """
+    def reset(self, state: TaskState, start: StartState) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Start an episode in `state`; returns the first observation (obs_dim,) float64. ValueError if the start is in contact or non-finite.
+        """
+    def step(self, state: TaskState, action: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], float, bool, bool, dict]:
+        """
+        One policy step with action (3,) (clipped to [-1, 1]); returns (obs, reward, terminated, truncated, info) with info: success, contact_ticks, max_depth_m, normal_force_n, friction_force_n, applied_force_n. ValueError on NaN/Inf or a wrong shape, RuntimeError if the episode is done.
+        """
+    @property
+    def obs_dim(self) -> int:
+        ...
+    @property
+    def params(self) -> PipeInsertionParams:
+        ...
+class BatchStepper:
+    """
+    N environments stepped in one call (GIL released, optional worker threads; results independent of the thread count). No auto-reset.
+    """
+    def __init__(self, scene: PipeScene, params: PipeInsertionParams, num_envs: typing.SupportsInt | typing.SupportsIndex, num_threads: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
+        ...
+    def reset(self, env: typing.SupportsInt | typing.SupportsIndex, start: StartState) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Start environment `env`'s episode; returns its observation row (obs_dim,). IndexError out of range.
+        """
+    def state(self, env: typing.SupportsInt | typing.SupportsIndex) -> TaskState:
+        """
+        A copy of environment `env`'s TaskState. IndexError out of range.
+        """
+    def step(self, actions: typing.Any) -> dict:
+        """
+        Step every environment with actions (num_envs, 3); returns a dict: obs (N, D), reward (N,), terminated, truncated, success (N,) bool, contact_ticks (N,) int32, max_depth_m (N,), normal_force_n, friction_force_n (N, 3). ValueError on a wrong shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.
+        """
+    @property
+    def num_envs(self) -> int:
+        ...
+    @property
+    def num_threads(self) -> int:
+        ...
+    @property
+    def obs_dim(self) -> int:
+        ...
 def eq11_reward(params: RewardParams, normal_n: typing.Any, friction_n: typing.Any, previous_normal_n: typing.Any, previous_friction_n: typing.Any) -> float:
     """
     Eq. 11: +1/MaxStep if both force norms decrease, 0 if both are equal (within equal_tolerance_n), -1/MaxStep otherwise.
@@ -723,6 +1080,10 @@ def impulse_direction(velocity_m_per_s: typing.Any, normal: typing.Any) -> numpy
 def motion_indicator(previous_position_m: typing.Any, position_m: typing.Any, anchor_m: typing.Any, contact_normal: typing.Any, first_contact_frame: bool = False, tangential_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> int:
     """
     Eq. 2 (and Eq. 10): delta_mov = 1 while moving towards/into the contact or holding still, 0 when moving away. On the first contact frame, or when x^{t-1} = x_0, the collision direction is -n.
+    """
+def observation_dim(mode: ObsMode) -> int:
+    """
+    Observation length of an ObsMode.
     """
 def pre_collision_impulse(magnitude_n: typing.SupportsFloat | typing.SupportsIndex, direction: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
     """
@@ -760,9 +1121,12 @@ def task_progress_reward(params: RewardParams, success: bool) -> float:
     """
     +1 on the success step, -1/MaxStep on every step before it.
     """
+FORCE_OBS_DIM: int = 8
 MAX_NORMAL_RAYS: int = 64
+POSITION_OBS_DIM: int = 2
 UNIT_NORMAL_TOLERANCE: float = 1e-06
 VISUAL_AZIMUTHS: int = 16
+VISUAL_OBS_DIM: int = 258
 VISUAL_RAYS: int = 64
 VISUAL_RINGS: int = 4
 __version__: str = '0.1.0'

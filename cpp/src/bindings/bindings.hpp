@@ -10,5 +10,6 @@ void BindCollision(pybind11::module_& m);  // bind_collision.cpp (contact query)
 void BindRayCaster(pybind11::module_& m);  // bind_ray_caster.cpp (normal estimator, visual sensor)
 void BindImpedance(pybind11::module_& m);  // bind_impedance.cpp (Eq. 1-3, 7-11 and the reward)
 void BindTask(pybind11::module_& m);       // bind_task.cpp (the full haptic contact-force step)
+void BindEnv(pybind11::module_& m);        // bind_env.cpp (handle dynamics, pipe-insertion task, batch stepper)
 
 }  // namespace hapticsim::bindings

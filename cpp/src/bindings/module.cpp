@@ -12,4 +12,5 @@ PYBIND11_MODULE(_core, m) {
   hapticsim::bindings::BindRayCaster(m);
   hapticsim::bindings::BindImpedance(m);
   hapticsim::bindings::BindTask(m);
+  hapticsim::bindings::BindEnv(m);
 }

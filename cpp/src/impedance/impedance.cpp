@@ -97,10 +97,11 @@ Eigen::Vector3d ImpedanceForce(const ImpedanceParams& params, int delta_mov, int
 ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& state,
                                 const Eigen::Vector3d& position_m, bool in_collision,
                                 const Eigen::Vector3d& contact_normal, double dt_s,
-                                double penetration_depth_m) {
+                                double penetration_depth_m, const Eigen::Vector3d* predicted_next_position_m) {
   // Validate the inputs first; the state is committed at the end, so a throw leaves it untouched.
   params.Validate();
   RequireNonNegative("penetration_depth_m", penetration_depth_m);
+  if (predicted_next_position_m != nullptr) RequireFinite("predicted_next_position_m", *predicted_next_position_m);
   RequireFinite("position_m", position_m);
   RequireFinite("contact_normal", contact_normal);
   if (in_collision) RequireUnitContactNormal("contact_normal", contact_normal);
@@ -132,12 +133,20 @@ ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& s
       next.previous_displacement_m.setZero();
       next.previous_displacement_rate_m_per_s.setZero();
     }
-    // δ_mov compares the motion with the previous frame's anchor (Eq. 2 is about x^{t-1} and x_0).
-    out.delta_mov = MotionIndicator(previous_position, position_m, next.anchor_m, contact_normal, onset,
-                                    params.tangential_motion_tolerance);
+    if (predicted_next_position_m == nullptr) {
+      // δ_mov on the past motion against the previous frame's anchor (Eq. 2: x^{t-1}, x^t, x_0).
+      out.delta_mov = MotionIndicator(previous_position, position_m, next.anchor_m, contact_normal, onset,
+                                      params.tangential_motion_tolerance);
+    }
     if (params.anchor_mode == AnchorMode::kProxy) {
       next.anchor_m = ProjectProxyAnchor(next.anchor_m, position_m, contact_normal, penetration_depth_m,
                                          params.friction_coefficient);
+    }
+    if (predicted_next_position_m != nullptr) {
+      // δ_mov on the predicted motion x^t -> x^{t+1} against the current anchor (Eq. 10's form).
+      out.delta_mov = MotionIndicator(position_m, *predicted_next_position_m, next.anchor_m, contact_normal,
+                                      onset && params.anchor_mode == AnchorMode::kLatched,
+                                      params.tangential_motion_tolerance);
     }
     out.anchor_m = next.anchor_m;
     out.displacement_m = position_m - next.anchor_m;

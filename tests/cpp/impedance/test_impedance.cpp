@@ -391,3 +391,35 @@ TEST(ImpedanceProxy, TangentialToleranceOfTheMotionIndicator) {
 
 }  // namespace
 }  // namespace hapticsim
+
+namespace hapticsim {
+namespace {
+
+// δ_mov on the predicted motion (Eq. 10's x^t -> x^{t+1} form): the past motion says "away" (the wall
+// pushed the handle back) but the command still pushes in, so the resistance stays; and vice versa.
+TEST(ImpedanceProxy, PredictedMotionDecidesTheMotionIndicator) {
+  ImpedanceParams p;
+  p.anchor_mode = AnchorMode::kProxy;
+  p.damping_n_s_per_m = 0.0;
+  const Eigen::Vector3d n(0.0, 0.0, 1.0);
+  const double dt = 0.001;
+  ImpedanceState s;
+  RenderImpedance(p, s, Eigen::Vector3d(0.0, 0.0, -0.0004), true, n, dt, 0.0004);
+  // Pushed back out by 0.1 mm (past motion +z = away), but the prediction goes further in.
+  const Eigen::Vector3d in(0.0, 0.0, -0.00035);
+  ImpedanceOutput o = RenderImpedance(p, s, Eigen::Vector3d(0.0, 0.0, -0.0003), true, n, dt, 0.0003, &in);
+  EXPECT_EQ(o.delta_mov, 1);
+  EXPECT_NEAR(o.force_n.z(), 20000.0 * 0.0003, 1e-9);  // K * depth = 6 N
+  // Still moving in (past motion -z), but the command now pulls out: released at once.
+  ImpedanceState s2;
+  RenderImpedance(p, s2, Eigen::Vector3d(0.0, 0.0, -0.0002), true, n, dt, 0.0002);
+  const Eigen::Vector3d out(0.0, 0.0, -0.0002);
+  o = RenderImpedance(p, s2, Eigen::Vector3d(0.0, 0.0, -0.0003), true, n, dt, 0.0003, &out);
+  EXPECT_EQ(o.delta_mov, 0);
+  EXPECT_TRUE(o.force_n.isZero());
+  const Eigen::Vector3d nan_pos(0.0, std::nan(""), 0.0);
+  EXPECT_THROW(RenderImpedance(p, s2, Eigen::Vector3d::Zero(), true, n, dt, 0.0, &nan_pos), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hapticsim

@@ -104,10 +104,17 @@ Eigen::Vector3d ImpedanceForce(const ImpedanceParams& params, int delta_mov, int
 // contact_normal must be finite always and unit length when in_collision (it is unused otherwise).
 // dt_s > 0. Inputs are validated before `state` is touched: on a throw the state is unchanged.
 // penetration_depth_m (>= 0, from the contact query) is used by AnchorMode::kProxy only.
+// predicted_next_position_m (optional): x^{t+1} predicted from the commanded force and the momentum
+// without the contact force. When given, δ_mov is evaluated on the predicted motion x^t -> x^{t+1}
+// against x^t - x_0, the form Eq. 10 is written in (with Eq. 2's sign): the resistance is released
+// when the operator/command would move the handle away, not when the wall's own spring pushes it
+// back (which, evaluated on the past motion x^{t-1} -> x^t, makes a pressed handle chatter between
+// 0 and 2F every tick). A kinematic caller (positions prescribed, no dynamics) passes nothing.
 ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& state,
                                 const Eigen::Vector3d& position_m, bool in_collision,
                                 const Eigen::Vector3d& contact_normal, double dt_s,
-                                double penetration_depth_m = 0.0);
+                                double penetration_depth_m = 0.0,
+                                const Eigen::Vector3d* predicted_next_position_m = nullptr);
 
 // AnchorMode::kProxy (see above): returns the anchor moved so that x − x_0 has normal component
 // −depth·n and a tangential component no longer than μ·depth (Coulomb cone on the anchor spring).

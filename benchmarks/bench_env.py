@@ -1,0 +1,127 @@
+"""Environment benchmark: env steps/s and physics ticks/s, single env and batched VecEnv, per obs mode;
+the sustained-wall-contact scene; the simulator's share of a 20k-step stable-baselines3 PPO run.
+
+A physics tick is one 1 kHz haptic tick (contacts + Eq. 1 + integration); an env step is
+``decision_period_ticks`` (20) ticks plus the observation (one ray-cast normal estimate when in
+contact; the 64-ray visual sensor in visual mode). Everything runs on one core (num_threads=1,
+torch.set_num_threads(1)). Last line: one JSON object.
+
+Goals on the 2-core CI machines: >= 100,000 ticks/s batched in force mode in the wall-contact scene,
+penetration <= 0.5 mm there, the environment <= 10 % of PPO's training wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from hapticsim.envs import EnvConfig, PipeInsertionEnv
+from hapticsim.envs.vec_env import PipeInsertionVecEnv
+
+WALL_START = {"T_world_outer": np.eye(4), "inner_tip_position_m": np.array([0.2, 0.0, 0.0])}
+
+
+def time_single(obs_mode: str, steps: int) -> float:
+    env = PipeInsertionEnv(obs_mode=obs_mode, condition=1)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (steps, 3))
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - t0)
+
+
+def time_batched(obs_mode: str, n: int, steps: int) -> float:
+    vec = PipeInsertionVecEnv(n, condition=1, obs_mode=obs_mode)
+    vec.seed(0)
+    vec.reset()
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (steps, n, 3))
+    t0 = time.perf_counter()
+    for a in actions:
+        vec.step(a)
+    return steps * n / (time.perf_counter() - t0)
+
+
+def wall_contact(n: int, steps: int) -> tuple[float, float]:
+    """Inner pipe 0.2 m in, pressed sideways (+y) with 50 N and along the axis with 5 N."""
+    config = EnvConfig(obs_mode="force", condition="fixed", max_episode_steps=10**6)
+    vec = PipeInsertionVecEnv(n, config=config)
+    vec.set_options({"start": WALL_START})
+    vec.reset()
+    action = np.tile([5.0, 50.0, 0.0], (n, 1)) / config.max_action_force_n
+    for _ in range(10):  # settle onto the wall (0.2 s)
+        vec.step(action)
+    depth = 0.0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, _, _, infos = vec.step(action)
+        depth = max(depth, max(info["max_depth_m"] for info in infos))
+    elapsed = time.perf_counter() - t0
+    ticks = steps * n * config.decision_period_ticks
+    return ticks / elapsed, depth * 1e3
+
+
+def ppo_share(total_steps: int) -> tuple[float, float]:
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    vec = PipeInsertionVecEnv(8, condition=1, obs_mode="force")
+    spent = [0.0]
+    original = vec.step_wait
+
+    def timed_step_wait():  # type: ignore[no-untyped-def]
+        t0 = time.perf_counter()
+        out = original()
+        spent[0] += time.perf_counter() - t0
+        return out
+
+    vec.step_wait = timed_step_wait  # type: ignore[method-assign]
+    model = PPO("MlpPolicy", vec, n_steps=256, batch_size=128, n_epochs=3, learning_rate=3e-4,
+                policy_kwargs={"net_arch": [128, 128]}, seed=0, device="cpu", verbose=0)
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=total_steps)
+    total = time.perf_counter() - t0
+    return spent[0] / total, total_steps / total
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=400, help="env steps per measurement and env")
+    parser.add_argument("--ppo-steps", type=int, default=20000)
+    args = parser.parse_args()
+    ticks_per_step = EnvConfig().decision_period_ticks
+    print(f"{'mode':<9} {'setup':<12} {'env steps/s':>12} {'ticks/s':>12}")
+    rows: dict[tuple[str, str], float] = {}
+    for mode in ("force", "visual", "position"):
+        rate = time_single(mode, args.steps)
+        rows[(mode, "single")] = rate
+        print(f"{mode:<9} {'single':<12} {rate:>12.0f} {rate * ticks_per_step:>12.0f}")
+        for n in (1, 16, 64):
+            rate = time_batched(mode, n, max(20, args.steps // max(1, n // 4)))
+            rows[(mode, f"batch N={n}")] = rate
+            print(f"{mode:<9} {f'batch N={n}':<12} {rate:>12.0f} {rate * ticks_per_step:>12.0f}")
+    wall_ticks, wall_depth = wall_contact(64, max(20, args.steps // 8))
+    print(f"{'force':<9} {'wall N=64':<12} {wall_ticks / ticks_per_step:>12.0f} {wall_ticks:>12.0f}   "
+          f"(sustained wall contact: 50 N sideways, 5 N axial; penetration {wall_depth:.3f} mm)")
+    share, ppo_rate = ppo_share(args.ppo_steps)
+    print(f"PPO {args.ppo_steps} steps, 8 envs, MLP 2x128: {ppo_rate:.0f} env steps/s, env share {share * 100:.1f} %")
+    print(json.dumps({
+        "ticks_per_s_batched_force": round(rows[("force", "batch N=64")] * ticks_per_step),
+        "ticks_per_s_wall_contact": round(wall_ticks),
+        "wall_contact_penetration_mm": round(wall_depth, 4),
+        "ticks_per_s_batched_visual": round(rows[("visual", "batch N=64")] * ticks_per_step),
+        "env_steps_per_s_batched_force": round(rows[("force", "batch N=64")]),
+        "ppo_env_time_fraction": round(share, 4),
+    }))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,303 @@
+// Bindings for hapticsim/task/handle_dynamics.hpp, pipe_insertion.hpp and batch.hpp: the handle
+// dynamics, one pipe-insertion environment and the batched stepper. Conversion and shape checks
+// only; the GIL is released around every physics call.
+#include <pybind11/stl.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bindings.hpp"
+#include "convert.hpp"
+#include "hapticsim/task/batch.hpp"
+#include "hapticsim/task/handle_dynamics.hpp"
+#include "hapticsim/task/pipe_insertion.hpp"
+
+namespace hapticsim::bindings {
+
+namespace {
+
+py::dict TickDict(const HandleTickOutput& o) {
+  py::dict d;
+  d["in_collision"] = o.in_collision;
+  d["delta_mov"] = o.delta_mov;
+  d["pad_contact"] = o.pad_contact;
+  d["depth_m"] = o.depth_m;
+  d["contact_point_world_m"] = FromVector3(o.contact_point_world_m);
+  d["detection_normal_world"] = FromVector3(o.detection_normal_world);
+  d["contact_force_n"] = FromVector3(o.contact_force_n);
+  return d;
+}
+
+py::dict InfoDict(const StepResult& r) {
+  py::dict d;
+  d["success"] = r.success;
+  d["contact_ticks"] = r.contact_ticks;
+  d["max_depth_m"] = r.max_depth_m;
+  d["normal_force_n"] = FromVector3(r.normal_force_n);
+  d["friction_force_n"] = FromVector3(r.friction_force_n);
+  d["applied_force_n"] = FromVector3(r.applied_force_n);
+  return d;
+}
+
+py::array_t<double> NewObs(int dim) { return py::array_t<double>(static_cast<py::ssize_t>(dim)); }
+
+}  // namespace
+
+void BindEnv(py::module_& m) {
+  py::enum_<ObsMode>(m, "ObsMode", "Observation mode of the pipe-insertion task (Sec. 4).")
+      .value("FORCE", ObsMode::kForce, "8: F_normal (3), F_friction (3), depth, distance")
+      .value("VISUAL", ObsMode::kVisual, "258: 64 rays x [outer pipe, pad, nothing, distance], depth, distance")
+      .value("POSITION", ObsMode::kPosition, "2: depth, distance");
+  m.attr("FORCE_OBS_DIM") = kForceObsDim;
+  m.attr("VISUAL_OBS_DIM") = kVisualObsDim;
+  m.attr("POSITION_OBS_DIM") = kPositionObsDim;
+  m.def("observation_dim", &ObservationDim, py::arg("mode"), "Observation length of an ObsMode.");
+
+  // ---- handle dynamics -------------------------------------------------------------------------
+  py::class_<HandleDynamicsParams>(m, "HandleDynamicsParams",
+                                   "Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, "
+                                   "Eq. 1 contact impedance (proxy anchor) and contact request.")
+      .def(py::init<>())
+      .def_readwrite("mass_kg", &HandleDynamicsParams::mass_kg, "apparent mass m_h (kg), > 0")
+      .def_readwrite("damping_n_s_per_m", &HandleDynamicsParams::damping_n_s_per_m, "viscous damping b_h, >= 0")
+      .def_readwrite("dt_s", &HandleDynamicsParams::dt_s, "haptic tick (s), > 0")
+      .def_readwrite("contact", &HandleDynamicsParams::contact, "Eq. 1 impedance of the contact (ImpedanceParams)")
+      .def_readwrite("request", &HandleDynamicsParams::request, "contact query options (ContactRequest)")
+      .def("validate", &HandleDynamicsParams::Validate, "Raise ValueError naming the first bad field.");
+
+  py::class_<HandleState>(m, "HandleState", "Mutable handle state: tip position, velocity, impedance state.")
+      .def(py::init<>())
+      .def_property(
+          "position_m", [](const HandleState& s) { return FromVector3(s.position_m); },
+          [](HandleState& s, const py::handle& v) { s.position_m = ToVector3(v, "position_m"); },
+          "inner pipe tip centre, world (3,), m")
+      .def_property(
+          "velocity_m_per_s", [](const HandleState& s) { return FromVector3(s.velocity_m_per_s); },
+          [](HandleState& s, const py::handle& v) { s.velocity_m_per_s = ToVector3(v, "velocity_m_per_s"); },
+          "handle velocity, world (3,), m/s")
+      .def_readonly("impedance", &HandleState::impedance, "Eq. 1/2 impedance state (read-only)")
+      .def(
+          "T_world_inner", [](const HandleState& s) { return FromPose(s.T_world_inner()); },
+          "The inner pipe's pose (4, 4): a pure translation to position_m.")
+      .def("copy", [](const HandleState& s) { return HandleState(s); }, "An independent copy.");
+
+  py::class_<HandleDynamics>(m, "HandleDynamics",
+                             "Translating handle driven by a commanded force plus the Eq. 1 contact force "
+                             "(semi-implicit Euler at dt_s).")
+      .def(py::init<const PipeScene&, const HandleDynamicsParams&>(), py::arg("scene"),
+           py::arg_v("params", HandleDynamicsParams(), "HandleDynamicsParams()"))
+      .def_property_readonly("params", &HandleDynamics::params)
+      .def(
+          "tick",
+          [](const HandleDynamics& d, HandleState& state, const py::handle& T_world_outer,
+             const py::handle& applied_force_n) {
+            const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
+            const Eigen::Vector3d force = ToVector3(applied_force_n, "applied_force_n");
+            HandleTickOutput out;
+            {
+              py::gil_scoped_release release;
+              d.Tick(state, outer, force, &out);
+            }
+            return TickDict(out);
+          },
+          py::arg("state"), py::arg("T_world_outer"), py::arg("applied_force_n"),
+          "Advance `state` one tick under applied_force_n (3,) N; returns a dict: in_collision, delta_mov, "
+          "pad_contact, depth_m, contact_point_world_m, detection_normal_world, contact_force_n.");
+
+  // ---- one environment ---------------------------------------------------------------------------
+  py::class_<PipeInsertionParams>(m, "PipeInsertionParams", "Parameters of the pipe-insertion task.")
+      .def(py::init<>())
+      .def_readwrite("dynamics", &PipeInsertionParams::dynamics, "HandleDynamicsParams")
+      .def_readwrite("normal_estimator", &PipeInsertionParams::normal_estimator,
+                     "Eq. 4-6 estimator of the observed normal (NormalEstimatorParams)")
+      .def_readwrite("visual", &PipeInsertionParams::visual, "64-ray visual sensor (VisualSensorParams)")
+      .def_readwrite("obs_mode", &PipeInsertionParams::obs_mode, "ObsMode")
+      .def_readwrite("decision_period_ticks", &PipeInsertionParams::decision_period_ticks,
+                     "haptic ticks per policy step, >= 1")
+      .def_readwrite("max_episode_steps", &PipeInsertionParams::max_episode_steps,
+                     "episode limit (truncation) and the reward's MaxStep, >= 1")
+      .def_readwrite("max_action_force_n", &PipeInsertionParams::max_action_force_n,
+                     "force per axis for an action of 1 (N), > 0")
+      .def_readwrite("reward_equal_tolerance_n", &PipeInsertionParams::reward_equal_tolerance_n,
+                     "Eq. 11 'equal' tolerance (N), >= 0")
+      .def("validate", &PipeInsertionParams::Validate, "Raise ValueError naming the first bad field.");
+
+  py::class_<StartState>(m, "StartState", "Episode start: outer pipe pose and inner pipe tip position (world).")
+      .def(py::init([](const py::handle& T_world_outer, const py::handle& inner_tip_position_m) {
+             StartState s;
+             if (!T_world_outer.is_none()) s.T_world_outer = ToPose(T_world_outer, "T_world_outer");
+             if (!inner_tip_position_m.is_none()) {
+               s.inner_tip_position_m = ToVector3(inner_tip_position_m, "inner_tip_position_m");
+             }
+             return s;
+           }),
+           py::kw_only(), py::arg("T_world_outer") = py::none(), py::arg("inner_tip_position_m") = py::none(),
+           "Defaults: identity outer pose, tip at (-0.2, 0.05, 0).")
+      .def_property(
+          "T_world_outer", [](const StartState& s) { return FromPose(s.T_world_outer); },
+          [](StartState& s, const py::handle& v) { s.T_world_outer = ToPose(v, "T_world_outer"); }, "(4, 4)")
+      .def_property(
+          "inner_tip_position_m", [](const StartState& s) { return FromVector3(s.inner_tip_position_m); },
+          [](StartState& s, const py::handle& v) { s.inner_tip_position_m = ToVector3(v, "inner_tip_position_m"); },
+          "(3,), m");
+
+  py::class_<TaskState>(m, "TaskState", "Per-episode state of one environment (read-only from Python).")
+      .def(py::init<>())
+      .def_property_readonly("position_m", [](const TaskState& s) { return FromVector3(s.handle.position_m); })
+      .def_property_readonly("velocity_m_per_s",
+                             [](const TaskState& s) { return FromVector3(s.handle.velocity_m_per_s); })
+      .def_property_readonly("T_world_outer", [](const TaskState& s) { return FromPose(s.T_world_outer); })
+      .def_property_readonly("T_world_inner", [](const TaskState& s) { return FromPose(s.handle.T_world_inner()); })
+      .def_readonly("steps", &TaskState::steps)
+      .def_readonly("done", &TaskState::done)
+      .def_property_readonly("in_collision", [](const TaskState& s) { return s.last_tick.in_collision; },
+                             "δ_coll at the last tick")
+      .def_property_readonly("pad_contact", [](const TaskState& s) { return s.last_tick.pad_contact; })
+      .def_property_readonly("depth_m", [](const TaskState& s) { return s.last_tick.depth_m; },
+                             "penetration depth at the last tick (m)")
+      .def_property_readonly("contact_point_world_m",
+                             [](const TaskState& s) { return FromVector3(s.last_tick.contact_point_world_m); })
+      .def_property_readonly("contact_force_n",
+                             [](const TaskState& s) { return FromVector3(s.last_tick.contact_force_n); },
+                             "contact force on the handle at the last tick (N)")
+      .def_property_readonly("estimated_normal",
+                             [](const TaskState& s) { return FromVector3(s.last_estimated_normal); },
+                             "Eq. 4-6 normal of the last step (0 without contact)")
+      .def_property_readonly("previous_normal_force_n",
+                             [](const TaskState& s) { return FromVector3(s.previous_normal_force_n); })
+      .def_property_readonly("previous_friction_force_n",
+                             [](const TaskState& s) { return FromVector3(s.previous_friction_force_n); })
+      .def("copy", [](const TaskState& s) { return TaskState(s); }, "An independent copy.");
+
+  py::class_<PipeInsertionTask>(m, "PipeInsertionTask",
+                                "One pipe-insertion environment model (immutable; the episode lives in a TaskState).")
+      .def(py::init<const PipeScene&, const PipeInsertionParams&>(), py::arg("scene"),
+           py::arg_v("params", PipeInsertionParams(), "PipeInsertionParams()"))
+      .def_property_readonly("obs_dim", &PipeInsertionTask::obs_dim)
+      .def_property_readonly("params", &PipeInsertionTask::params)
+      .def(
+          "reset",
+          [](const PipeInsertionTask& t, TaskState& state, const StartState& start) {
+            py::array_t<double> obs = NewObs(t.obs_dim());
+            double* p = obs.mutable_data();
+            {
+              py::gil_scoped_release release;
+              t.Reset(state, start, p);
+            }
+            return obs;
+          },
+          py::arg("state"), py::arg("start"),
+          "Start an episode in `state`; returns the first observation (obs_dim,) float64. ValueError if the "
+          "start is in contact or non-finite.")
+      .def(
+          "step",
+          [](const PipeInsertionTask& t, TaskState& state, const py::handle& action) {
+            const Eigen::Vector3d a = ToVector3(action, "action");
+            py::array_t<double> obs = NewObs(t.obs_dim());
+            double* p = obs.mutable_data();
+            StepResult r;
+            {
+              py::gil_scoped_release release;
+              t.Step(state, a.data(), p, &r);
+            }
+            return py::make_tuple(obs, r.reward, r.terminated, r.truncated, InfoDict(r));
+          },
+          py::arg("state"), py::arg("action"),
+          "One policy step with action (3,) (clipped to [-1, 1]); returns (obs, reward, terminated, truncated, "
+          "info) with info: success, contact_ticks, max_depth_m, normal_force_n, friction_force_n, "
+          "applied_force_n. ValueError on NaN/Inf or a wrong shape, RuntimeError if the episode is done.")
+      .def(
+          "observe",
+          [](const PipeInsertionTask& t, const TaskState& state) {
+            py::array_t<double> obs = NewObs(t.obs_dim());
+            double* p = obs.mutable_data();
+            {
+              py::gil_scoped_release release;
+              t.Observe(state, p);
+            }
+            return obs;
+          },
+          py::arg("state"), "The observation of `state` as it stands (no physics).");
+
+  // ---- batched stepper -----------------------------------------------------------------------------
+  py::class_<BatchStepper>(m, "BatchStepper",
+                           "N environments stepped in one call (GIL released, optional worker threads; "
+                           "results independent of the thread count). No auto-reset.")
+      .def(py::init<const PipeScene&, const PipeInsertionParams&, int, int>(), py::arg("scene"), py::arg("params"),
+           py::arg("num_envs"), py::arg("num_threads") = 1)
+      .def_property_readonly("num_envs", &BatchStepper::num_envs)
+      .def_property_readonly("num_threads", &BatchStepper::num_threads)
+      .def_property_readonly("obs_dim", &BatchStepper::obs_dim)
+      .def(
+          "reset",
+          [](BatchStepper& b, int env, const StartState& start) {
+            py::array_t<double> obs = NewObs(b.obs_dim());
+            double* p = obs.mutable_data();
+            {
+              py::gil_scoped_release release;
+              b.Reset(env, start, p);
+            }
+            return obs;
+          },
+          py::arg("env"), py::arg("start"),
+          "Start environment `env`'s episode; returns its observation row (obs_dim,). IndexError out of range.")
+      .def(
+          "step",
+          [](BatchStepper& b, const py::handle& actions) {
+            const py::ssize_t n = b.num_envs();
+            const DoubleArray a = AsArray(actions, "actions", {n, 3});
+            py::array_t<double> obs({n, static_cast<py::ssize_t>(b.obs_dim())});
+            py::array_t<double> reward(n);
+            py::array_t<bool> terminated(n);
+            py::array_t<bool> truncated(n);
+            py::array_t<bool> success(n);
+            std::vector<StepResult> results(static_cast<size_t>(n));
+            static_assert(sizeof(bool) == sizeof(std::uint8_t), "bool arrays are written as bytes");
+            {
+              py::gil_scoped_release release;
+              b.Step(a.data(), obs.mutable_data(), reward.mutable_data(),
+                     reinterpret_cast<std::uint8_t*>(terminated.mutable_data()),
+                     reinterpret_cast<std::uint8_t*>(truncated.mutable_data()),
+                     reinterpret_cast<std::uint8_t*>(success.mutable_data()), results.data());
+            }
+            py::array_t<std::int32_t> contact_ticks(n);
+            py::array_t<double> max_depth(n);
+            py::array_t<double> normal({n, py::ssize_t{3}});
+            py::array_t<double> friction({n, py::ssize_t{3}});
+            auto ct = contact_ticks.mutable_unchecked<1>();
+            auto md = max_depth.mutable_unchecked<1>();
+            auto fn = normal.mutable_unchecked<2>();
+            auto ff = friction.mutable_unchecked<2>();
+            for (py::ssize_t i = 0; i < n; ++i) {
+              const StepResult& r = results[static_cast<size_t>(i)];
+              ct(i) = r.contact_ticks;
+              md(i) = r.max_depth_m;
+              for (int k = 0; k < 3; ++k) {
+                fn(i, k) = r.normal_force_n[k];
+                ff(i, k) = r.friction_force_n[k];
+              }
+            }
+            py::dict d;
+            d["obs"] = obs;
+            d["reward"] = reward;
+            d["terminated"] = terminated;
+            d["truncated"] = truncated;
+            d["success"] = success;
+            d["contact_ticks"] = contact_ticks;
+            d["max_depth_m"] = max_depth;
+            d["normal_force_n"] = normal;
+            d["friction_force_n"] = friction;
+            return d;
+          },
+          py::arg("actions"),
+          "Step every environment with actions (num_envs, 3); returns a dict: obs (N, D), reward (N,), "
+          "terminated, truncated, success (N,) bool, contact_ticks (N,) int32, max_depth_m (N,), "
+          "normal_force_n, friction_force_n (N, 3). ValueError on a wrong shape or NaN/Inf, RuntimeError "
+          "naming the env if one is done (reset it first); no state changes on error.")
+      .def(
+          "state", [](const BatchStepper& b, int env) { return TaskState(b.state(env)); }, py::arg("env"),
+          "A copy of environment `env`'s TaskState. IndexError out of range.");
+}
+
+}  // namespace hapticsim::bindings

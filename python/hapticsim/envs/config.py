@@ -1,0 +1,93 @@
+"""Environment configuration: one dataclass, SI units in every name, mirrored by the YAML `hapticsim:` section.
+
+Defaults equal the C++ core's (tests/py/test_env.py checks it), documented in
+cpp/include/hapticsim/task/handle_dynamics.hpp and pipe_insertion.hpp.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from hapticsim import _core
+from hapticsim.envs.start_states import normalize_condition
+
+OBS_MODES: dict[str, Any] = {
+    "force": _core.ObsMode.FORCE,
+    "visual": _core.ObsMode.VISUAL,
+    "position": _core.ObsMode.POSITION,
+}
+
+
+@dataclass
+class EnvConfig:
+    obs_mode: str = "force"              # force (8) | visual (258) | position (2)
+    condition: str | int = 1             # "fixed" | 1 | 2 (start-state distribution, Sec. 5.2/5.3)
+    decision_period_ticks: int = 20      # haptic ticks per policy step (20 x 1 ms = 20 ms)
+    max_episode_steps: int = 1000        # policy steps before truncation; also the reward's MaxStep
+    max_action_force_n: float = 50.0     # action 1.0 = this force per axis (N)
+    dt_s: float = 0.001                  # haptic tick (s)
+    handle_mass_kg: float = 2.0          # apparent mass of handle + inner pipe
+    handle_damping_n_s_per_m: float = 200.0
+    contact_stiffness_n_per_m: float = 200000.0   # K_c of Eq. 1
+    contact_damping_n_s_per_m: float = 1000.0     # B_c of Eq. 1
+    friction_coefficient: float = 0.3             # mu of the proxy friction cone
+    num_normal_rays: int = 8                      # n_ray of Eq. 4-6
+    outer_bore_radius_m: float = 0.060
+    outer_wall_thickness_m: float = 0.010
+    outer_length_m: float = 0.70
+    inner_outer_radius_m: float = 0.055
+    inner_wall_thickness_m: float = 0.005
+    inner_length_m: float = 0.80
+    pad_depth_m: float = 0.5
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad field (the C++ structs check the rest)."""
+        if self.obs_mode not in OBS_MODES:
+            raise ValueError(f"obs_mode: expected one of {sorted(OBS_MODES)}, got {self.obs_mode!r}")
+        self.condition = normalize_condition(self.condition)
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("obs_mode", "condition"):
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{f.name}: expected a number, got {value!r}")
+            if f.type == "int" and not isinstance(value, int):
+                raise ValueError(f"{f.name}: expected an integer, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"{f.name}: must be finite, got {value!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def scene_params(self) -> _core.PipeSceneParams:
+        p = _core.PipeSceneParams()
+        p.outer.bore_radius_m = self.outer_bore_radius_m
+        p.outer.wall_thickness_m = self.outer_wall_thickness_m
+        p.outer.length_m = self.outer_length_m
+        p.inner.outer_radius_m = self.inner_outer_radius_m
+        p.inner.wall_thickness_m = self.inner_wall_thickness_m
+        p.inner.length_m = self.inner_length_m
+        p.pad_depth_m = self.pad_depth_m
+        p.validate()
+        return p
+
+    def task_params(self) -> _core.PipeInsertionParams:
+        p = _core.PipeInsertionParams()
+        p.obs_mode = OBS_MODES[self.obs_mode]
+        p.decision_period_ticks = self.decision_period_ticks
+        p.max_episode_steps = self.max_episode_steps
+        p.max_action_force_n = self.max_action_force_n
+        p.dynamics.dt_s = self.dt_s
+        p.dynamics.mass_kg = self.handle_mass_kg
+        p.dynamics.damping_n_s_per_m = self.handle_damping_n_s_per_m
+        p.dynamics.contact.stiffness_n_per_m = self.contact_stiffness_n_per_m
+        p.dynamics.contact.damping_n_s_per_m = self.contact_damping_n_s_per_m
+        p.dynamics.contact.friction_coefficient = self.friction_coefficient
+        p.normal_estimator.num_rays = self.num_normal_rays
+        p.validate()
+        return p

@@ -1,0 +1,173 @@
+"""`PipeInsertionEnv`: the Gymnasium environment of the paper's learning phase, thin over the C++ task.
+
+Observation (float32), by ``obs_mode`` (Sec. 4; layouts in cpp/include/hapticsim/task/pipe_insertion.hpp):
+  force (8): F_normal (3, N), F_friction (3, N), depth (m), distance (m)
+  visual (258): 64 rays x [hit outer pipe, hit pad, hit nothing, hit distance (m)], depth, distance
+  position (2): depth, distance
+depth = x of the inner pipe's tip centre in the outer pipe's frame (0 at the mouth, 0.5 m at the pad);
+distance = distance of the tip centre from the outer pipe's centre line.
+Action: Box(-1, 1, (3,)), the Cartesian force on the handle in units of ``max_action_force_n`` per axis;
+finite values outside [-1, 1] are clipped, NaN/Inf or a wrong shape raise ValueError.
+Reward: Eq. 11 + 1 on success - 1/MaxStep per other step. terminated = the pad is touched (success);
+truncated = ``max_episode_steps`` reached. One step = ``decision_period_ticks`` haptic ticks (20 ms).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from hapticsim import _core
+from hapticsim.envs.config import EnvConfig
+from hapticsim.envs.start_states import Start, normalize_condition, sample_start
+
+# Finite bounds that no episode reaches: the handle moves at most 0.43 m/s (max force / damping), so
+# 10,000 steps of 20 ms cover under 90 m; contact forces stay under 2 kN (K_c x 2 mm + B_c x 0.43 m/s).
+POSITION_BOUND_M = 1000.0
+FORCE_BOUND_N = 1.0e5
+
+
+def observation_space(config: EnvConfig) -> spaces.Box:
+    """The Box of ``config.obs_mode`` with the bounds each component can take."""
+    depth_distance_low, depth_distance_high = [-POSITION_BOUND_M, 0.0], [POSITION_BOUND_M, POSITION_BOUND_M]
+    if config.obs_mode == "force":
+        low = [-FORCE_BOUND_N] * 6 + depth_distance_low
+        high = [FORCE_BOUND_N] * 6 + depth_distance_high
+    elif config.obs_mode == "visual":
+        max_range = _core.VisualSensorParams().max_range_m
+        low = [0.0, 0.0, 0.0, 0.0] * _core.VISUAL_RAYS + depth_distance_low
+        high = [1.0, 1.0, 1.0, max_range] * _core.VISUAL_RAYS + depth_distance_high
+    else:
+        low, high = depth_distance_low, depth_distance_high
+    return spaces.Box(np.array(low, dtype=np.float32), np.array(high, dtype=np.float32), dtype=np.float32)
+
+
+def check_action(action: Any, name: str = "action") -> np.ndarray:
+    """(3,) float64 copy of `action`, or ValueError for a wrong shape or a non-finite value."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != (3,):
+        raise ValueError(f"{name}: expected shape (3,), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: non-finite value in {a.tolist()}")
+    return a
+
+
+def scene_geometry(scene: _core.PipeScene) -> Any:
+    """The renderer's description of `scene`."""
+    from hapticsim import render
+
+    p = scene.params
+    return render.SceneGeometry(
+        outer_bore_radius_m=scene.outer_bore_radius_m, outer_surface_radius_m=scene.outer_surface_radius_m,
+        outer_length_m=p.outer.length_m, inner_outer_radius_m=scene.inner_outer_radius_m,
+        inner_hollow_radius_m=scene.inner_hollow_radius_m, inner_length_m=p.inner.length_m,
+        pad_depth_m=p.pad_depth_m)
+
+
+def info_from_step(info: dict[str, Any], terminated: bool, truncated: bool) -> dict[str, Any]:
+    out = {
+        "is_success": bool(info["success"]),
+        "contact_ticks": int(info["contact_ticks"]),
+        "max_depth_m": float(info["max_depth_m"]),
+        "applied_force_n": np.asarray(info["applied_force_n"], dtype=np.float64),
+    }
+    if truncated and not terminated:
+        out["TimeLimit.truncated"] = True
+    return out
+
+
+class PipeInsertionEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Insert the inner pipe into the outer pipe until it touches the pad at 0.5 m depth."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, obs_mode: str = "force", condition: str | int = 1, render_mode: str | None = None,
+                 config: EnvConfig | None = None, **overrides: Any) -> None:
+        super().__init__()
+        if config is None:
+            config = EnvConfig(obs_mode=obs_mode, condition=condition, **overrides)
+        elif overrides:
+            raise ValueError(f"pass either config or keyword overrides, not both (got {sorted(overrides)})")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+        self.config = config
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / (config.dt_s * config.decision_period_ticks)))}
+        self.scene = _core.PipeScene(config.scene_params())
+        self.task = _core.PipeInsertionTask(self.scene, config.task_params())
+        self._query = _core.ContactQuery(self.scene)
+        self._state = _core.TaskState()
+        self._last_info: dict[str, Any] = {}
+        self._last_reward = 0.0
+        self.observation_space = observation_space(config)
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+        self.start: Start | None = None
+
+    # ----------------------------------------------------------------------------------- Gymnasium
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        """options: {"condition": "fixed" | 1 | 2} for this episode only, or {"start": Start | dict} to
+        start from an explicit state (keys T_world_outer (4, 4), inner_tip_position_m (3,))."""
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"condition", "start"}
+        if unknown:
+            raise ValueError(f"options: unknown keys {sorted(unknown)} (expected 'condition' or 'start')")
+        if "start" in options:
+            start = options["start"]
+            if isinstance(start, dict):
+                start = Start(np.asarray(start["T_world_outer"], dtype=np.float64),
+                              np.asarray(start["inner_tip_position_m"], dtype=np.float64))
+        else:
+            condition = normalize_condition(options.get("condition", self.config.condition))
+            start = sample_start(self.np_random, condition, self.scene, self._query)
+        self.start = start
+        obs = self.task.reset(self._state, start.to_core())
+        self._last_info = {"is_success": False, "contact_ticks": 0, "max_depth_m": 0.0,
+                           "applied_force_n": np.zeros(3)}
+        self._last_reward = 0.0
+        return obs.astype(np.float32), {"start": start}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = check_action(action)
+        if self._state.done:
+            raise RuntimeError("step() called on a finished episode: call reset() first")
+        obs, reward, terminated, truncated, info = self.task.step(self._state, a)
+        self._last_info = info_from_step(info, terminated, truncated)
+        self._last_reward = float(reward)
+        return obs.astype(np.float32), float(reward), bool(terminated), bool(truncated), dict(self._last_info)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode='rgb_array'; nothing is drawn")
+            return None
+        from hapticsim import render
+
+        return render.render_frame(scene_geometry(self.scene), self.frame_state())
+
+    # --------------------------------------------------------------------------------- inspection
+    @property
+    def state(self) -> _core.TaskState:
+        """The C++ task state (read-only copy): positions, velocity, contact of the last tick."""
+        return self._state.copy()
+
+    def tip_in_outer_frame(self) -> np.ndarray:
+        """(3,) position of the inner pipe's tip centre in the outer pipe's frame O (privileged)."""
+        T = np.asarray(self._state.T_world_outer)
+        return T[:3, :3].T @ (np.asarray(self._state.position_m) - T[:3, 3])
+
+    def frame_state(self) -> Any:
+        from hapticsim import render
+
+        s = self._state
+        points = np.asarray(s.contact_point_world_m).reshape(1, 3) if s.in_collision else np.zeros((0, 3))
+        return render.FrameState(
+            T_world_outer=np.asarray(s.T_world_outer), inner_tip_position_m=np.asarray(s.position_m),
+            contact_points_world_m=points, normal_force_n=np.asarray(s.previous_normal_force_n),
+            friction_force_n=np.asarray(s.previous_friction_force_n),
+            applied_force_n=np.asarray(self._last_info.get("applied_force_n", np.zeros(3))),
+            step=int(s.steps), reward=self._last_reward, success=bool(self._last_info.get("is_success", False)),
+            in_collision=bool(s.in_collision))

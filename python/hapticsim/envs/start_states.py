@@ -1,0 +1,80 @@
+"""Episode start states of the three experimental conditions (paper Sec. 5.2, 5.3).
+
+World frame: the outer pipe's frame O sits at ``T_world_outer``; its axis is +x, its mouth at x = 0,
+the target (the success pad) at x = pad_depth_m on its axis. The inner pipe starts at rest,
+axis-aligned with +x, its tip centre at ``inner_tip_position_m``.
+
+- ``"fixed"``: outer pipe at the origin; tip 0.7 m from the target along x and 50 mm off axis in y,
+  i.e. at (pad_depth - 0.7, 0.05, 0) = (-0.2, 0.05, 0) m.
+- ``1`` (Sec. 5.2, randomised inner pipe): outer pipe at the origin, target fixed; the tip starts
+  0.6-0.8 m from the target along x (uniform) and uniformly within a 0.15 m-radius disc in y-z.
+- ``2`` (Sec. 5.3, randomised outer pipe and target): the outer pipe is translated uniformly within
+  a 0.2 m cube centred on the origin, and the tip starts 0.4-1.0 m from the target along x and within
+  a 0.2 m-radius disc in y-z around the target's axis. Starts within 0.5 m of the target put the tip
+  past the mouth plane; a start whose inner pipe would overlap the outer pipe's wall is rejected and
+  redrawn (beside the pipe or inside the bore are kept), so every episode starts contact-free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hapticsim import _core
+
+CONDITIONS: tuple[str | int, ...] = ("fixed", 1, 2)
+_MAX_DRAWS = 1000
+
+
+@dataclass(frozen=True)
+class Start:
+    """An episode start: the outer pipe's pose (4, 4) and the inner pipe's tip position (3,), metres."""
+
+    T_world_outer: np.ndarray
+    inner_tip_position_m: np.ndarray
+
+    def to_core(self) -> _core.StartState:
+        return _core.StartState(T_world_outer=self.T_world_outer, inner_tip_position_m=self.inner_tip_position_m)
+
+
+def normalize_condition(condition: str | int) -> str | int:
+    """Accept "fixed", 1, 2 (or "1", "2"); raise ValueError naming the bad value otherwise."""
+    if isinstance(condition, str) and condition.strip() in ("1", "2"):
+        return int(condition)
+    if condition in CONDITIONS and not isinstance(condition, bool):
+        return condition
+    raise ValueError(f"condition: expected one of 'fixed', 1, 2, got {condition!r}")
+
+
+def _disc(rng: np.random.Generator, radius_m: float) -> tuple[float, float]:
+    r = radius_m * np.sqrt(rng.uniform(0.0, 1.0))
+    phi = rng.uniform(0.0, 2.0 * np.pi)
+    return float(r * np.cos(phi)), float(r * np.sin(phi))
+
+
+def sample_start(rng: np.random.Generator, condition: str | int, scene: _core.PipeScene,
+                 query: _core.ContactQuery | None = None) -> Start:
+    """Draw a start of `condition` from `rng` (deterministic for a given generator state)."""
+    condition = normalize_condition(condition)
+    pad = scene.params.pad_depth_m
+    if condition == "fixed":
+        return Start(np.eye(4), np.array([pad - 0.7, 0.05, 0.0]))
+    if condition == 1:
+        dx = rng.uniform(0.6, 0.8)
+        y, z = _disc(rng, 0.15)
+        return Start(np.eye(4), np.array([pad - dx, y, z]))
+    query = query if query is not None else _core.ContactQuery(scene)
+    for _ in range(_MAX_DRAWS):
+        outer = np.eye(4)
+        outer[:3, 3] = rng.uniform(-0.1, 0.1, size=3)
+        dx = rng.uniform(0.4, 1.0)
+        y, z = _disc(rng, 0.2)
+        target = outer[:3, 3] + np.array([pad, 0.0, 0.0])
+        tip = target - np.array([dx, y, z])
+        inner = np.eye(4)
+        inner[:3, 3] = tip
+        result = query.query(outer, inner)
+        if not result.in_collision and not result.pad_contact:
+            return Start(outer, tip)
+    raise RuntimeError(f"condition 2: no contact-free start in {_MAX_DRAWS} draws (check the scene parameters)")

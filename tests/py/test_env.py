@@ -1,0 +1,141 @@
+"""PipeInsertionEnv: spaces, seeding, conditions, bad input, env checkers, registration."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import fields
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from hapticsim import _core
+from hapticsim.envs import ENV_ID, EnvConfig, PipeInsertionEnv, Start
+
+DIMS = {"force": 8, "visual": 258, "position": 2}
+
+
+@pytest.mark.parametrize("obs_mode", sorted(DIMS))
+def test_spaces_and_checkers(obs_mode: str) -> None:
+    env = PipeInsertionEnv(obs_mode=obs_mode, condition=1)
+    assert env.observation_space.shape == (DIMS[obs_mode],)
+    assert env.action_space.shape == (3,)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", category=UserWarning)  # the checkers warn on every soft problem
+        gym_check_env(env, skip_render_check=True)
+    sb3_check_env(PipeInsertionEnv(obs_mode=obs_mode, condition=1), warn=True)
+
+
+def test_config_defaults_match_the_core() -> None:
+    c = EnvConfig()
+    p = _core.PipeInsertionParams()
+    s = _core.PipeSceneParams()
+    assert c.decision_period_ticks == p.decision_period_ticks
+    assert c.max_episode_steps == p.max_episode_steps
+    assert c.max_action_force_n == p.max_action_force_n
+    assert c.dt_s == p.dynamics.dt_s
+    assert c.handle_mass_kg == p.dynamics.mass_kg
+    assert c.handle_damping_n_s_per_m == p.dynamics.damping_n_s_per_m
+    assert c.contact_stiffness_n_per_m == p.dynamics.contact.stiffness_n_per_m
+    assert c.contact_damping_n_s_per_m == p.dynamics.contact.damping_n_s_per_m
+    assert c.friction_coefficient == p.dynamics.contact.friction_coefficient
+    assert c.num_normal_rays == p.normal_estimator.num_rays
+    assert (c.outer_bore_radius_m, c.outer_wall_thickness_m, c.outer_length_m) == (
+        s.outer.bore_radius_m, s.outer.wall_thickness_m, s.outer.length_m)
+    assert (c.inner_outer_radius_m, c.inner_wall_thickness_m, c.inner_length_m, c.pad_depth_m) == (
+        s.inner.outer_radius_m, s.inner.wall_thickness_m, s.inner.length_m, s.pad_depth_m)
+    assert len(fields(c)) == 19
+
+
+def test_bad_config_names_the_field() -> None:
+    with pytest.raises(ValueError, match="obs_mode"):
+        EnvConfig(obs_mode="pixels")
+    with pytest.raises(ValueError, match="condition"):
+        EnvConfig(condition=3)
+    with pytest.raises(ValueError, match="max_action_force_n"):
+        EnvConfig(max_action_force_n=float("nan"))
+    with pytest.raises(ValueError, match="max_action_force_n"):
+        PipeInsertionEnv(max_action_force_n=-1.0)
+    with pytest.raises(ValueError, match="decision_period_ticks"):
+        EnvConfig(decision_period_ticks=2.5)
+
+
+def test_same_seed_same_episode_bit_for_bit() -> None:
+    def rollout(seed: int) -> list[np.ndarray]:
+        env = PipeInsertionEnv(obs_mode="force", condition=2)
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(7)
+        out = [obs]
+        for _ in range(60):
+            obs, reward, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 3))
+            out.append(np.append(obs, reward))
+            if terminated or truncated:
+                break
+        return out
+
+    a, b, c = rollout(3), rollout(3), rollout(4)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_conditions_and_reset_options() -> None:
+    env = PipeInsertionEnv(condition="fixed")
+    env.reset(seed=0)
+    np.testing.assert_allclose(env.tip_in_outer_frame(), [-0.2, 0.05, 0.0])
+    for seed in range(20):
+        _, info = env.reset(seed=seed, options={"condition": 1})
+        tip = env.tip_in_outer_frame()
+        assert 0.6 <= 0.5 - tip[0] <= 0.8
+        assert np.hypot(tip[1], tip[2]) <= 0.15
+        np.testing.assert_array_equal(info["start"].T_world_outer, np.eye(4))
+    moved = 0
+    for seed in range(20):
+        _, info = env.reset(seed=seed, options={"condition": 2})
+        target = info["start"].T_world_outer[:3, 3] + [0.5, 0.0, 0.0]
+        rel = target - info["start"].inner_tip_position_m
+        assert 0.4 <= rel[0] <= 1.0 and np.hypot(rel[1], rel[2]) <= 0.2 + 1e-12
+        moved += not np.array_equal(info["start"].T_world_outer, np.eye(4))
+        assert not env.state.in_collision
+    assert moved == 20
+    env.reset(options={"start": {"T_world_outer": np.eye(4), "inner_tip_position_m": [-0.1, 0.0, 0.0]}})
+    np.testing.assert_allclose(env.tip_in_outer_frame(), [-0.1, 0.0, 0.0])
+    with pytest.raises(ValueError, match="options"):
+        env.reset(options={"colour": "red"})
+    with pytest.raises(ValueError):
+        env.reset(options={"start": Start(np.eye(4), np.array([0.1, 0.06, 0.0]))})  # inside the wall
+
+
+def test_bad_actions_and_clipping() -> None:
+    env = PipeInsertionEnv(condition="fixed")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(2))
+    with pytest.raises(ValueError, match="non-finite"):
+        env.step(np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(ValueError, match="non-finite"):
+        env.step(np.array([np.inf, 0.0, 0.0]))
+    clipped = PipeInsertionEnv(condition="fixed")
+    clipped.reset(seed=0)
+    o1, r1, *_ = env.step(np.array([5.0, -7.0, 0.5]))
+    o2, r2, *_ = clipped.step(np.array([1.0, -1.0, 0.5]))
+    np.testing.assert_array_equal(o1, o2)
+    assert r1 == r2
+
+
+def test_step_after_the_end_is_refused() -> None:
+    env = PipeInsertionEnv(condition="fixed", max_episode_steps=3)
+    env.reset(seed=0)
+    for _ in range(3):
+        _, _, terminated, truncated, info = env.step(np.zeros(3))
+    assert truncated and not terminated and info["TimeLimit.truncated"]
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(3))
+
+
+def test_registered_with_gymnasium() -> None:
+    env = gym.make(ENV_ID, obs_mode="position", condition="fixed")
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (2,)
+    assert env.spec is not None and env.spec.id == ENV_ID
