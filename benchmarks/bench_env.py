@@ -49,23 +49,28 @@ def time_batched(obs_mode: str, n: int, steps: int) -> float:
     return steps * n / (time.perf_counter() - t0)
 
 
-def wall_contact(n: int, steps: int) -> tuple[float, float]:
-    """Inner pipe 0.2 m in, pressed sideways (+y) with 50 N and along the axis with 5 N."""
+def wall_contact(n: int, steps: int) -> tuple[float, float, float]:
+    """Inner pipe 0.2 m in, pressed sideways (+y) with 50 N and along the axis with 5 N.
+
+    Returns (ticks/s while pressed, peak penetration including the impact (mm), steady penetration (mm)).
+    """
     config = EnvConfig(obs_mode="force", condition="fixed", max_episode_steps=10**6)
     vec = PipeInsertionVecEnv(n, config=config)
     vec.set_options({"start": WALL_START})
     vec.reset()
     action = np.tile([5.0, 50.0, 0.0], (n, 1)) / config.max_action_force_n
-    for _ in range(10):  # settle onto the wall (0.2 s)
-        vec.step(action)
-    depth = 0.0
+    peak = 0.0
+    for _ in range(10):  # fly to the wall and settle (0.2 s)
+        _, _, _, infos = vec.step(action)
+        peak = max(peak, max(info["max_depth_m"] for info in infos))
+    steady = 0.0
     t0 = time.perf_counter()
     for _ in range(steps):
         _, _, _, infos = vec.step(action)
-        depth = max(depth, max(info["max_depth_m"] for info in infos))
+        steady = max(steady, max(info["max_depth_m"] for info in infos))
     elapsed = time.perf_counter() - t0
     ticks = steps * n * config.decision_period_ticks
-    return ticks / elapsed, depth * 1e3
+    return ticks / elapsed, max(peak, steady) * 1e3, steady * 1e3
 
 
 def ppo_share(total_steps: int) -> tuple[float, float]:
@@ -108,9 +113,10 @@ def main() -> None:
             rate = time_batched(mode, n, max(20, args.steps // max(1, n // 4)))
             rows[(mode, f"batch N={n}")] = rate
             print(f"{mode:<9} {f'batch N={n}':<12} {rate:>12.0f} {rate * ticks_per_step:>12.0f}")
-    wall_ticks, wall_depth = wall_contact(64, max(20, args.steps // 8))
+    wall_ticks, wall_depth, wall_steady = wall_contact(64, max(20, args.steps // 8))
     print(f"{'force':<9} {'wall N=64':<12} {wall_ticks / ticks_per_step:>12.0f} {wall_ticks:>12.0f}   "
-          f"(sustained wall contact: 50 N sideways, 5 N axial; penetration {wall_depth:.3f} mm)")
+          f"(sustained wall contact: 50 N sideways, 5 N axial; penetration {wall_steady:.3f} mm held, "
+          f"{wall_depth:.3f} mm peak at impact)")
     share, ppo_rate = ppo_share(args.ppo_steps)
     print(f"PPO {args.ppo_steps} steps, 8 envs, MLP 2x128: {ppo_rate:.0f} env steps/s, env share {share * 100:.1f} %")
     print(json.dumps({

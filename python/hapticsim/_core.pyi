@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'split_contact_force', 'step_reward', 'task_progress_reward']
+__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'split_contact_force', 'step_reward', 'task_progress_reward']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -1061,6 +1061,236 @@ class BatchStepper:
     @property
     def obs_dim(self) -> int:
         ...
+class PandaParams:
+    """
+    Franka Panda model parameters: the pipe handle's offset from the flange, the base pose and an optional flange payload (handle + adapter) for the gravity torques.
+    """
+    def __init__(self, *, T_flange_handle: typing.Any = None, T_world_base: typing.Any = None, payload_mass_kg: typing.SupportsFloat | typing.SupportsIndex = 0.0, payload_com_flange_m: typing.Any = None) -> None:
+        """
+        None keeps a field's default: T_flange_handle 0.10 m along the flange z axis, T_world_base identity, no payload.
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field.
+        """
+    @property
+    def T_flange_handle(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4) handle point in the flange (panda_link8) frame; default 0.10 m along flange z.
+        """
+    @T_flange_handle.setter
+    def T_flange_handle(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def T_world_base(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4) robot base (panda_link0) in the world; default identity.
+        """
+    @T_world_base.setter
+    def T_world_base(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def payload_com_flange_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) payload centre of mass in the flange frame (m).
+        """
+    @payload_com_flange_m.setter
+    def payload_com_flange_m(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def payload_mass_kg(self) -> float:
+        """
+        Flange payload mass (kg), >= 0; default 0.
+        """
+    @payload_mass_kg.setter
+    def payload_mass_kg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class IkRequest:
+    """
+    Damped-least-squares IK request for the handle: a position target (orientation free) or, with constrain_orientation, a full pose.
+    """
+    def __init__(self, *, target_position_world_m: typing.Any, q_seed_rad: typing.Any = None, constrain_orientation: bool = False, target_rotation_world: typing.Any = None, tolerance_m: typing.SupportsFloat | typing.SupportsIndex = 1e-06, tolerance_rad: typing.SupportsFloat | typing.SupportsIndex = 1e-06, max_iterations: typing.SupportsInt | typing.SupportsIndex = 200, damping: typing.SupportsFloat | typing.SupportsIndex = 0.001, nullspace_gain: typing.SupportsFloat | typing.SupportsIndex = 0.1, max_restarts: typing.SupportsInt | typing.SupportsIndex = 2) -> None:
+        """
+        q_seed_rad None = the ready configuration; target_rotation_world None = identity.
+        """
+    @property
+    def constrain_orientation(self) -> bool:
+        """
+        False: 3-D position task; True: 6-D pose task.
+        """
+    @constrain_orientation.setter
+    def constrain_orientation(self, arg0: bool) -> None:
+        ...
+    @property
+    def damping(self) -> float:
+        """
+        DLS damping lambda, >= 0.
+        """
+    @damping.setter
+    def damping(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        """
+        Iteration budget over all restarts, > 0.
+        """
+    @max_iterations.setter
+    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_restarts(self) -> int:
+        """
+        Restarts (mid-range, then ready) after a stall, >= 0 (at most 2 are used).
+        """
+    @max_restarts.setter
+    def max_restarts(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def nullspace_gain(self) -> float:
+        """
+        Mid-range pull per iteration, in [0, 1].
+        """
+    @nullspace_gain.setter
+    def nullspace_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def q_seed_rad(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) seed (rad), clamped into the joint limits; must be finite.
+        """
+    @q_seed_rad.setter
+    def q_seed_rad(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def target_position_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) handle position target (m, world).
+        """
+    @target_position_world_m.setter
+    def target_position_world_m(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def target_rotation_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, 3) handle orientation target (world), used when constrain_orientation.
+        """
+    @target_rotation_world.setter
+    def target_rotation_world(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def tolerance_m(self) -> float:
+        """
+        Position tolerance (m), > 0.
+        """
+    @tolerance_m.setter
+    def tolerance_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tolerance_rad(self) -> float:
+        """
+        Orientation tolerance (rad), > 0.
+        """
+    @tolerance_rad.setter
+    def tolerance_rad(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class IkResult:
+    """
+    IK result: joint angles (always within the limits), success flag, errors.
+    """
+    def __init__(self) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def orientation_error_rad(self) -> float:
+        ...
+    @property
+    def position_error_m(self) -> float:
+        ...
+    @property
+    def q_rad(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) joint angles (rad).
+        """
+    @property
+    def restarts(self) -> int:
+        ...
+    @property
+    def success(self) -> bool:
+        ...
+class PandaModel:
+    """
+    Franka Emika Panda with the pipe handle in place of the end effector: FK, the handle Jacobian, DLS IK within the joint limits, gravity torques, tau = J^T F. Immutable.
+    """
+    DOF: typing.ClassVar[int] = 7
+    @staticmethod
+    def link_inertials() -> list:
+        """
+        Inertial parameters of panda_link1..7 (pybullet_data's panda.urdf values).
+        """
+    @staticmethod
+    def ready_configuration() -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) Franka's ready pose (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4).
+        """
+    def __init__(self, params: PandaParams = ...) -> None:
+        ...
+    def clamp(self, q_rad: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    def flange_pose(self, q_rad: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4) world pose of panda_link8.
+        """
+    def gravity_torques(self, q_rad: typing.Any, gravity_world_m_per_s2: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) joint torques (N m) holding the arm static; gravity None = (0, 0, -9.81) m/s^2.
+        """
+    def handle_jacobian(self, q_rad: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6, 7) geometric Jacobian of the handle point, rows (v; w) in the world; q within limits.
+        """
+    def handle_pose(self, q_rad: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4) world pose of the handle point.
+        """
+    def joint_torques_from_handle_wrench(self, q_rad: typing.Any, force_world_n: typing.Any, torque_world_n_m: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) tau = J^T [F; M] rendering the force F (N, world) at the handle point and torque M (N m).
+        """
+    def link_poses(self, q_rad: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (9, 4, 4) world poses of panda_link1..7, panda_link8 (flange), the handle. Any finite q.
+        """
+    def solve_ik(self, request: IkRequest) -> IkResult:
+        """
+        Damped-least-squares IK of the handle; q_rad never leaves the joint limits.
+        """
+    def within_limits(self, q_rad: typing.Any) -> bool:
+        ...
+    @property
+    def lower_limits_rad(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) Franka's published lower joint limits (rad).
+        """
+    @property
+    def mid_range_rad(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def params(self) -> PandaParams:
+        ...
+    @property
+    def upper_limits_rad(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) Franka's published upper joint limits (rad).
+        """
+    @property
+    def velocity_limits_rad_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (7,) Franka's published joint velocity limits (rad/s).
+        """
 def eq11_reward(params: RewardParams, normal_n: typing.Any, friction_n: typing.Any, previous_normal_n: typing.Any, previous_friction_n: typing.Any) -> float:
     """
     Eq. 11: +1/MaxStep if both force norms decrease, 0 if both are equal (within equal_tolerance_n), -1/MaxStep otherwise.

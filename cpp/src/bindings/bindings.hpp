@@ -11,5 +11,6 @@ void BindRayCaster(pybind11::module_& m);  // bind_ray_caster.cpp (normal estima
 void BindImpedance(pybind11::module_& m);  // bind_impedance.cpp (Eq. 1-3, 7-11 and the reward)
 void BindTask(pybind11::module_& m);       // bind_task.cpp (the full haptic contact-force step)
 void BindEnv(pybind11::module_& m);        // bind_env.cpp (handle dynamics, pipe-insertion task, batch stepper)
+void BindRobot(pybind11::module_& m);      // bind_robot.cpp (Franka Panda: FK, Jacobian, IK, gravity)
 
 }  // namespace hapticsim::bindings

@@ -13,4 +13,5 @@ PYBIND11_MODULE(_core, m) {
   hapticsim::bindings::BindImpedance(m);
   hapticsim::bindings::BindTask(m);
   hapticsim::bindings::BindEnv(m);
+  hapticsim::bindings::BindRobot(m);
 }
