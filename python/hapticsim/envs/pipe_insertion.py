@@ -22,7 +22,7 @@ from gymnasium import spaces
 
 from hapticsim import _core
 from hapticsim.envs.config import EnvConfig
-from hapticsim.envs.start_states import Start, normalize_condition, sample_start
+from hapticsim.envs.start_states import Start, start_from_options
 
 # Finite bounds that no episode reaches: the handle moves at most 0.43 m/s (max force / damping), so
 # 10,000 steps of 20 ms cover under 90 m; contact forces stay under 2 kN (K_c x 2 mm + B_c x 0.43 m/s).
@@ -112,18 +112,7 @@ class PipeInsertionEnv(gym.Env[np.ndarray, np.ndarray]):
         """options: {"condition": "fixed" | 1 | 2} for this episode only, or {"start": Start | dict} to
         start from an explicit state (keys T_world_outer (4, 4), inner_tip_position_m (3,))."""
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"condition", "start"}
-        if unknown:
-            raise ValueError(f"options: unknown keys {sorted(unknown)} (expected 'condition' or 'start')")
-        if "start" in options:
-            start = options["start"]
-            if isinstance(start, dict):
-                start = Start(np.asarray(start["T_world_outer"], dtype=np.float64),
-                              np.asarray(start["inner_tip_position_m"], dtype=np.float64))
-        else:
-            condition = normalize_condition(options.get("condition", self.config.condition))
-            start = sample_start(self.np_random, condition, self.scene, self._query)
+        start = start_from_options(options, self.np_random, self.config.condition, self.scene, self._query)
         self.start = start
         obs = self.task.reset(self._state, start.to_core())
         self._last_info = {"is_success": False, "contact_ticks": 0, "max_depth_m": 0.0,

@@ -18,6 +18,7 @@ axis-aligned with +x, its tip centre at ``inner_tip_position_m``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -36,6 +37,26 @@ class Start:
 
     def to_core(self) -> _core.StartState:
         return _core.StartState(T_world_outer=self.T_world_outer, inner_tip_position_m=self.inner_tip_position_m)
+
+
+def start_from_options(options: dict[str, Any] | None, rng: np.random.Generator, condition: str | int,
+                       scene: _core.PipeScene, query: _core.ContactQuery | None = None) -> Start:
+    """The start of the next episode given reset options: {"start": Start | dict} (keys T_world_outer (4, 4),
+    inner_tip_position_m (3,)) starts there, {"condition": ...} draws from that condition for this episode,
+    no options draws from `condition`. Unknown keys raise ValueError."""
+    options = dict(options or {})
+    unknown = set(options) - {"condition", "start"}
+    if unknown:
+        raise ValueError(f"options: unknown keys {sorted(unknown)} (expected 'condition' or 'start')")
+    if "start" in options:
+        start = options["start"]
+        if isinstance(start, dict):
+            start = Start(np.asarray(start["T_world_outer"], dtype=np.float64),
+                          np.asarray(start["inner_tip_position_m"], dtype=np.float64))
+        if not isinstance(start, Start):
+            raise ValueError(f"options['start']: expected a Start or a dict, got {type(start).__name__}")
+        return start
+    return sample_start(rng, options.get("condition", condition), scene, query)
 
 
 def normalize_condition(condition: str | int) -> str | int:

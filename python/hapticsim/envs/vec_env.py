@@ -21,7 +21,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 from hapticsim import _core
 from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion import check_action, observation_space, scene_geometry
-from hapticsim.envs.start_states import Start, sample_start
+from hapticsim.envs.start_states import Start, start_from_options
 
 
 class PipeInsertionVecEnv(VecEnv):
@@ -48,18 +48,7 @@ class PipeInsertionVecEnv(VecEnv):
 
     # ------------------------------------------------------------------------------------- VecEnv
     def _reset_env(self, i: int, options: dict[str, Any] | None = None) -> np.ndarray:
-        options = dict(options or {})
-        unknown = set(options) - {"condition", "start"}
-        if unknown:
-            raise ValueError(f"options: unknown keys {sorted(unknown)} (expected 'condition' or 'start')")
-        if "start" in options:
-            start = options["start"]
-            if isinstance(start, dict):
-                start = Start(np.asarray(start["T_world_outer"], dtype=np.float64),
-                              np.asarray(start["inner_tip_position_m"], dtype=np.float64))
-        else:
-            condition = options.get("condition", self.config.condition)
-            start = sample_start(self._rngs[i], condition, self.scene, self._query)
+        start = start_from_options(options, self._rngs[i], self.config.condition, self.scene, self._query)
         self.starts[i] = start
         return self.batch.reset(i, start.to_core()).astype(np.float32)
 

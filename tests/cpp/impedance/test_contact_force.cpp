@@ -1,6 +1,8 @@
 // Eq. 3, 7, 8, 9 and the velocity equation against hand-worked numbers (see the comments).
 #include <gtest/gtest.h>
 
+#include "test_util.hpp"
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -21,16 +23,7 @@ void ExpectVec(const Eigen::Vector3d& actual, double x, double y, double z, doub
   EXPECT_NEAR(actual.z(), z, tol);
 }
 
-// Runs `fn`, expects std::invalid_argument whose what() contains `field`.
-template <typename Fn>
-void ExpectInvalid(Fn fn, const std::string& field) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected std::invalid_argument mentioning " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using hapticsim::testing::ExpectInvalid;
 
 // ----- velocity v^t = (x^t − x^{t−1}) / T ---------------------------------------------------------
 

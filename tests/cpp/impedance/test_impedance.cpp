@@ -3,6 +3,8 @@
 // pushing into the wall is motion along −z.
 #include <gtest/gtest.h>
 
+#include "test_util.hpp"
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -25,15 +27,7 @@ void ExpectVec(const Eigen::Vector3d& actual, double x, double y, double z, doub
   EXPECT_NEAR(actual.z(), z, tol);
 }
 
-template <typename Fn>
-void ExpectInvalid(Fn fn, const std::string& field) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected std::invalid_argument mentioning " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using hapticsim::testing::ExpectInvalid;
 
 // K = 20000 N/m, B = 50 N·s/m, M = 0, g_c = (0, 0, 2) N.
 ImpedanceParams TestParams() {

@@ -3,6 +3,8 @@
 // energy, and tau = J^T F against hand checks and the virtual-work identity.
 #include <gtest/gtest.h>
 
+#include "test_util.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -20,15 +22,7 @@ using Vector7d = PandaModel::Vector7d;
 constexpr double kPi = 3.14159265358979323846;
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-template <typename Fn>
-void ExpectInvalid(Fn fn, const std::string& field) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected std::invalid_argument mentioning " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using hapticsim::testing::ExpectInvalid;
 
 Vector7d RandomQ(const PandaModel& model, std::mt19937_64* rng, double margin = 0.0) {
   Vector7d q;

@@ -1,6 +1,8 @@
 // Eq. 11 and the task reward against hand-worked numbers. max_steps = 100 → 1/MaxStep = 0.01.
 #include <gtest/gtest.h>
 
+#include "test_util.hpp"
+
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -13,15 +15,7 @@ namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 const Eigen::Vector3d kZero = Eigen::Vector3d::Zero();
 
-template <typename Fn>
-void ExpectInvalid(Fn fn, const std::string& field) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected std::invalid_argument mentioning " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using hapticsim::testing::ExpectInvalid;
 
 RewardParams Hundred() {
   RewardParams p;
