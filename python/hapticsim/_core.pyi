@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'split_contact_force', 'step_reward', 'task_progress_reward']
+__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -1291,6 +1291,84 @@ class PandaModel:
         """
         (7,) Franka's published joint velocity limits (rad/s).
         """
+class HapticLoopParams:
+    """
+    Haptic loop options: real-time pacing and the feedback safety limits.
+    """
+    def __init__(self, *, realtime: bool = False, feedback_limit_n: typing.SupportsFloat | typing.SupportsIndex = 100.0, feedback_rate_limit_n_per_tick: typing.SupportsFloat | typing.SupportsIndex = 20.0, tick_budget_s: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first bad field.
+        """
+    @property
+    def feedback_limit_n(self) -> float:
+        """
+        max |rendered force| (N), > 0
+        """
+    @feedback_limit_n.setter
+    def feedback_limit_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def feedback_rate_limit_n_per_tick(self) -> float:
+        """
+        max |change| of the rendered force per tick (N), > 0
+        """
+    @feedback_rate_limit_n_per_tick.setter
+    def feedback_rate_limit_n_per_tick(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def realtime(self) -> bool:
+        """
+        pace ticks at the task's dt_s (1 kHz)
+        """
+    @realtime.setter
+    def realtime(self, arg0: bool) -> None:
+        ...
+    @property
+    def tick_budget_s(self) -> float:
+        """
+        compute budget of one tick (s), > 0; a real-time tick over it renders zero
+        """
+    @tick_budget_s.setter
+    def tick_budget_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class HapticLoop:
+    """
+    One decision step of a PipeInsertionTask with the operator's force held over its 1 kHz ticks and the safe feedback force of every tick (simulated or real time).
+    """
+    def __init__(self, task: PipeInsertionTask, params: HapticLoopParams = ...) -> None:
+        ...
+    def observe(self, state: TaskState, obs_mode: ObsMode) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The observation of `state` in layout `obs_mode` (float64), exactly what a task of that mode returns.
+        """
+    def reset_stats(self) -> None:
+        """
+        Clear statistics, events, the real-time schedule and the feedback history.
+        """
+    def step(self, state: TaskState, action: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], float, bool, bool, dict, numpy.typing.NDArray[numpy.float64]]:
+        """
+        One decision step with action (3,) held over its ticks; returns (obs, reward, terminated, truncated, info, feedback) with feedback (ticks, 3) the safe force (N, world) rendered at each tick (decision_period_ticks rows, fewer on the success step) and info: success, contact_ticks, max_depth_m, normal_force_n, friction_force_n, applied_force_n, delta_coll, delta_mov (of the last tick). Same errors as PipeInsertionTask.step.
+        """
+    @property
+    def events(self) -> list:
+        """
+        Logged safety events (at most 1000): dicts tick, kind ('overrun' | 'non_finite'), value (us).
+        """
+    @property
+    def last_feedback_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) force rendered on the last tick (N, world)
+        """
+    @property
+    def params(self) -> HapticLoopParams:
+        ...
+    @property
+    def stats(self) -> dict:
+        """
+        dict: ticks, periods, median_us, p99_us, max_us (tick periods, real time only), overruns, non_finite_events, clamped_ticks, rate_limited_ticks, max_compute_us
+        """
 def eq11_reward(params: RewardParams, normal_n: typing.Any, friction_n: typing.Any, previous_normal_n: typing.Any, previous_friction_n: typing.Any) -> float:
     """
     Eq. 11: +1/MaxStep if both force norms decrease, 0 if both are equal (within equal_tolerance_n), -1/MaxStep otherwise.
@@ -1338,6 +1416,10 @@ def render_impedance(params: ImpedanceParams, state: ImpedanceState, position_m:
 def run_visual(ray_caster: RayCaster, T_world_outer: typing.Any, T_world_inner: typing.Any, params: VisualSensorParams = ...) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int64]]:
     """
     Visual observations (N, 64, 4) along T_world_inner (N, 4, 4), and the C++ nanoseconds of each.
+    """
+def safe_feedback(raw_force_n: typing.Any, previous_rendered_n: typing.Any, params: HapticLoopParams) -> tuple[numpy.typing.NDArray[numpy.float64], dict]:
+    """
+    The force (3,) to render given the raw contact force and the previous rendered one: non-finite -> 0, clamped in norm, rate-limited; returns (force, flags dict: non_finite, clamped, rate_limited).
     """
 def split_contact_force(force_n: typing.Any, normal: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
     """

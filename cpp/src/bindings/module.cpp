@@ -14,4 +14,5 @@ PYBIND11_MODULE(_core, m) {
   hapticsim::bindings::BindTask(m);
   hapticsim::bindings::BindEnv(m);
   hapticsim::bindings::BindRobot(m);
+  hapticsim::bindings::BindDci(m);
 }

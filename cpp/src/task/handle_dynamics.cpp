@@ -6,20 +6,6 @@
 #include "hapticsim/common/checks.hpp"
 
 namespace hapticsim {
-namespace {
-
-// Runs a nested Validate() and prefixes its message with the field path ("contact.stiffness_n_per_m: ...").
-template <typename Params>
-void ValidateNested(const char* prefix, const Params& params) {
-  try {
-    params.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(prefix) + "." + e.what());
-  }
-}
-
-}  // namespace
-
 void HandleDynamicsParams::Validate() const {
   RequirePositive("mass_kg", mass_kg);
   RequireNonNegative("damping_n_s_per_m", damping_n_s_per_m);

@@ -11,15 +11,6 @@
 namespace hapticsim {
 namespace {
 
-template <typename Params>
-void ValidateNested(const char* prefix, const Params& params) {
-  try {
-    params.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(prefix) + "." + e.what());
-  }
-}
-
 void RequireAtLeastOne(const char* field, int value) {
   if (value < 1) throw std::invalid_argument(std::string(field) + ": must be >= 1, got " + std::to_string(value));
 }
@@ -83,6 +74,11 @@ void PipeInsertionTask::Reset(TaskState& state, const StartState& start, double*
 }
 
 void PipeInsertionTask::Step(TaskState& state, const double* action, double* obs, StepResult* result) const {
+  Step(state, action, obs, result, TickHook());
+}
+
+void PipeInsertionTask::Step(TaskState& state, const double* action, double* obs, StepResult* result,
+                             const TickHook& hook) const {
   if (action == nullptr) throw std::invalid_argument("action: must not be null");
   if (obs == nullptr) throw std::invalid_argument("obs: must not be null");
   if (state.done) {
@@ -102,6 +98,7 @@ void PipeInsertionTask::Step(TaskState& state, const double* action, double* obs
   int ticks = 0;
   for (int i = 0; i < params_.decision_period_ticks; ++i) {
     dynamics_.Tick(state.handle, state.T_world_outer, force, &tick);
+    if (hook) hook(i, tick);
     ++ticks;
     force_sum += tick.contact_force_n;
     if (tick.in_collision) {
@@ -151,12 +148,17 @@ void PipeInsertionTask::Step(TaskState& state, const double* action, double* obs
 }
 
 void PipeInsertionTask::Observe(const TaskState& state, double* obs) const {
+  ObserveAs(state, params_.obs_mode, obs);
+}
+
+void PipeInsertionTask::ObserveAs(const TaskState& state, ObsMode mode, double* obs) const {
   if (obs == nullptr) throw std::invalid_argument("obs: must not be null");
+  ObservationDim(mode);  // throws on an unknown mode
   // Tip centre in frame O: depth along the axis, distance from the centre line.
   const Eigen::Vector3d tip_O = state.T_world_outer.inverse(Eigen::Isometry) * state.handle.position_m;
   const double depth = tip_O.x();
   const double distance = std::hypot(tip_O.y(), tip_O.z());
-  switch (params_.obs_mode) {
+  switch (mode) {
     case ObsMode::kForce:
       for (int i = 0; i < 3; ++i) {
         obs[i] = state.previous_normal_force_n[i];

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <stdexcept>
 #include <string>
 
 namespace hapticsim {
@@ -25,6 +26,16 @@ void RequireFinite(const char* name, const Eigen::Ref<const Eigen::MatrixXd>& m)
 // Throws unless `pose` is finite and its linear part is a rotation (orthonormal, det +1,
 // within 1e-6): a rigid transform.
 void RequireRigid(const char* name, const Eigen::Isometry3d& pose);
+
+// Runs params.Validate() and prefixes its message with the field path: "dynamics.mass_kg: ...".
+template <typename Params>
+void ValidateNested(const char* prefix, const Params& params) {
+  try {
+    params.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string(prefix) + "." + e.what());
+  }
+}
 
 // std::string overloads for composed field names (e.g. "inner." + name).
 inline void RequirePositive(const std::string& field, double value) { RequirePositive(field.c_str(), value); }

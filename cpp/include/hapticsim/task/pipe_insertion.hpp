@@ -32,6 +32,7 @@
 #include <Eigen/Geometry>
 
 #include <cstdint>
+#include <functional>
 
 #include "hapticsim/collision/ray_caster.hpp"
 #include "hapticsim/geometry/pipe.hpp"
@@ -110,8 +111,17 @@ class PipeInsertionTask {
   // episode is done (call Reset). Writes the next observation and the result.
   void Step(TaskState& state, const double* action, double* obs, StepResult* result) const;
 
+  // The same step with `hook(tick, tick_output)` called after every haptic tick (tick = 0, 1, ...
+  // within the step, the last one being the pad-contact tick on success); an empty hook is the step
+  // above. The hook sees the tick's output only; the physics and results are those of Step.
+  using TickHook = std::function<void(int tick, const HandleTickOutput& tick_output)>;
+  void Step(TaskState& state, const double* action, double* obs, StepResult* result, const TickHook& hook) const;
+
   // The observation of `state` as it stands (no physics), e.g. for rendering.
   void Observe(const TaskState& state, double* obs) const;
+  // The observation of `state` in another layout (`obs` points at ObservationDim(mode) doubles);
+  // Observe(state, obs) is ObserveAs(state, params().obs_mode, obs).
+  void ObserveAs(const TaskState& state, ObsMode mode, double* obs) const;
 
  private:
   PipeInsertionParams params_;

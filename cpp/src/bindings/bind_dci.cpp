@@ -1,0 +1,152 @@
+// Bindings for hapticsim/task/haptic_loop.hpp (the 1 kHz haptic loop of the demonstration phase):
+// conversion and shape checks only; the GIL is released around every step (real-time mode sleeps
+// in there).
+#include <pybind11/stl.h>
+
+#include <string>
+
+#include "bindings.hpp"
+#include "convert.hpp"
+#include "hapticsim/task/haptic_loop.hpp"
+
+namespace hapticsim::bindings {
+
+namespace {
+
+py::dict StatsDict(const TickStats& s) {
+  py::dict d;
+  d["ticks"] = s.ticks;
+  d["periods"] = s.periods;
+  d["median_us"] = s.median_period_us;
+  d["p99_us"] = s.p99_period_us;
+  d["max_us"] = s.max_period_us;
+  d["overruns"] = s.overruns;
+  d["non_finite_events"] = s.non_finite_events;
+  d["clamped_ticks"] = s.clamped_ticks;
+  d["rate_limited_ticks"] = s.rate_limited_ticks;
+  d["max_compute_us"] = s.max_compute_us;
+  return d;
+}
+
+}  // namespace
+
+void BindDci(py::module_& m) {
+  py::class_<HapticLoopParams>(m, "HapticLoopParams",
+                               "Haptic loop options: real-time pacing and the feedback safety limits.")
+      .def(py::init([](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick,
+                       double tick_budget_s) {
+             HapticLoopParams p;
+             p.realtime = realtime;
+             p.feedback_limit_n = feedback_limit_n;
+             p.feedback_rate_limit_n_per_tick = feedback_rate_limit_n_per_tick;
+             p.tick_budget_s = tick_budget_s;
+             p.Validate();
+             return p;
+           }),
+           py::kw_only(), py::arg("realtime") = HapticLoopParams().realtime,
+           py::arg("feedback_limit_n") = HapticLoopParams().feedback_limit_n,
+           py::arg("feedback_rate_limit_n_per_tick") = HapticLoopParams().feedback_rate_limit_n_per_tick,
+           py::arg("tick_budget_s") = HapticLoopParams().tick_budget_s)
+      .def_readwrite("realtime", &HapticLoopParams::realtime, "pace ticks at the task's dt_s (1 kHz)")
+      .def_readwrite("feedback_limit_n", &HapticLoopParams::feedback_limit_n, "max |rendered force| (N), > 0")
+      .def_readwrite("feedback_rate_limit_n_per_tick", &HapticLoopParams::feedback_rate_limit_n_per_tick,
+                     "max |change| of the rendered force per tick (N), > 0")
+      .def_readwrite("tick_budget_s", &HapticLoopParams::tick_budget_s,
+                     "compute budget of one tick (s), > 0; a real-time tick over it renders zero")
+      .def("validate", &HapticLoopParams::Validate, "Raise ValueError naming the first bad field.");
+
+  m.def(
+      "safe_feedback",
+      [](const py::handle& raw, const py::handle& previous, const HapticLoopParams& params) {
+        FeedbackFlags flags;
+        const Eigen::Vector3d f =
+            SafeFeedback(ToVector3(raw, "raw_force_n"), ToVector3(previous, "previous_rendered_n"), params, &flags);
+        py::dict d;
+        d["non_finite"] = flags.non_finite;
+        d["clamped"] = flags.clamped;
+        d["rate_limited"] = flags.rate_limited;
+        return py::make_tuple(FromVector3(f), d);
+      },
+      py::arg("raw_force_n"), py::arg("previous_rendered_n"), py::arg("params"),
+      "The force (3,) to render given the raw contact force and the previous rendered one: non-finite -> 0, "
+      "clamped in norm, rate-limited; returns (force, flags dict: non_finite, clamped, rate_limited).");
+
+  py::class_<HapticLoop>(m, "HapticLoop",
+                         "One decision step of a PipeInsertionTask with the operator's force held over its 1 kHz "
+                         "ticks and the safe feedback force of every tick (simulated or real time).")
+      .def(py::init<const PipeInsertionTask&, const HapticLoopParams&>(), py::arg("task"),
+           py::arg_v("params", HapticLoopParams(), "HapticLoopParams()"), py::keep_alive<1, 2>())
+      .def_property_readonly("params", &HapticLoop::params)
+      .def(
+          "step",
+          [](HapticLoop& loop, TaskState& state, const py::handle& action) {
+            const Eigen::Vector3d a = ToVector3(action, "action");
+            py::array_t<double> obs(static_cast<py::ssize_t>(loop.task().obs_dim()));
+            double* p = obs.mutable_data();
+            StepResult r;
+            Eigen::Matrix<double, Eigen::Dynamic, 3> feedback;
+            {
+              py::gil_scoped_release release;
+              loop.Step(state, a.data(), p, &r, &feedback);
+            }
+            py::array_t<double> fb({static_cast<py::ssize_t>(feedback.rows()), py::ssize_t{3}});
+            auto w = fb.mutable_unchecked<2>();
+            for (Eigen::Index i = 0; i < feedback.rows(); ++i) {
+              for (int k = 0; k < 3; ++k) w(i, k) = feedback(i, k);
+            }
+            py::dict info;
+            info["success"] = r.success;
+            info["contact_ticks"] = r.contact_ticks;
+            info["max_depth_m"] = r.max_depth_m;
+            info["normal_force_n"] = FromVector3(r.normal_force_n);
+            info["friction_force_n"] = FromVector3(r.friction_force_n);
+            info["applied_force_n"] = FromVector3(r.applied_force_n);
+            info["delta_coll"] = state.last_tick.in_collision;
+            info["delta_mov"] = state.last_tick.delta_mov;
+            return py::make_tuple(obs, r.reward, r.terminated, r.truncated, info, fb);
+          },
+          py::arg("state"), py::arg("action"),
+          "One decision step with action (3,) held over its ticks; returns (obs, reward, terminated, truncated, "
+          "info, feedback) with feedback (ticks, 3) the safe force (N, world) rendered at each tick "
+          "(decision_period_ticks rows, fewer on the success step) and info: success, contact_ticks, "
+          "max_depth_m, normal_force_n, friction_force_n, applied_force_n, delta_coll, delta_mov (of the last "
+          "tick). Same errors as PipeInsertionTask.step.")
+      .def(
+          "observe",
+          [](const HapticLoop& loop, const TaskState& state, ObsMode mode) {
+            py::array_t<double> obs(static_cast<py::ssize_t>(ObservationDim(mode)));
+            double* p = obs.mutable_data();
+            {
+              py::gil_scoped_release release;
+              loop.task().ObserveAs(state, mode, p);
+            }
+            return obs;
+          },
+          py::arg("state"), py::arg("obs_mode"),
+          "The observation of `state` in layout `obs_mode` (float64), exactly what a task of that mode returns.")
+      .def_property_readonly(
+          "last_feedback_n", [](const HapticLoop& loop) { return FromVector3(loop.last_feedback_n()); },
+          "(3,) force rendered on the last tick (N, world)")
+      .def_property_readonly(
+          "stats", [](const HapticLoop& loop) { return StatsDict(loop.stats()); },
+          "dict: ticks, periods, median_us, p99_us, max_us (tick periods, real time only), overruns, "
+          "non_finite_events, clamped_ticks, rate_limited_ticks, max_compute_us")
+      .def_property_readonly(
+          "events",
+          [](const HapticLoop& loop) {
+            py::list out;
+            for (const TickEvent& e : loop.events()) {
+              py::dict d;
+              d["tick"] = e.tick;
+              d["kind"] = e.kind;
+              d["value"] = e.value;
+              out.append(d);
+            }
+            return out;
+          },
+          "Logged safety events (at most 1000): dicts tick, kind ('overrun' | 'non_finite'), value (us).")
+      .def("reset_stats", &HapticLoop::ResetStats,
+           "Clear statistics, events, the real-time schedule and the feedback history.");
+}
+
+}  // namespace hapticsim::bindings

@@ -1,0 +1,144 @@
+"""Collect demonstrations (the paper's DCI phase, Sec. 3.1): the simulated operator on the simulated
+Panda, one ``.hsdemo`` file per demonstration (format: :mod:`hapticsim.demos.format`).
+
+Demonstration i (0-based, file ``demo_{i:03d}.hsdemo``, "demo number" i + 1 as the paper counts them):
+the environment of `condition`, an operator whose style is drawn from seed + i (``OperatorStyle.poor``
+for the demo numbers in `poor`, like the paper's demos 8 and 20, else ``OperatorStyle.sample``), the
+simulated Panda device, and ``run_demonstration(env, operator, device, seed + i)``. A complete file
+already there is kept (resuming a collection that was killed) unless ``overwrite=True``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hapticsim.demos.format import DemoFormatError, read_demonstration, write_demonstration
+
+# The style generator is seeded with (seed + i, STYLE_STREAM) so that it is independent of the
+# environment's start-state generator (seeded with seed + i alone).
+STYLE_STREAM = 0x5354594C
+
+
+def demo_path(out_dir: str | os.PathLike[str], index: int) -> Path:
+    return Path(out_dir) / f"demo_{index:03d}.hsdemo"
+
+
+def _check_poor(poor: Iterable[int], demos: int) -> set[int]:
+    numbers = set()
+    for p in poor:
+        if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or not 1 <= int(p) <= demos:
+            raise ValueError(f"poor: demo numbers count from 1 to {demos} (--demos), got {p!r}")
+        numbers.add(int(p))
+    return numbers
+
+
+class _Progress:
+    """tqdm when installed, else one stderr line per demonstration."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.enabled = enabled
+        self.bar = None
+        self.total = total
+        self.done = 0
+        if enabled:
+            try:
+                from tqdm import tqdm
+            except ImportError:
+                tqdm = None
+            if tqdm is not None:
+                self.bar = tqdm(total=total, desc="demonstrations", unit="demo", file=sys.stderr)
+
+    def update(self, text: str) -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.set_postfix_str(text, refresh=False)
+            self.bar.update(1)
+        else:
+            print(f"[{self.done}/{self.total}] {text}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def collect(out_dir: str | os.PathLike[str], demos: int = 20, condition: str | int = 1, seed: int = 0,
+            obs_mode: str = "force", realtime: bool = False, poor: Iterable[int] = (), progress: bool = True,
+            overwrite: bool = False) -> list[Path]:
+    """Record `demos` demonstrations into `out_dir`; returns the files (kept ones included), in order.
+
+    `poor`: demo numbers (1-based, as the paper's "demos 8 and 20") whose operator gets a poor style.
+    `realtime`: pace the 1 kHz loop in wall-clock time (else as fast as possible, deterministic).
+    """
+    from hapticsim.dci.device import SimulatedPandaDevice
+    from hapticsim.dci.loop import run_demonstration
+    from hapticsim.dci.operator import OperatorStyle, SimulatedExpertOperator
+    from hapticsim.envs import PipeInsertionEnv
+    from hapticsim.envs.start_states import normalize_condition
+
+    if isinstance(demos, bool) or not isinstance(demos, (int, np.integer)) or demos < 1:
+        raise ValueError(f"demos: expected a positive integer, got {demos!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
+    condition = normalize_condition(condition)
+    poor_numbers = _check_poor(poor, int(demos))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths: list[Path] = []
+    bar = _Progress(int(demos), progress)
+    try:
+        for i in range(int(demos)):
+            path = demo_path(out, i)
+            demo_seed = int(seed) + i
+            is_poor = (i + 1) in poor_numbers
+            if path.exists() and not overwrite:
+                kept = _existing(path, demo_seed, condition, is_poor)
+                if kept:
+                    paths.append(path)
+                    bar.update(f"demo {i + 1}: kept {path.name}")
+                    continue
+            started = time.perf_counter()
+            env = PipeInsertionEnv(obs_mode=obs_mode, condition=condition)
+            style_rng = np.random.default_rng([demo_seed, STYLE_STREAM])
+            style = OperatorStyle.poor(style_rng) if is_poor else OperatorStyle.sample(style_rng)
+            operator = SimulatedExpertOperator(style, seed=demo_seed)
+            device = SimulatedPandaDevice(env)
+            arrays, meta = run_demonstration(env, operator, device, demo_seed, realtime=realtime)
+            meta = {**meta, "demo_index": i, "poor": is_poor}
+            paths.append(write_demonstration(path, arrays, meta))
+            env.close()
+            bar.update(f"demo {i + 1}: {'success' if meta.get('success') else 'FAILED'}, "
+                       f"{meta.get('length')} steps, {time.perf_counter() - started:.1f} s")
+    finally:
+        bar.close()
+    return paths
+
+
+def _existing(path: Path, demo_seed: int, condition: str | int, is_poor: bool) -> bool:
+    """True when `path` is a complete demonstration of this slot (kept); False when damaged (rewritten).
+    ValueError when it is a valid demonstration of another collection (seed/condition/poor differ)."""
+    try:
+        demo = read_demonstration(path)
+    except DemoFormatError as err:
+        print(f"hapticsim collect: {err}; recording it again", file=sys.stderr)
+        return False
+    meta = demo.meta
+    recorded = (meta.get("seed"), meta.get("condition"), bool(meta.get("poor", is_poor)))
+    if recorded != (demo_seed, condition, is_poor):
+        raise ValueError(f"{path}: holds seed {recorded[0]}, condition {recorded[1]!r}, poor {recorded[2]} but this "
+                         f"collection wants seed {demo_seed}, condition {condition!r}, poor {is_poor}; "
+                         "use another directory or overwrite=True (--overwrite)")
+    return True
+
+
+def summary_rows(paths: Iterable[str | os.PathLike[str]]) -> list[dict[str, Any]]:
+    """Per demonstration: file, success, length, peak normal/friction/feedback force (N)."""
+    return [read_demonstration(p).summary() for p in paths]

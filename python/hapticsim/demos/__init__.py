@@ -1,0 +1,25 @@
+"""Recorded demonstrations: the ``.hsdemo`` file format, loaders for imitation learning, Minari export.
+
+See :mod:`hapticsim.demos.format` for the on-disk format and DEVELOPERS.md, "Demonstration files".
+"""
+
+from hapticsim.demos.format import (
+    FORMAT_VERSION,
+    SUFFIX,
+    DemoFormatError,
+    Demonstration,
+    load_directory,
+    load_pairs,
+    read_demonstration,
+    write_demonstration,
+)
+
+__all__ = ["FORMAT_VERSION", "SUFFIX", "DemoFormatError", "Demonstration", "export_minari", "load_directory",
+           "load_pairs", "read_demonstration", "write_demonstration"]
+
+
+def export_minari(*args, **kwargs):  # type: ignore[no-untyped-def]
+    """See :func:`hapticsim.demos.minari_export.export_minari` (imports minari lazily)."""
+    from hapticsim.demos.minari_export import export_minari as _export
+
+    return _export(*args, **kwargs)

@@ -1,0 +1,226 @@
+"""Behavioural cloning run inline with PPO, with Unity ML-Agents semantics (PyTorch, stable-baselines3).
+
+Correspondence with ML-Agents (``mlagents/trainers/torch_entities/components/bc/module.py``, ``BCModule``):
+
+=============================================  ===============================================================
+ML-Agents                                      here
+=============================================  ===============================================================
+``BehavioralCloningSettings`` (strength,       constructor arguments of :class:`BehavioralCloning`
+steps, samples_per_update, num_epoch,
+batch_size)
+``policy_learning_rate``, trainer's            ``ppo_learning_rate``, ``ppo_num_epoch``, ``ppo_batch_size``
+``num_epoch`` / ``batch_size`` defaults
+``Adam(policy.actor.parameters())`` with       :attr:`BehavioralCloning.optimizer` over :func:`actor_parameters`
+lr = policy lr x strength                      (pi features extractor, ``mlp_extractor.policy_net``,
+                                               ``action_net``, ``log_std``; never the value branch)
+``DecayedValue(LINEAR, lr, 1e-10, steps)``     :meth:`BehavioralCloning.learning_rate_at`: linear to exactly 0
+on ``policy.get_current_step()``               at ``steps`` on the ``current_env_step`` passed to ``update``;
+                                               ``steps = 0`` keeps it constant (as ML-Agents)
+``update()``: num_epoch x shuffled             :meth:`BehavioralCloning.update`
+minibatches, ``samples_per_update = 0`` =
+all demonstrations
+continuous loss ``mse_loss(sampled action,     MSE between the reparameterised sample ``mu + sigma * xi`` of
+expert action)``                               the SB3 Gaussian and the demonstration action
+=============================================  ===============================================================
+
+Where this differs from ML-Agents, and why:
+
+* **learning-rate timing**: ML-Agents computes the decayed rate at the start of ``update`` but applies it
+  only after the update's gradient steps, so each update runs with the previous update's rate. Here the
+  rate for ``current_env_step`` is used for the update at that step (no one-update lag), it reaches exactly
+  0 at ``steps`` (ML-Agents: 1e-10) and :meth:`update` is a no-op from then on (ML-Agents: once the rate is
+  <= 1e-10).
+* **samples_per_update smaller than the batch size**: ML-Agents computes ``samples_per_update //
+  batch_size`` batches and treats 0 as "all demonstrations", so e.g. 20 samples with batch 128 clone on
+  *everything*. Here the batch is shrunk to the sample count (one batch of 20). Otherwise the count per
+  epoch is as ML-Agents: ``n = samples_per_update or N`` (at most N), batch ``min(batch_size, n)``,
+  ``n // batch`` batches (a remainder is dropped), the demonstrations reshuffled every epoch.
+* **action space**: ML-Agents' continuous policy acts in an unbounded space that the environment sees as
+  ``clamp(a, -3, 3) / 3``, yet its BC compares the *raw* sample with the recorded action. SB3 Gaussian
+  policies act in the unbounded space and SB3 clips to the Box bounds (no rescaling), so inside the bounds
+  the raw and the environment action coincide. The default (``clip_actions=False``) compares the raw,
+  unclipped sample, as ML-Agents' BC does, which keeps a gradient even when a sample overshoots;
+  ``clip_actions=True`` clamps the sample to the action space's bounds first (zero gradient outside).
+  Demonstration actions are used as recorded; they must be finite.
+* **noise**: the reparameterised sample uses the module's own seeded ``torch.Generator`` (distributionally
+  identical to ``Normal.rsample()``), so runs are reproducible and checkpointable without touching the
+  global torch RNG.
+* **observation normalisation**: ML-Agents' actor normalises inside the network. With SB3, normalisation
+  usually lives outside the policy (``VecNormalize``); pass ``obs_transform`` (e.g.
+  ``vec_normalize.normalize_obs``) and it is applied to every demonstration minibatch at update time with
+  the current statistics.
+* Only ``DiagGaussianDistribution`` (continuous Box actions, no gSDE) is supported; no recurrent policies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy
+
+
+def actor_parameters(policy: ActorCriticPolicy) -> list[torch.nn.Parameter]:
+    """The parameters on the actor's path of an SB3 ``ActorCriticPolicy`` (ML-Agents ``policy.actor``).
+
+    The policy's features extractor (``pi_features_extractor``; with ``share_features_extractor`` it is
+    also the critic's, and empty for ``MlpPolicy``), ``mlp_extractor.policy_net``, ``action_net`` and
+    ``log_std``. Never ``mlp_extractor.value_net`` nor ``value_net``.
+    """
+    modules: list[torch.nn.Module] = [policy.pi_features_extractor, policy.mlp_extractor.policy_net,
+                                      policy.action_net]
+    params: list[torch.nn.Parameter] = []
+    seen: set[int] = set()
+    for module in modules:
+        for p in module.parameters():
+            if id(p) not in seen:
+                seen.add(id(p))
+                params.append(p)
+    log_std = getattr(policy, "log_std", None)
+    if isinstance(log_std, torch.nn.Parameter) and id(log_std) not in seen:
+        params.append(log_std)
+    return params
+
+
+class BehavioralCloning:
+    """Inline behavioural cloning for an SB3 Gaussian ``ActorCriticPolicy`` (ML-Agents ``BCModule``).
+
+    Call :meth:`update` after the PPO epochs of every update, with the trainer's environment-step count.
+
+    Args:
+        policy: the PPO policy (continuous ``Box`` actions, ``DiagGaussianDistribution``).
+        demo_obs: demonstration observations, shape (N, *obs_shape), in the space the policy sees (or raw,
+            with ``obs_transform``).
+        demo_actions: demonstration actions, shape (N, action_dim).
+        ppo_learning_rate: the PPO (initial) learning rate; BC's is this x ``strength``.
+        strength: ML-Agents ``strength``.
+        steps: environment steps over which the rate decays linearly to 0 (ML-Agents ``steps``; 0: constant).
+        samples_per_update: demonstration samples per epoch (ML-Agents; 0: all).
+        num_epoch: epochs per update (ML-Agents; None: ``ppo_num_epoch``).
+        batch_size: minibatch size (ML-Agents; None: ``ppo_batch_size``).
+        seed: seeds the shuffling and the sampling noise.
+        ppo_num_epoch: the PPO trainer's ``num_epoch`` (default 3, the paper's Table 1).
+        ppo_batch_size: the PPO trainer's ``batch_size`` (default 128, the paper's Table 1).
+        clip_actions: clamp the sampled action to the action space bounds before the MSE.
+        obs_transform: applied to each numpy minibatch of demonstration observations before the policy.
+    """
+
+    def __init__(self, policy: ActorCriticPolicy, demo_obs: np.ndarray, demo_actions: np.ndarray,
+                 ppo_learning_rate: float, strength: float = 1.0, steps: int = 10000, samples_per_update: int = 0,
+                 num_epoch: int | None = None, batch_size: int | None = None, seed: int = 0, *,
+                 ppo_num_epoch: int = 3, ppo_batch_size: int = 128, clip_actions: bool = False,
+                 obs_transform: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+        if not isinstance(policy.action_space, spaces.Box):
+            raise TypeError("behavioural cloning needs continuous Box actions")
+        if not isinstance(policy.action_dist, DiagGaussianDistribution):
+            raise TypeError(f"only DiagGaussianDistribution is supported, got {type(policy.action_dist).__name__}")
+        if steps < 0 or samples_per_update < 0:
+            raise ValueError("steps and samples_per_update must be >= 0")
+        self.policy = policy
+        self.action_dim = int(np.prod(policy.action_space.shape))
+        obs = np.asarray(demo_obs, dtype=np.float32)
+        acts = np.asarray(demo_actions, dtype=np.float32)
+        if obs.ndim < 1 or obs.shape[0] == 0:
+            raise ValueError("no demonstrations")
+        if acts.shape != (obs.shape[0], self.action_dim):
+            raise ValueError(f"demo_actions must have shape ({obs.shape[0]}, {self.action_dim}), got {acts.shape}")
+        if not (np.all(np.isfinite(obs)) and np.all(np.isfinite(acts))):
+            raise ValueError("demonstrations have non-finite values")
+        self.demo_obs = obs
+        self.demo_actions = acts
+        self.initial_learning_rate = float(ppo_learning_rate) * float(strength)
+        self.steps = int(steps)
+        self.samples_per_update = int(samples_per_update)
+        self.num_epoch = int(num_epoch) if num_epoch else int(ppo_num_epoch)
+        self.batch_size = int(batch_size) if batch_size else int(ppo_batch_size)
+        if self.num_epoch < 1 or self.batch_size < 1:
+            raise ValueError("num_epoch and batch_size must be >= 1")
+        self.clip_actions = bool(clip_actions)
+        self.obs_transform = obs_transform
+        self.parameters = actor_parameters(policy)
+        self.optimizer = torch.optim.Adam(self.parameters, lr=self.initial_learning_rate)
+        self.current_learning_rate = self.initial_learning_rate
+        self.has_updated = False
+        self._rng = np.random.default_rng(int(seed))
+        self._torch_gen = torch.Generator(device="cpu").manual_seed(int(seed))
+        low = torch.as_tensor(policy.action_space.low, dtype=torch.float32).reshape(-1)
+        high = torch.as_tensor(policy.action_space.high, dtype=torch.float32).reshape(-1)
+        self._low, self._high = low.to(policy.device), high.to(policy.device)
+
+    def learning_rate_at(self, current_env_step: int) -> float:
+        """``initial x max(0, 1 - step / steps)``; constant when ``steps == 0`` (ML-Agents' schedule)."""
+        if self.steps == 0:
+            return self.initial_learning_rate
+        return self.initial_learning_rate * max(0.0, 1.0 - float(current_env_step) / self.steps)
+
+    def _batches(self) -> Iterator[np.ndarray]:
+        """Index batches for one epoch (the demonstrations reshuffled)."""
+        n_demo = self.demo_obs.shape[0]
+        n = n_demo if self.samples_per_update == 0 else min(self.samples_per_update, n_demo)
+        b = min(self.batch_size, n)
+        perm = self._rng.permutation(n_demo)
+        for i in range(n // b):
+            yield perm[i * b:(i + 1) * b]
+
+    def loss(self, obs: np.ndarray, actions: np.ndarray) -> torch.Tensor:
+        """BC loss on one batch: MSE(mu + sigma * xi, action), xi ~ N(0, I) (ML-Agents continuous loss)."""
+        if self.obs_transform is not None:
+            obs = np.asarray(self.obs_transform(obs), dtype=np.float32)
+        obs_t, _ = self.policy.obs_to_tensor(obs)
+        dist = self.policy.get_distribution(obs_t)
+        normal = dist.distribution
+        xi = torch.randn(normal.mean.shape, generator=self._torch_gen).to(normal.mean.device)
+        sampled = normal.mean + normal.stddev * xi
+        if self.clip_actions:
+            sampled = torch.clamp(sampled, self._low, self._high)
+        target = torch.as_tensor(actions, dtype=torch.float32, device=sampled.device)
+        return torch.nn.functional.mse_loss(sampled, target)
+
+    def update(self, current_env_step: int) -> dict[str, float]:
+        """One BC update: ``num_epoch`` epochs over shuffled demonstration minibatches.
+
+        Returns ``loss`` (mean over the minibatches), ``learning_rate`` (the rate used; 0 and no change
+        once ``current_env_step >= steps``), ``num_batches`` and ``num_samples`` (over all epochs).
+        """
+        lr = self.learning_rate_at(current_env_step)
+        self.current_learning_rate = lr
+        if lr <= 0.0:
+            return {"loss": 0.0, "learning_rate": 0.0, "num_batches": 0.0, "num_samples": 0.0}
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        was_training = self.policy.training
+        self.policy.set_training_mode(True)
+        losses: list[float] = []
+        samples = 0
+        try:
+            for _ in range(self.num_epoch):
+                for idx in self._batches():
+                    loss = self.loss(self.demo_obs[idx], self.demo_actions[idx])
+                    self.optimizer.zero_grad(set_to_none=True)
+                    loss.backward()
+                    self.optimizer.step()
+                    losses.append(float(loss.item()))
+                    samples += len(idx)
+        finally:
+            self.policy.set_training_mode(was_training)
+        self.has_updated = True
+        return {"loss": float(np.mean(losses)) if losses else 0.0, "learning_rate": lr,
+                "num_batches": float(len(losses)), "num_samples": float(samples)}
+
+    def state_dict(self) -> dict[str, Any]:
+        """Optimizer and RNG states (the policy's weights are checkpointed with the policy)."""
+        return {"optimizer": self.optimizer.state_dict(), "numpy_rng": self._rng.bit_generator.state,
+                "torch_generator": self._torch_gen.get_state(), "current_learning_rate": self.current_learning_rate,
+                "has_updated": self.has_updated}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`."""
+        self.optimizer.load_state_dict(state["optimizer"])
+        self._rng.bit_generator.state = state["numpy_rng"]
+        self._torch_gen.set_state(state["torch_generator"])
+        self.current_learning_rate = float(state["current_learning_rate"])
+        self.has_updated = bool(state["has_updated"])

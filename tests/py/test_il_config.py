@@ -1,0 +1,475 @@
+"""The study configuration loader: ML-Agents trainer YAML + hapticsim section (issue 5, section 2)."""
+
+from __future__ import annotations
+
+import re
+import textwrap
+import warnings
+from pathlib import Path
+
+import pytest
+
+from hapticsim.envs.config import EnvConfig
+from hapticsim.il.config import (
+    BehavioralCloningSettings,
+    ConfigError,
+    GAILSettings,
+    NetworkSettings,
+    PPOHyperparameters,
+    RewardSignalSettings,
+    StudyConfig,
+    TrainerSettings,
+    UnsupportedConfigWarning,
+    dump_config,
+    load_config,
+)
+
+REPO = Path(__file__).resolve().parents[2]
+PAPER = REPO / "configs" / "paper.yaml"
+
+# Like the PPO example of ML-Agents' docs/Training-Configuration-File.md / config/ppo/*.yaml, with
+# default_settings (numbers written the ML-Agents way, 3.0e-4 and 5.0e5, and the bare 3e-4 / 5e5 too).
+ML_AGENTS_YAML = """\
+default_settings:
+  trainer_type: ppo
+  hyperparameters:
+    batch_size: 64
+    buffer_size: 12000
+    learning_rate: 3e-4
+  summary_freq: 12000
+  keep_checkpoints: 3
+
+behaviors:
+  3DBall:
+    trainer_type: ppo
+    hyperparameters:
+      batch_size: 64
+      buffer_size: 12000
+      learning_rate: 3.0e-4
+      beta: 0.001
+      epsilon: 0.2
+      lambd: 0.99
+      num_epoch: 3
+      learning_rate_schedule: linear
+    network_settings:
+      normalize: true
+      hidden_units: 128
+      num_layers: 2
+      vis_encode_type: simple
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    max_steps: 5e5
+    time_horizon: 1000
+  Walker:
+    trainer_type: ppo
+    hyperparameters:
+      learning_rate_schedule: constant
+    max_steps: 1.0e6
+"""
+
+# As written by mlagents-learn to results/<run-id>/configuration.yaml (release 20): every key explicit.
+ML_AGENTS_DUMPED = """\
+default_settings: null
+behaviors:
+  Pyramids:
+    trainer_type: ppo
+    hyperparameters:
+      batch_size: 128
+      buffer_size: 2048
+      learning_rate: 0.0003
+      beta: 0.01
+      epsilon: 0.2
+      lambd: 0.95
+      num_epoch: 3
+      shared_critic: false
+      learning_rate_schedule: linear
+      beta_schedule: linear
+      epsilon_schedule: linear
+    network_settings:
+      normalize: false
+      hidden_units: 512
+      num_layers: 2
+      vis_encode_type: simple
+      memory: null
+      goal_conditioning_type: hyper
+      deterministic: false
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+        network_settings:
+          normalize: false
+          hidden_units: 128
+          num_layers: 2
+          vis_encode_type: simple
+          memory: null
+          goal_conditioning_type: hyper
+          deterministic: false
+    init_path: null
+    keep_checkpoints: 5
+    checkpoint_interval: 500000
+    max_steps: 1000000
+    time_horizon: 128
+    summary_freq: 30000
+    threaded: false
+    self_play: null
+    behavioral_cloning: null
+env_settings:
+  env_path: ./Pyramids
+  num_envs: 1
+engine_settings:
+  no_graphics: true
+environment_parameters: null
+checkpoint_settings:
+  run_id: Pyramids1
+torch_settings:
+  device: null
+debug: false
+"""
+
+MINIMAL = """\
+behaviors:
+  PipeInsertion:
+    trainer_type: ppo
+    hyperparameters:
+      batch_size: 128
+      buffer_size: 2048
+"""
+
+
+def _load_quiet(text_or_path: str | Path) -> StudyConfig:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnsupportedConfigWarning)
+        return load_config(text_or_path)
+
+
+def _with(extra: str, under: str = "behaviors.PipeInsertion") -> str:
+    """MINIMAL plus ``extra`` (YAML) nested at the dotted path ``under`` (created if needed)."""
+    lines = MINIMAL.splitlines()
+    depth = 0
+    parts = under.split(".")
+    out: list[str] = []
+    i = 0
+    for part in parts:  # find or create each level
+        key = "  " * depth + part + ":"
+        while i < len(lines) and lines[i] != key:
+            out.append(lines[i])
+            i += 1
+        if i == len(lines):
+            out.append(key)
+        else:
+            out.append(lines[i])
+            i += 1
+        depth += 1
+    out.append(textwrap.indent(textwrap.dedent(extra).strip("\n"), "  " * depth))
+    out.extend(lines[i:])
+    return "\n".join(out) + "\n"
+
+
+def _error(text: str) -> str:
+    with pytest.raises(ConfigError) as info:
+        _load_quiet(text)
+    return str(info.value)
+
+
+# --------------------------------------------------------------------------------------------- paper.yaml
+
+
+def test_paper_yaml_has_table_1_values() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UnsupportedConfigWarning)  # the paper uses only supported keys
+        config = load_config(PAPER)
+    assert config.source == PAPER.resolve()
+    assert list(config.behaviors) == ["PipeInsertion"]
+    b = config.behavior()
+    assert b is config.behavior("PipeInsertion")
+    assert b.trainer_type == "ppo"
+    h = b.hyperparameters
+    assert (h.batch_size, h.buffer_size, h.num_epoch) == (128, 2048, 3)
+    assert h.learning_rate == pytest.approx(3e-4) and h.learning_rate_schedule == "linear"
+    assert (h.beta, h.epsilon, h.lambd) == (pytest.approx(5e-3), 0.2, 0.95)
+    assert (h.beta_schedule, h.epsilon_schedule) == ("linear", "linear")
+    n = b.network_settings
+    assert (n.hidden_units, n.num_layers, n.normalize, n.vis_encode_type, n.memory) == (128, 2, True, "simple", None)
+    assert set(b.reward_signals) == {"extrinsic", "gail"}
+    ext, gail = b.reward_signals["extrinsic"], b.reward_signals["gail"]
+    assert type(ext) is RewardSignalSettings and (ext.strength, ext.gamma) == (1.0, 0.99)
+    assert isinstance(gail, GAILSettings)
+    assert (gail.strength, gail.gamma, gail.demo_path, gail.use_actions, gail.use_vail) == (
+        0.01, 0.99, "demos/", True, False)
+    assert (gail.network_settings.hidden_units, gail.network_settings.num_layers) == (256, 2)
+    bc = b.behavioral_cloning
+    assert bc is not None
+    assert (bc.demo_path, bc.strength, bc.steps, bc.samples_per_update) == ("demos/", 1.0, 10000, 0)
+    assert (b.max_steps, b.time_horizon, b.summary_freq, b.keep_checkpoints) == (5_000_000, 64, 12000, 5)
+    assert (b.threaded, b.init_path) == (False, None)
+    env = config.hapticsim
+    assert isinstance(env, EnvConfig)
+    assert (env.obs_mode, env.condition, env.max_episode_steps) == ("force", 1, 10000)
+
+
+def test_paper_yaml_comments_cite_the_paper() -> None:
+    text = PAPER.read_text()
+    assert "Table 1" in text and "Sec. 4" in text
+    assert re.search(r"256.*inconsistent|inconsistent.*256", text)
+
+
+# ------------------------------------------------------------------------------------ plain ML-Agents YAML
+
+
+def test_plain_ml_agents_yaml_with_default_settings() -> None:
+    config = load_config(ML_AGENTS_YAML)
+    assert config.source is None
+    assert set(config.behaviors) == {"3DBall", "Walker"}
+    ball = config.behavior("3DBall")
+    assert ball.hyperparameters.learning_rate == pytest.approx(3e-4)
+    assert (ball.hyperparameters.beta, ball.hyperparameters.lambd) == (0.001, 0.99)
+    assert ball.max_steps == 500_000 and isinstance(ball.max_steps, int)  # "5e5" read as a number
+    assert ball.keep_checkpoints == 5  # the behavior overrides default_settings
+    assert ball.summary_freq == 12000  # from default_settings
+    assert ball.network_settings.normalize is True
+    walker = config.behavior("Walker")
+    # default_settings merged under the behavior, field by field (ML-Agents' deep_update_dict)
+    assert (walker.hyperparameters.batch_size, walker.hyperparameters.buffer_size) == (64, 12000)
+    assert walker.hyperparameters.learning_rate_schedule == "constant"
+    assert walker.keep_checkpoints == 3 and walker.max_steps == 1_000_000
+    assert walker.network_settings.normalize is False  # ML-Agents' default
+    assert config.hapticsim == EnvConfig()  # no hapticsim: section -> EnvConfig defaults
+    assert config.default_settings is not None and config.behavior("Unlisted") is config.default_settings
+    with pytest.raises(ConfigError, match="several behaviors"):
+        config.behavior()
+
+
+def test_ml_agents_dumped_configuration_loads_and_warns_about_run_sections() -> None:
+    with pytest.warns(UnsupportedConfigWarning) as record:
+        config = load_config(ML_AGENTS_DUMPED)
+    messages = [str(w.message) for w in record]
+    joined = "\n".join(messages)
+    for key in ("env_settings.env_path", "env_settings.num_envs", "engine_settings.no_graphics",
+                "checkpoint_settings.run_id", "torch_settings.device"):
+        assert key in joined
+    assert "environment_parameters" not in joined and "debug" not in joined  # null / false: nothing ignored
+    b = config.behavior()
+    assert (b.hyperparameters.batch_size, b.network_settings.hidden_units, b.time_horizon) == (128, 512, 128)
+
+
+def test_ml_agents_defaults() -> None:
+    """Defaults are ML-Agents' (settings.py / PPOSettings, release 20+), not the paper's."""
+    t = TrainerSettings()
+    assert t.trainer_type == "ppo"
+    assert (t.max_steps, t.time_horizon, t.summary_freq, t.keep_checkpoints, t.checkpoint_interval) == (
+        500_000, 64, 50_000, 5, 500_000)
+    assert (t.threaded, t.init_path, t.behavioral_cloning, t.even_checkpoints) == (False, None, None, False)
+    assert list(t.reward_signals) == ["extrinsic"]
+    h = t.hyperparameters
+    assert (h.batch_size, h.buffer_size, h.learning_rate, h.beta, h.epsilon, h.lambd, h.num_epoch) == (
+        1024, 10240, 3e-4, 5e-3, 0.2, 0.95, 3)
+    assert (h.learning_rate_schedule, h.beta_schedule, h.epsilon_schedule) == ("linear",) * 3
+    assert PPOHyperparameters(learning_rate_schedule="constant").beta_schedule == "constant"
+    n = NetworkSettings()
+    assert (n.normalize, n.hidden_units, n.num_layers, n.vis_encode_type, n.memory) == (False, 128, 2, "simple", None)
+    g = GAILSettings(demo_path="d")
+    assert (g.strength, g.gamma, g.learning_rate, g.use_actions, g.use_vail, g.encoding_size) == (
+        1.0, 0.99, 3e-4, False, False, None)
+    bc = BehavioralCloningSettings(demo_path="d")
+    assert (bc.strength, bc.steps, bc.samples_per_update, bc.num_epoch, bc.batch_size) == (1.0, 0, 0, None, None)
+
+
+def test_ml_agents_semantics() -> None:
+    c = load_config(_with("max_steps: 1000\nkeep_checkpoints: 4\neven_checkpoints: true"))
+    assert c.behavior().checkpoint_interval == 250
+    c = load_config(_with("learning_rate_schedule: constant\nbeta_schedule: linear",
+                          under="behaviors.PipeInsertion.hyperparameters"))
+    h = c.behavior().hyperparameters
+    assert (h.beta_schedule, h.epsilon_schedule) == ("linear", "constant")
+    c = load_config(_with("reward_signals:\n  gail: {demo_path: d, encoding_size: 64}"))
+    assert c.behavior().reward_signals["gail"].network_settings.hidden_units == 64  # deprecated encoding_size
+    assert list(c.behavior().reward_signals) == ["gail"]
+
+
+def test_file_path_as_string(tmp_path: Path) -> None:
+    p = tmp_path / "run.yml"
+    p.write_text(MINIMAL)
+    assert load_config(str(p)).source == p.resolve()
+    assert load_config(p) == load_config(MINIMAL)
+    with pytest.raises(FileNotFoundError):
+        load_config(str(tmp_path / "missing.yaml"))
+
+
+# ---------------------------------------------------------------------------------------- refused configs
+
+
+def test_unknown_key_full_path_and_suggestion() -> None:
+    msg = _error(MINIMAL.replace("batch_size: 128", "batch_sze: 128"))
+    assert msg == "behaviors.PipeInsertion.hyperparameters.batch_sze: unknown key (did you mean batch_size?)"
+    assert _error(_with("max_step: 10")) == "behaviors.PipeInsertion.max_step: unknown key (did you mean max_steps?)"
+    assert "network_settings.hiden_units: unknown key (did you mean hidden_units?)" in _error(
+        _with("hiden_units: 64", under="behaviors.PipeInsertion.network_settings"))
+    assert _error("behavior:\n  X: {}\n").startswith("behavior: unknown key (did you mean behaviors?)")
+    msg = _error(_with("reward_signals:\n  extrinsic:\n    strenght: 1.0"))
+    assert msg == "behaviors.PipeInsertion.reward_signals.extrinsic.strenght: unknown key (did you mean strength?)"
+    msg = _error(_with("reward_signals:\n  giel: {demo_path: d}"))
+    assert msg.startswith("behaviors.PipeInsertion.reward_signals.giel: unknown reward signal (did you mean gail?)")
+    msg = _error(MINIMAL + "default_settings:\n  hyperparameters: {bufer_size: 10}\n")
+    assert msg == "default_settings.hyperparameters.bufer_size: unknown key (did you mean buffer_size?)"
+    msg = _error(MINIMAL + "hapticsim:\n  obs_mod: force\n")
+    assert msg == "hapticsim.obs_mod: unknown key (did you mean obs_mode?)"
+    msg = _error(_with("xyzzy: 1"))
+    assert msg.startswith("behaviors.PipeInsertion.xyzzy: unknown key (expected one of: trainer_type, ")
+
+
+def test_ill_typed_values_path_and_type() -> None:
+    msg = _error(_with("learning_rate: fast", under="behaviors.PipeInsertion.hyperparameters"))
+    assert msg == "behaviors.PipeInsertion.hyperparameters.learning_rate: expected a number, got 'fast'"
+    assert _error(_with("max_steps: 1.5")) == "behaviors.PipeInsertion.max_steps: expected an integer, got 1.5"
+    assert _error(_with("max_steps: true")) == "behaviors.PipeInsertion.max_steps: expected an integer, got True"
+    msg = _error(_with("normalize: 'yes please'", under="behaviors.PipeInsertion.network_settings"))
+    assert msg == "behaviors.PipeInsertion.network_settings.normalize: expected true or false, got 'yes please'"
+    msg = _error("behaviors:\n  P:\n    hyperparameters: 5\n")
+    assert msg == "behaviors.P.hyperparameters: expected a mapping, got 5"
+    msg = _error(_with("reward_signals:\n  gail: {demo_path: 3}"))
+    assert msg == "behaviors.PipeInsertion.reward_signals.gail.demo_path: expected a string, got 3"
+    msg = _error(_with("reward_signals:\n  gail: {strength: 0.01}"))
+    assert msg == "behaviors.PipeInsertion.reward_signals.gail.demo_path: required key is missing"
+    msg = _error(_with("behavioral_cloning: {strength: 1.0}"))
+    assert msg == "behaviors.PipeInsertion.behavioral_cloning.demo_path: required key is missing"
+    assert _error("behaviors:\n  X: 3\n") == "behaviors.X: expected a mapping, got 3"
+    assert "duplicate key 'batch_size'" in _error(MINIMAL + "      batch_size: 64\n")
+
+
+def test_out_of_range_values() -> None:
+    msg = _error(MINIMAL.replace("batch_size: 128", "batch_size: 4096"))
+    assert msg == "behaviors.PipeInsertion.hyperparameters.batch_size: must not exceed buffer_size (2048), got 4096"
+    assert _error(MINIMAL.replace("buffer_size: 2048", "buffer_size: 0")).startswith(
+        "behaviors.PipeInsertion.hyperparameters.buffer_size: must be positive")
+    hp = "behaviors.PipeInsertion.hyperparameters"
+    assert _error(_with("lambd: 1.5", under=hp)) == f"{hp}.lambd: must be in (0, 1], got 1.5"
+    assert _error(_with("lambd: 0", under=hp)) == f"{hp}.lambd: must be in (0, 1], got 0.0"
+    assert _error(_with("learning_rate: -1.0e-4", under=hp)).startswith(f"{hp}.learning_rate: must be positive")
+    assert _error(_with("learning_rate: .nan", under=hp)).startswith(f"{hp}.learning_rate: must be finite")
+    assert _error(_with("learning_rate_schedule: cosine", under=hp)) == (
+        f"{hp}.learning_rate_schedule: expected one of linear, constant, got 'cosine'")
+    assert _error(_with("num_epoch: 0", under=hp)).startswith(f"{hp}.num_epoch: must be positive")
+    assert _error(_with("reward_signals:\n  extrinsic: {gamma: 1.01}")) == (
+        "behaviors.PipeInsertion.reward_signals.extrinsic.gamma: must be in (0, 1], got 1.01")
+    assert _error(_with("time_horizon: -5")).startswith("behaviors.PipeInsertion.time_horizon: must be positive")
+    assert _error(_with("hidden_units: 0", under="behaviors.PipeInsertion.network_settings")).startswith(
+        "behaviors.PipeInsertion.network_settings.hidden_units: must be positive")
+    assert _error(_with("vis_encode_type: vit", under="behaviors.PipeInsertion.network_settings")).startswith(
+        "behaviors.PipeInsertion.network_settings.vis_encode_type: expected one of simple, ")
+    msg = _error(MINIMAL.replace("trainer_type: ppo", "trainer_type: sac"))
+    assert msg.startswith("behaviors.PipeInsertion.trainer_type: only 'ppo' is implemented by hapticsim, got 'sac'")
+    sac = "behaviors:\n  X:\n    trainer_type: sac\n    hyperparameters: {tau: 0.005}\n"
+    assert _error(sac).startswith("behaviors.X.trainer_type: only 'ppo'")  # not "tau: unknown key"
+    assert _error("{}").startswith("behaviors: no behavior is configured")
+
+
+def test_errors_are_value_errors() -> None:
+    with pytest.raises(ValueError, match=r"^behaviors\.PipeInsertion\.max_steps: must be positive"):
+        _load_quiet(_with("max_steps: 0"))
+    with pytest.raises(ConfigError) as info:
+        PPOHyperparameters(batch_size=256, buffer_size=128)  # direct construction: relative path
+    assert info.value.path == "batch_size"
+
+
+# ------------------------------------------------------------------------------- accepted, not supported
+
+
+@pytest.mark.parametrize(
+    ("extra", "under", "key"),
+    [
+        ("memory: {sequence_length: 32, memory_size: 64}", "behaviors.PipeInsertion.network_settings",
+         "behaviors.PipeInsertion.network_settings.memory"),
+        ("vis_encode_type: nature_cnn", "behaviors.PipeInsertion.network_settings",
+         "behaviors.PipeInsertion.network_settings.vis_encode_type"),
+        ("threaded: true", "behaviors.PipeInsertion", "behaviors.PipeInsertion.threaded"),
+        ("init_path: results/old", "behaviors.PipeInsertion", "behaviors.PipeInsertion.init_path"),
+        ("reward_signals:\n  gail: {demo_path: d, use_vail: true}", "behaviors.PipeInsertion",
+         "behaviors.PipeInsertion.reward_signals.gail.use_vail"),
+        ("reward_signals:\n  curiosity: {strength: 0.02, gamma: 0.99}", "behaviors.PipeInsertion",
+         "behaviors.PipeInsertion.reward_signals.curiosity"),
+        ("reward_signals:\n  rnd: {strength: 0.01}", "behaviors.PipeInsertion",
+         "behaviors.PipeInsertion.reward_signals.rnd"),
+        ("self_play: {window: 10}", "behaviors.PipeInsertion", "behaviors.PipeInsertion.self_play"),
+        ("framework: pytorch", "behaviors.PipeInsertion", "behaviors.PipeInsertion.framework"),
+    ],
+)
+def test_unsupported_keys_warn_naming_the_key(extra: str, under: str, key: str) -> None:
+    with pytest.warns(UnsupportedConfigWarning) as record:
+        config = load_config(_with(extra, under=under))
+    assert any(str(w.message).startswith(f"{key}: ") for w in record), [str(w.message) for w in record]
+    assert "curiosity" not in config.behavior().reward_signals and "rnd" not in config.behavior().reward_signals
+
+
+def test_run_sections_warn_naming_each_key() -> None:
+    text = MINIMAL + "env_settings:\n  env_path: Build/Pipe\n  base_port: 5005\ntorch_settings:\n  device: cpu\n"
+    with pytest.warns(UnsupportedConfigWarning) as record:
+        load_config(text)
+    messages = [str(w.message) for w in record]
+    assert any("env_settings.env_path" in m and "env_settings.base_port" in m for m in messages)
+    assert any("torch_settings.device" in m for m in messages)
+    with pytest.warns(UnsupportedConfigWarning, match=r"^debug: accepted but not supported"):
+        load_config(MINIMAL + "debug: true\n")
+
+
+def test_supported_config_does_not_warn() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_config(MINIMAL)
+        load_config(dump_config(_load_quiet(PAPER)))
+
+
+# ------------------------------------------------------------------------------------------- round trip
+
+
+def test_round_trip() -> None:
+    for text in (PAPER, ML_AGENTS_YAML, ML_AGENTS_DUMPED, MINIMAL):
+        config = _load_quiet(text)
+        dumped = dump_config(config)
+        again = _load_quiet(dumped)
+        assert again == config
+        assert dump_config(again) == dumped
+    built = StudyConfig(
+        behaviors={"A": TrainerSettings(
+            hyperparameters=PPOHyperparameters(batch_size=32, buffer_size=64, learning_rate=1e-5),
+            reward_signals={"extrinsic": RewardSignalSettings(gamma=0.9),
+                            "gail": GAILSettings(demo_path="x.npz", strength=0.5, encoding_size=16)},
+            behavioral_cloning=BehavioralCloningSettings(demo_path="x.npz", num_epoch=2, batch_size=16))},
+        hapticsim=EnvConfig(obs_mode="visual", condition="fixed", max_action_force_n=25.0),
+    )
+    assert load_config(dump_config(built)) == built
+
+
+# ------------------------------------------------------------------------------------- hapticsim section
+
+
+def test_hapticsim_section_builds_env_config() -> None:
+    text = MINIMAL + textwrap.dedent("""\
+        hapticsim:
+          obs_mode: visual
+          condition: 2
+          decision_period_ticks: 10
+          max_episode_steps: 500
+          max_action_force_n: 40
+          friction_coefficient: 0.5
+        """)
+    env = load_config(text).hapticsim
+    assert env == EnvConfig(obs_mode="visual", condition=2, decision_period_ticks=10, max_episode_steps=500,
+                            max_action_force_n=40.0, friction_coefficient=0.5)
+    assert isinstance(env.max_action_force_n, float)
+    assert load_config(MINIMAL + "hapticsim:\n  condition: fixed\n").hapticsim.condition == "fixed"
+    assert load_config(MINIMAL + "hapticsim:\n  condition: '1'\n").hapticsim.condition == 1
+
+
+def test_hapticsim_section_bad_values() -> None:
+    msg = _error(MINIMAL + "hapticsim:\n  obs_mode: pixels\n")
+    assert msg.startswith("hapticsim.obs_mode: expected one of ['force', 'position', 'visual'], got 'pixels'")
+    assert _error(MINIMAL + "hapticsim:\n  condition: 3\n") == (
+        "hapticsim.condition: expected one of 'fixed', 1, 2, got 3")
+    assert _error(MINIMAL + "hapticsim:\n  max_episode_steps: ten\n") == (
+        "hapticsim.max_episode_steps: expected an integer, got 'ten'")
+    assert _error(MINIMAL + "hapticsim:\n  dt_s: .inf\n").startswith("hapticsim.dt_s: must be finite")
+    assert _error(MINIMAL + "hapticsim: [force]\n") == "hapticsim: expected a mapping, got ['force']"
