@@ -1,0 +1,200 @@
+"""GuidedPPO: ML-Agents reward-signal combination, per-signal gammas, PPO-only reduction, GAIL+BC smoke run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.logger import KVWriter, Logger
+
+from hapticsim.envs.vec_env import PipeInsertionVecEnv
+from hapticsim.il.config import (
+    BehavioralCloningSettings,
+    GAILSettings,
+    NetworkSettings,
+    PPOHyperparameters,
+    RewardSignalSettings,
+    TrainerSettings,
+)
+from hapticsim.il.trainer import GuidedPPO, MultiHeadActorCriticPolicy, make_guided_ppo
+
+torch.set_num_threads(1)
+
+OBS_DIM, ACT_DIM = 8, 3
+
+
+def settings(*, gamma_ext: float = 0.99, gamma_gail: float = 0.9, ext_strength: float = 1.0, gail: bool = True,
+             bc: bool = True, buffer_size: int = 32, normalize: bool = True,
+             beta_schedule: str | None = None) -> TrainerSettings:
+    signals: dict = {"extrinsic": RewardSignalSettings(gamma=gamma_ext, strength=ext_strength)}
+    if gail:
+        signals["gail"] = GAILSettings(gamma=gamma_gail, strength=0.5, use_actions=True, demo_path="demo",
+                                       network_settings=NetworkSettings(hidden_units=16, num_layers=2))
+    return TrainerSettings(
+        hyperparameters=PPOHyperparameters(batch_size=16, buffer_size=buffer_size, num_epoch=2,
+                                           beta_schedule=beta_schedule),
+        network_settings=NetworkSettings(hidden_units=16, num_layers=2, normalize=normalize),
+        reward_signals=signals,
+        behavioral_cloning=BehavioralCloningSettings(demo_path="demo", steps=10_000) if bc else None)
+
+
+def demos(n: int = 64, seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(0.0, 0.1, (n, OBS_DIM)).astype(np.float32)
+    obs[:, 7] = np.abs(obs[:, 7])
+    return obs, rng.uniform(-1.0, 1.0, (n, ACT_DIM)).astype(np.float32)
+
+
+def one_rollout(ts: TrainerSettings, max_episode_steps: int = 200, seed: int = 3) -> GuidedPPO:
+    env = PipeInsertionVecEnv(2, condition=1, max_episode_steps=max_episode_steps)
+    model = make_guided_ppo(env, ts, *demos(), seed=seed)
+    _, callback = model._setup_learn(model.n_steps * model.n_envs, callback=None)
+    assert model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
+    return model
+
+
+def reference_gae(rewards: np.ndarray, values: np.ndarray, episode_starts: np.ndarray, last_values: np.ndarray,
+                  last_dones: np.ndarray, gamma: float, lam: float) -> np.ndarray:
+    """Independent GAE: per environment, float64, done flags derived from the next step's episode start."""
+    t_len, n_envs = rewards.shape
+    out = np.zeros((t_len, n_envs))
+    for e in range(n_envs):
+        next_v = float(last_values[e])
+        next_done = float(last_dones[e])
+        acc = 0.0
+        for t in range(t_len - 1, -1, -1):
+            mask = 1.0 - next_done
+            acc = rewards[t, e] + gamma * next_v * mask - values[t, e] + gamma * lam * mask * acc
+            out[t, e] = acc
+            next_v, next_done = float(values[t, e]), float(episode_starts[t, e])
+    return out
+
+
+def reference_advantages(model: GuidedPPO, gammas: list[float]) -> list[np.ndarray]:
+    buf = model.rollout_buffer
+    return [reference_gae(buf.signal_rewards[..., k].astype(np.float64), buf.signal_values[..., k],
+                          buf.episode_starts, buf.signal_last_values[:, k], buf.last_dones, g, model.gae_lambda)
+            for k, g in enumerate(gammas)]
+
+
+def test_gail_rewards_are_mixed_not_substituted() -> None:
+    model = one_rollout(settings())
+    buf = model.rollout_buffer
+    assert model.signal_names == ["extrinsic", "gail"] and model.policy.value_net.out_features == 2
+    # the stored per-signal values are the policy's heads on the buffer's observations
+    with torch.no_grad():
+        heads = model.policy.all_values(torch.as_tensor(buf.observations.reshape(-1, OBS_DIM))).numpy()
+    np.testing.assert_allclose(buf.signal_values.reshape(-1, 2), heads, rtol=1e-5, atol=1e-6)
+    # replay the rollout's actions in a fresh environment with the same seed: the raw (un-normalised)
+    # observations and the extrinsic rewards (env reward x strength 1) are what the buffer holds
+    replay = PipeInsertionVecEnv(2, condition=1, max_episode_steps=200)
+    replay.seed(3)
+    obs = replay.reset()
+    for t in range(model.n_steps):
+        np.testing.assert_allclose(buf.raw_observations[t], obs, rtol=1e-6)
+        obs, rew, _, _ = replay.step(np.clip(buf.actions[t], -1.0, 1.0))
+        np.testing.assert_allclose(buf.signal_raw_rewards[t, :, 0], rew, rtol=1e-6)
+    assert not np.allclose(buf.raw_observations, buf.observations)  # the policy sees normalised ones
+    gail_r = model.gail.reward(buf.raw_observations, buf.actions)
+    np.testing.assert_allclose(buf.signal_raw_rewards[..., 1], gail_r, rtol=1e-6)
+    assert np.all(gail_r > 0)
+    a_ext, a_gail = reference_advantages(model, [0.99, 0.9])
+    np.testing.assert_allclose(buf.advantages, a_ext + a_gail, rtol=1e-4, atol=1e-5)
+    assert np.abs(a_ext).max() > 1e-3 and np.abs(a_gail).max() > 1e-3
+    # not the GAIL part alone, not the extrinsic part alone
+    assert np.abs(buf.advantages - a_gail).max() > 1e-3
+    assert np.abs(buf.advantages - a_ext).max() > 1e-3
+
+    # zeroing the extrinsic reward (same seed: same observations, actions, GAIL rewards) changes the advantages
+    zero = one_rollout(settings(ext_strength=0.0))
+    zbuf = zero.rollout_buffer
+    np.testing.assert_array_equal(zbuf.observations, buf.observations)
+    np.testing.assert_allclose(zbuf.signal_raw_rewards[..., 1], buf.signal_raw_rewards[..., 1])
+    np.testing.assert_array_equal(zbuf.signal_raw_rewards[..., 0], 0.0)
+    assert np.abs(zbuf.advantages - buf.advantages).max() > 1e-3
+    z_ext, z_gail = reference_advantages(zero, [0.99, 0.9])
+    np.testing.assert_allclose(zbuf.advantages, z_ext + z_gail, rtol=1e-4, atol=1e-5)
+    # the difference is exactly the change of the extrinsic part
+    np.testing.assert_allclose(buf.advantages - zbuf.advantages, a_ext - z_ext, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("gammas", [(0.99, 0.5), (0.6, 0.97)])
+def test_per_signal_gammas_are_honoured(gammas: tuple[float, float]) -> None:
+    # short episodes: truncations inside the rollout exercise the per-signal bootstrap
+    model = one_rollout(settings(gamma_ext=gammas[0], gamma_gail=gammas[1], buffer_size=48), max_episode_steps=10)
+    buf = model.rollout_buffer
+    assert model.gammas == list(gammas)
+    assert buf.truncations, "the rollout should contain truncated episodes"
+    bootstrap = buf.signal_rewards - buf.signal_raw_rewards
+    expected = np.zeros_like(bootstrap)
+    for t, i, term in buf.truncations:
+        with torch.no_grad():
+            v = model.policy.all_values(torch.as_tensor(term[None], dtype=torch.float32)).numpy()[0]
+        expected[t, i] = np.asarray(gammas) * v
+    np.testing.assert_allclose(bootstrap, expected, rtol=1e-5, atol=1e-6)
+    assert np.abs(expected).max() > 0
+    refs = reference_advantages(model, list(gammas))
+    np.testing.assert_allclose(buf.advantages, refs[0] + refs[1], rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(buf.signal_advantages[..., 0], refs[0], rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(buf.signal_advantages[..., 1], refs[1], rtol=1e-4, atol=1e-5)
+    # the gammas swapped give a different result (the test could tell them apart)
+    swapped = reference_advantages(model, list(gammas[::-1]))
+    assert np.abs(buf.advantages - (swapped[0] + swapped[1])).max() > 1e-3
+
+
+def test_ppo_only_has_one_value_head_and_matches_sb3_ppo() -> None:
+    ts = settings(gail=False, bc=False, normalize=False, beta_schedule="constant")
+    model = make_guided_ppo(PipeInsertionVecEnv(2, condition=1, max_episode_steps=20), ts, None, None, seed=5,
+                            use_gail=False, use_bc=False)
+    assert model.gail is None and model.bc is None and model.signal_names == ["extrinsic"]
+    assert isinstance(model.policy, MultiHeadActorCriticPolicy)
+    assert model.policy.value_net.out_features == 1
+    assert model.n_steps == 16 and model.batch_size == 16 and model.n_epochs == 2
+    before = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    model.learn(64)
+    assert model.num_timesteps == 64
+    # plain SB3 PPO with the same hyperparameters (built after, since seeding is global): same parameters
+    ref = PPO("MlpPolicy", PipeInsertionVecEnv(2, condition=1, max_episode_steps=20), n_steps=16, batch_size=16,
+              n_epochs=2, learning_rate=model.learning_rate, clip_range=model.clip_range, gae_lambda=0.95,
+              ent_coef=model.ent_coef, gamma=0.99, vf_coef=0.5, max_grad_norm=np.inf,
+              policy_kwargs={k: v for k, v in model.policy_kwargs.items() if k != "n_value_heads"}, seed=5,
+              device="cpu")
+    for k, v in ref.policy.state_dict().items():
+        torch.testing.assert_close(before[k], v)
+    ref.learn(64)
+    changed = False
+    for k, v in ref.policy.state_dict().items():
+        torch.testing.assert_close(model.policy.state_dict()[k], v, rtol=1e-4, atol=1e-5)
+        changed |= not torch.equal(before[k], v)
+    assert changed
+
+
+class _Capture(KVWriter):
+    def __init__(self) -> None:
+        self.records: list[dict] = []
+
+    def write(self, key_values: dict, key_excluded: dict, step: int = 0) -> None:
+        self.records.append(dict(key_values))
+
+
+def test_short_learn_with_gail_and_bc_logs_and_trains_the_discriminator() -> None:
+    env = PipeInsertionVecEnv(2, condition=1, max_episode_steps=50)
+    model = make_guided_ppo(env, settings(buffer_size=64), *demos(), seed=0)
+    capture = _Capture()
+    model.set_logger(Logger(folder=None, output_formats=[capture]))
+    assert model.bc is not None and model.gail is not None
+    assert model.bc.obs_transform is not None  # demonstrations go through the VecNormalize statistics
+    disc_before = [p.detach().clone() for p in model.gail.discriminator.parameters()]
+    actor_before = [p.detach().clone() for p in model.bc.parameters]
+    model.learn(3 * 64, log_interval=1)
+    keys = set().union(*capture.records)
+    for key in ("gail/loss", "gail/policy_estimate", "gail/expert_estimate", "gail/gradient_penalty_loss",
+                "bc/loss", "bc/learning_rate", "rewards/extrinsic_mean", "rewards/gail_mean",
+                "train/value_loss_extrinsic", "train/value_loss_gail"):
+        assert key in keys, key
+    bc_losses = [r["bc/loss"] for r in capture.records if "bc/loss" in r]
+    assert all(np.isfinite(bc_losses)) and bc_losses[0] > 0
+    assert model.bc.has_updated
+    assert any(not torch.equal(a, b) for a, b in zip(disc_before, model.gail.discriminator.parameters(), strict=True))
+    assert any(not torch.equal(a, b) for a, b in zip(actor_before, model.bc.parameters, strict=True))
