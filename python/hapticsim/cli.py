@@ -95,6 +95,85 @@ def _demos_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    from hapticsim.il.config import load_config
+    from hapticsim.il.train import train_run
+
+    demos = args.demos[0] if args.demos and len(args.demos) == 1 else args.demos  # one directory or file
+    result = train_run(load_config(args.config), args.group, demos, args.seed, args.out, total_steps=args.steps,
+                       num_envs=args.envs, resume=args.resume, progress=not args.no_progress, device=args.device)
+    print(f"{args.group} (seed {args.seed}): final model {result.final_model_path}, "
+          f"{len(result.checkpoints)} checkpoints kept, episodes in {result.reward_curve_path}, "
+          f"TensorBoard logs in {result.out_dir / 'tb'}")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from hapticsim.envs import EnvConfig
+    from hapticsim.eval import evaluate_policy, load_policy
+    from hapticsim.eval.report import format_table, write_tables
+
+    base = EnvConfig()
+    if args.config is not None:
+        from hapticsim.il.config import load_config
+
+        base = load_config(args.config).hapticsim
+    if args.groups and len(args.groups) not in (1, len(args.run)):
+        raise ValueError(f"--group: give one group or one per run ({len(args.run)}), got {len(args.groups)}")
+    results, group_of = {}, {}
+    for k, run in enumerate(args.run):
+        policy = load_policy(run)
+        name = run.stem if run.suffix == ".zip" else run.name
+        mode = policy.obs_mode or base.obs_mode  # the model's observation size decides the obs mode
+        config = dataclasses.replace(base, obs_mode=mode)
+        results[name] = {c: evaluate_policy(policy, config, condition=c, trials=args.trials, seed=args.seed,
+                                            num_envs=args.num_envs) for c in args.condition}
+        default_group = {"force": "force", "visual": "visual"}.get(mode, "rl")
+        group_of[name] = args.groups[min(k, len(args.groups) - 1)] if args.groups else default_group
+    print(format_table(results))
+    write_tables(results, group_of, args.out)
+    print(f"tables written to {args.out}/ (results.csv, table2-5 .csv/.md)")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from hapticsim.eval.evaluate import find_model, load_model, load_obs_rms
+    from hapticsim.il.export import check_onnx, export_onnx
+
+    path = find_model(args.model)
+    model = load_model(path)
+    rms = load_obs_rms(args.obs_rms if args.obs_rms is not None else path.parent)
+    if rms is None and args.obs_rms is None and args.model.is_dir():
+        rms = load_obs_rms(args.model)
+    out = export_onnx(model, args.out, obs_rms=rms)
+    diff = check_onnx(model, out, n=args.n, obs_rms=rms)
+    print(f"exported {path} to {out} (obs normalisation: {'folded in' if rms is not None else 'none'}); "
+          f"max |onnxruntime - torch| over {args.n} observations: {diff:.3g}")
+    return 0 if diff <= 1e-5 else 1
+
+
+def _add_eval_export_parsers(sub: argparse._SubParsersAction) -> None:
+    evaluate = sub.add_parser("evaluate", help="evaluate trained runs: successes, mean/stderr of successful lengths")
+    evaluate.add_argument("run", type=Path, nargs="+", help="run directories or model .zip files")
+    evaluate.add_argument("--condition", nargs="+", type=int, choices=[1, 2], default=[1, 2])
+    evaluate.add_argument("--trials", type=int, default=100, help="trials per condition (default 100)")
+    evaluate.add_argument("--seed", type=int, default=0, help="trial k starts from seed + k (default 0)")
+    evaluate.add_argument("--num-envs", type=int, default=10, help="batched environments (default 10)")
+    evaluate.add_argument("--config", type=Path, default=None, help="study YAML (its hapticsim: section)")
+    evaluate.add_argument("--group", dest="groups", nargs="+", default=None,
+                          help="table group per run: force, visual, rl, force-baseline, visual-baseline")
+    evaluate.add_argument("--out", type=Path, default=Path("results/evaluation"))
+    evaluate.set_defaults(func=_evaluate)
+    export = sub.add_parser("export", help="export a policy's deterministic actor as ONNX and check it")
+    export.add_argument("model", type=Path, help="run directory or model .zip")
+    export.add_argument("--out", type=Path, default=Path("policy.onnx"))
+    export.add_argument("--obs-rms", type=Path, default=None, help="normaliser .npz (default: next to the model)")
+    export.add_argument("--n", type=int, default=1000, help="observations compared (default 1000)")
+    export.set_defaults(func=_export)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hapticsim-train", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -137,6 +216,21 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--data-path", type=Path, default=None,
                         help="datasets root (default $MINARI_DATASETS_PATH or ~/.minari/datasets)")
     export.set_defaults(func=_demos_export)
+    train = sub.add_parser("train", help="train one agent (GAIL + BC + PPO or a baseline) with checkpoints")
+    train.add_argument("--config", type=Path, required=True, help="ML-Agents trainer YAML (e.g. configs/paper.yaml)")
+    train.add_argument("--group", choices=["force", "visual", "rl", "force-baseline", "visual-baseline"],
+                       required=True)
+    train.add_argument("--demos", type=Path, nargs="+", default=None,
+                       help="demonstration files or a directory (force and visual groups)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--out", type=Path, required=True, help="run folder (checkpoints, tb/, episodes.csv)")
+    train.add_argument("--steps", type=int, default=None, help="environment steps (default: max_steps)")
+    train.add_argument("--envs", type=int, default=4, help="parallel environments (default 4)")
+    train.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
+    train.add_argument("--device", default="cpu")
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.set_defaults(func=_train)
+    _add_eval_export_parsers(sub)
     return parser
 
 

@@ -1,0 +1,232 @@
+"""Policy evaluation as in the paper's Tables 2-5: randomized trials per start-state condition.
+
+:func:`evaluate_policy` runs ``trials`` episodes of one condition on the batched
+:class:`~hapticsim.envs.vec_env.PipeInsertionVecEnv` with a deterministic ``policy_fn(obs_batch) -> actions``
+and returns an :class:`EvalResult`: the number of successes, the episode lengths (policy steps) of the
+successful trials, their mean and the standard error of that mean (sample std, ddof=1, / sqrt(n)).
+
+Trial ``k`` (0-based) is the episode that starts from ``reset(seed=seed + k)``, so a result does not
+depend on ``num_envs``: trials run in waves of ``num_envs`` environments, each wave seeded with
+``seed + first_trial``; an environment that finished its trial keeps stepping (auto-reset) until the wave
+is done, and those extra steps are ignored.
+
+:func:`load_policy` loads an SB3 ``PPO``/:class:`~hapticsim.il.trainer.GuidedPPO` zip (or a run directory
+holding one) and the observation normaliser statistics saved next to it as ``obs_rms.npz`` (arrays
+``mean``, ``var``, ``count``, and optionally ``clip_obs``, ``epsilon``) or, as :mod:`hapticsim.il.train`
+writes them, ``final_vecnormalize.npz``/``vecnormalize.npz`` (``obs_mean``, ``obs_var``, ``obs_count``);
+no file means no normalisation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hapticsim.envs.config import EnvConfig
+from hapticsim.envs.start_states import normalize_condition
+
+PolicyFn = Callable[[np.ndarray], np.ndarray]
+OBS_RMS_FILE = "obs_rms.npz"
+# looked up in this order in the model's directory (the last two are written by hapticsim.il.train)
+OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
+OBS_DIM_TO_MODE = {8: "force", 258: "visual", 2: "position"}
+
+
+# --------------------------------------------------------------------------------------------- results
+@dataclass
+class EvalResult:
+    condition: str | int
+    trials: int
+    successes: int
+    lengths_success: list[int] = field(default_factory=list)
+    mean_length: float = math.nan
+    stderr_length: float = math.nan
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.trials if self.trials else math.nan
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @staticmethod
+    def from_lengths(condition: str | int, trials: int, lengths_success: list[int]) -> EvalResult:
+        """Build a result from the successful trials' lengths (mean; stderr = std(ddof=1)/sqrt(n))."""
+        lengths = [int(v) for v in lengths_success]
+        n = len(lengths)
+        mean = float(np.mean(lengths)) if n else math.nan
+        stderr = float(np.std(lengths, ddof=1) / math.sqrt(n)) if n > 1 else (0.0 if n == 1 else math.nan)
+        return EvalResult(condition=condition, trials=int(trials), successes=n, lengths_success=lengths,
+                          mean_length=mean, stderr_length=stderr)
+
+
+# ------------------------------------------------------------------------------------------ evaluation
+def evaluate_policy(policy_fn: PolicyFn, env_config: EnvConfig | None = None, condition: str | int = 1,
+                    trials: int = 100, seed: int = 0, num_envs: int = 10, num_threads: int = 1,
+                    env_hook: Callable[[Any], None] | None = None) -> EvalResult:
+    """Run ``trials`` episodes of ``condition`` with ``policy_fn`` (deterministic) and count successes.
+
+    ``policy_fn`` gets the (num_envs, obs_dim) float32 observation batch and returns (num_envs, 3) actions.
+    ``env_hook``, if given, is called once with the :class:`PipeInsertionVecEnv` before the first step
+    (for policies that need the environment itself, e.g. a privileged scripted controller in tests).
+    """
+    from hapticsim.envs.vec_env import PipeInsertionVecEnv
+
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
+    if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+        raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
+    base = env_config if env_config is not None else EnvConfig()
+    config = dataclasses.replace(base, condition=normalize_condition(condition))
+    n = min(num_envs, trials)
+    venv = PipeInsertionVecEnv(n, config=config, num_threads=num_threads)
+    if env_hook is not None:
+        env_hook(venv)
+    lengths_success: list[int] = []
+    try:
+        for first in range(0, trials, n):
+            active = min(n, trials - first)
+            venv.seed(seed + first)
+            obs = venv.reset()
+            running = np.zeros(n, dtype=bool)
+            running[:active] = True
+            steps = np.zeros(n, dtype=np.int64)
+            while running.any():
+                actions = np.asarray(policy_fn(obs), dtype=np.float64).reshape(n, -1)
+                obs, _, dones, infos = venv.step(actions)
+                steps[running] += 1
+                for i in np.flatnonzero(running & dones):
+                    running[i] = False
+                    if infos[i]["is_success"]:
+                        lengths_success.append(int(steps[i]))
+    finally:
+        venv.close()
+    return EvalResult.from_lengths(config.condition, trials, lengths_success)
+
+
+# ------------------------------------------------------------------------------------------ normaliser
+@dataclass
+class ObsRMS:
+    """Observation normaliser statistics (SB3 ``VecNormalize`` semantics)."""
+
+    mean: np.ndarray
+    var: np.ndarray
+    count: float = 1.0
+    clip_obs: float = 5.0
+    epsilon: float = 1e-8
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        x = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(x, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        path = Path(path)
+        np.savez(path, mean=self.mean, var=self.var, count=np.float64(self.count),
+                 clip_obs=np.float64(self.clip_obs), epsilon=np.float64(self.epsilon))
+        return path
+
+    @staticmethod
+    def load(path: str | os.PathLike[str]) -> ObsRMS:
+        with np.load(path, allow_pickle=False) as data:
+            # obs_rms.npz: mean/var/count; the train module's (final_)vecnormalize.npz: obs_mean/obs_var/obs_count
+            prefix = "" if "mean" in data else "obs_"
+            missing = [prefix + k for k in ("mean", "var") if prefix + k not in data]
+            if missing:
+                raise ValueError(f"{path}: normaliser file lacks {missing}")
+
+            def get(key: str, default: float) -> float:
+                return float(data[key]) if key in data else default
+
+            return ObsRMS(mean=np.asarray(data[prefix + "mean"], dtype=np.float64),
+                          var=np.asarray(data[prefix + "var"], dtype=np.float64), count=get(prefix + "count", 1.0),
+                          clip_obs=get("clip_obs", 5.0), epsilon=get("epsilon", 1e-8))
+
+
+def load_obs_rms(path: str | os.PathLike[str] | None) -> ObsRMS | None:
+    """The statistics in ``path`` (a file, or a directory holding one of OBS_RMS_FILES); None where there are none.
+
+    The clip (default 5, ML-Agents' and make_guided_ppo's) and epsilon (default 1e-8, SB3's) are read from the
+    file where it has ``clip_obs``/``epsilon``."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        candidates = [p / name for name in OBS_RMS_FILES if (p / name).is_file()]
+        if not candidates:
+            return None
+        p = candidates[0]
+    return ObsRMS.load(p) if p.is_file() else None
+
+
+# --------------------------------------------------------------------------------------------- loading
+def find_model(run_dir_or_model_path: str | os.PathLike[str]) -> Path:
+    """The model zip: the path itself, or in a run directory ``final_model.zip``/``model.zip``/the newest zip."""
+    p = Path(run_dir_or_model_path)
+    if p.is_file():
+        return p
+    if not p.is_dir():
+        if p.with_suffix(".zip").is_file():
+            return p.with_suffix(".zip")
+        raise ValueError(f"{p}: no such model file or run directory")
+    for name in ("final_model.zip", "model.zip", "policy.zip"):
+        if (p / name).is_file():
+            return p / name
+    zips = sorted(p.glob("*.zip"), key=lambda z: z.stat().st_mtime)
+    if not zips:
+        zips = sorted(p.rglob("*.zip"), key=lambda z: z.stat().st_mtime)
+    if not zips:
+        raise ValueError(f"{p}: no model .zip in the run directory")
+    return zips[-1]
+
+
+def load_model(model_path: str | os.PathLike[str], device: str = "cpu") -> Any:
+    """Load a GuidedPPO zip (falling back to plain SB3 PPO) for inference only."""
+    from stable_baselines3 import PPO
+
+    from hapticsim.il.trainer import GuidedPPO
+
+    custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.2}
+    try:
+        return GuidedPPO.load(model_path, device=device, custom_objects=custom)
+    except Exception:  # noqa: BLE001 - a plain PPO zip or one GuidedPPO cannot rebuild: try SB3's PPO
+        return PPO.load(model_path, device=device, custom_objects=custom)
+
+
+class LoadedPolicy:
+    """``policy_fn(obs_batch) -> actions``: normalise with ``obs_rms`` (if any), then SB3's deterministic predict."""
+
+    def __init__(self, model: Any, obs_rms: ObsRMS | None = None, path: Path | None = None) -> None:
+        self.model = model
+        self.obs_rms = obs_rms
+        self.path = path
+        self.obs_dim = int(np.prod(model.observation_space.shape))
+        self.obs_mode = OBS_DIM_TO_MODE.get(self.obs_dim)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float32)
+        if self.obs_rms is not None:
+            x = self.obs_rms.normalize(x)
+        actions, _ = self.model.predict(x, deterministic=True)
+        return np.asarray(actions)
+
+
+def load_policy(run_dir_or_model_path: str | os.PathLike[str], device: str = "cpu") -> LoadedPolicy:
+    """A deterministic policy_fn from a model zip or run directory, with ``obs_rms.npz`` next to the zip
+    (or in the run directory) applied; no file = no normalisation."""
+    model_path = find_model(run_dir_or_model_path)
+    model = load_model(model_path, device=device)
+    model.policy.set_training_mode(False)
+    rms = load_obs_rms(model_path.parent)
+    if rms is None and Path(run_dir_or_model_path).is_dir():
+        rms = load_obs_rms(run_dir_or_model_path)
+    if rms is not None and rms.mean.shape != model.observation_space.shape:
+        raise ValueError(f"obs_rms mean has shape {rms.mean.shape}, the model expects "
+                         f"{model.observation_space.shape}")
+    return LoadedPolicy(model, rms, model_path)

@@ -1,0 +1,412 @@
+"""One training run of the study (``hapticsim-train train``): checkpoints, ``--resume``, TensorBoard, reward curve.
+
+Groups (the paper's variants, Sec. 5.1), see :data:`GROUPS`: ``force`` and ``visual`` learn from
+demonstrations (GAIL + BC + PPO, as configured), ``rl`` is PPO on position observations without
+demonstrations, ``force-baseline`` and ``visual-baseline`` are PPO only on the groups' observations.
+
+Output folder (``out_dir``)::
+
+    tb/                          TensorBoard event files + progress*.csv (SB3 logger, "tensorboard" + "csv")
+    episodes.csv                 one row per finished episode: step, reward, length, success (Fig. 6)
+    checkpoints/step-000000128/  one complete checkpoint (see below); only the last keep_checkpoints are kept
+    final_model.zip              the trained model (SB3's own zip format, ``model.save``)
+    final_vecnormalize.npz       its input-normalisation statistics (absent without normalize)
+
+A checkpoint holds: ``model.zip`` (SB3's own zip format written by ``model.save``; resume reads only its
+``policy.pth`` and ``policy.optimizer.pth`` members, plain ``torch.save`` state dicts, with
+``torch.load(weights_only=True)``: nothing is unpickled), ``vecnormalize.npz`` (running mean/var/count),
+``gail.pt`` / ``bc.pt`` (the signals' ``state_dict``: tensors, numbers and plain dicts, read with
+``weights_only=True``), ``rng.pt`` (torch's global generator state), ``state.json`` (step counters, numpy's
+and Python's global RNG states, each environment's generator state) and ``manifest.json`` (step, seed,
+group, number of environments, total steps, the configuration). A checkpoint is written to a temporary
+folder and renamed when complete, so a run killed while writing one leaves the previous ones intact.
+
+**Exact resume, by a training-time convention.** The C++ batch stepper cannot restore an episode in the
+middle, so checkpoints are taken only at rollout boundaries (the first boundary at or after each multiple
+of ``checkpoint_interval``) and **every environment starts a fresh episode at each checkpoint boundary**,
+in the uninterrupted run and in the resumed one alike. The episodes cut there are not written to
+``episodes.csv`` (they did not finish); with the paper's settings (checkpoints every 500k steps, episodes
+of at most 10k steps) this cuts at most one episode per environment per 500k steps. With the global,
+environment, GAIL and BC generators, the VecNormalize statistics, the optimiser states and the counters
+restored, a resumed run then follows the uninterrupted one step for step: ``tests/py/test_il_train.py``
+kills a run with SIGKILL, resumes it and finds the final policy parameters equal to an uninterrupted run's
+(within 1e-6; bit-identical on one thread in our runs) and the same ``episodes.csv``. On resume
+``episodes.csv`` is cut back to the checkpoint's step (rows written after it by the killed run are dropped).
+
+The reward curve records the environment (extrinsic) reward summed over each episode, as ML-Agents'
+``Environment/Cumulative Reward``; GAIL rewards are not included.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import os
+import random
+import shutil
+import sys
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger, make_output_format
+from stable_baselines3.common.vec_env import VecNormalize
+
+from hapticsim.envs.vec_env import PipeInsertionVecEnv
+from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config
+from hapticsim.il.trainer import GuidedPPO, make_guided_ppo
+
+__all__ = ["GROUPS", "Group", "RunResult", "find_checkpoints", "train_run"]
+
+CHECKPOINT_FORMAT = 1
+EPISODE_FIELDS = ("step", "reward", "length", "success")
+
+
+@dataclass(frozen=True)
+class Group:
+    """One variant of the study: its observations and whether it learns from demonstrations (GAIL + BC)."""
+
+    obs_mode: str
+    demos: bool
+
+
+GROUPS: dict[str, Group] = {
+    "force": Group("force", True),
+    "visual": Group("visual", True),
+    "rl": Group("position", False),
+    "force-baseline": Group("force", False),
+    "visual-baseline": Group("visual", False),
+}
+
+
+@dataclass
+class RunResult:
+    out_dir: Path
+    final_model_path: Path
+    checkpoints: list[Path] = field(default_factory=list)
+    reward_curve_path: Path = Path()
+
+
+# --------------------------------------------------------------------------------------------- checkpoints
+def find_checkpoints(out_dir: str | os.PathLike[str]) -> list[tuple[int, Path]]:
+    """Complete checkpoints of a run folder, (step, folder), oldest first."""
+    root = Path(out_dir) / "checkpoints"
+    found = []
+    if root.is_dir():
+        for d in root.iterdir():
+            manifest = d / "manifest.json"
+            if d.is_dir() and d.name.startswith("step-") and not d.name.endswith(".tmp") and manifest.is_file():
+                found.append((int(json.loads(manifest.read_text())["step"]), d))
+    return sorted(found)
+
+
+def _vec_normalize(model: GuidedPPO) -> VecNormalize | None:
+    return model._vec_normalize_env
+
+
+def _save_vecnorm(vn: VecNormalize, path: Path) -> None:
+    np.savez(path, obs_mean=vn.obs_rms.mean, obs_var=vn.obs_rms.var, obs_count=np.float64(vn.obs_rms.count),
+             ret_mean=vn.ret_rms.mean, ret_var=vn.ret_rms.var, ret_count=np.float64(vn.ret_rms.count),
+             returns=vn.returns)
+
+
+def _load_vecnorm(vn: VecNormalize, path: Path) -> None:
+    with np.load(path, allow_pickle=False) as z:
+        vn.obs_rms.mean = z["obs_mean"].copy()
+        vn.obs_rms.var = z["obs_var"].copy()
+        vn.obs_rms.count = float(z["obs_count"])
+        vn.ret_rms.mean = z["ret_mean"].copy()
+        vn.ret_rms.var = z["ret_var"].copy()
+        vn.ret_rms.count = float(z["ret_count"])
+        vn.returns = z["returns"].copy()
+
+
+def _global_rng_state() -> dict[str, Any]:
+    kind, keys, pos, has_gauss, cached = np.random.get_state()
+    version, internal, gauss_next = random.getstate()
+    return {"numpy": [kind, np.asarray(keys).tolist(), int(pos), int(has_gauss), float(cached)],
+            "python": [version, list(internal), gauss_next]}
+
+
+def _set_global_rng_state(state: dict[str, Any]) -> None:
+    kind, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((kind, np.asarray(keys, dtype=np.uint32), pos, has_gauss, cached))
+    version, internal, gauss_next = state["python"]
+    random.setstate((version, tuple(internal), gauss_next))
+
+
+def _write_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, out_dir: Path, manifest: dict[str, Any],
+                      keep: int) -> Path:
+    step = int(model.num_timesteps)
+    root = out_dir / "checkpoints"
+    final = root / f"step-{step:09d}"
+    tmp = root / f"step-{step:09d}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    model.save(tmp / "model.zip", exclude=["gail", "bc"])
+    vn = _vec_normalize(model)
+    if vn is not None:
+        _save_vecnorm(vn, tmp / "vecnormalize.npz")
+    if model.gail is not None:
+        torch.save(model.gail.state_dict(), tmp / "gail.pt")
+    if model.bc is not None:
+        torch.save(model.bc.state_dict(), tmp / "bc.pt")
+    torch.save({"torch": torch.get_rng_state()}, tmp / "rng.pt")
+    state = {"num_timesteps": step, "n_updates": int(model._n_updates), "episode_num": int(model._episode_num),
+             "global_rng": _global_rng_state(), "env_rngs": [g.bit_generator.state for g in venv._rngs]}
+    (tmp / "state.json").write_text(json.dumps(state))
+    (tmp / "manifest.json").write_text(json.dumps({**manifest, "step": step}, indent=2, sort_keys=True))
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(tmp, final)
+    for _, old in find_checkpoints(out_dir)[:-keep]:
+        shutil.rmtree(old, ignore_errors=True)
+    return final
+
+
+def _load_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, ckpt: Path) -> int:
+    with zipfile.ZipFile(ckpt / "model.zip") as z:
+        policy = torch.load(io.BytesIO(z.read("policy.pth")), map_location=model.device, weights_only=True)
+        optim = torch.load(io.BytesIO(z.read("policy.optimizer.pth")), map_location=model.device, weights_only=True)
+    model.policy.load_state_dict(policy)
+    model.policy.optimizer.load_state_dict(optim)
+    vn = _vec_normalize(model)
+    if vn is not None:
+        _load_vecnorm(vn, ckpt / "vecnormalize.npz")
+    if model.gail is not None:
+        model.gail.load_state_dict(torch.load(ckpt / "gail.pt", weights_only=True))
+    if model.bc is not None:
+        model.bc.load_state_dict(torch.load(ckpt / "bc.pt", weights_only=True))
+    state = json.loads((ckpt / "state.json").read_text())
+    model.num_timesteps = int(state["num_timesteps"])
+    model._n_updates = int(state["n_updates"])
+    model._episode_num = int(state["episode_num"])
+    for gen, s in zip(venv._rngs, state["env_rngs"], strict=True):
+        gen.bit_generator.state = s
+    venv._reset_seeds()  # the construction's env.seed(seed) applied to the first reset only
+    _set_global_rng_state(state["global_rng"])
+    torch.set_rng_state(torch.load(ckpt / "rng.pt", weights_only=True)["torch"])
+    return model.num_timesteps
+
+
+# --------------------------------------------------------------------------------------------- callback
+class _Progress:
+    def __init__(self, total: int, initial: int, summary_freq: int, enabled: bool) -> None:
+        self.enabled = enabled
+        self.summary_freq = summary_freq
+        self.next_summary = (initial // summary_freq + 1) * summary_freq
+        self.bar = None
+        self.rewards: list[float] = []
+        if enabled:
+            try:
+                from tqdm import tqdm
+            except ImportError:
+                tqdm = None
+            if tqdm is not None:
+                self.bar = tqdm(total=total, initial=initial, unit="step", file=sys.stderr, dynamic_ncols=True)
+
+    def write(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.write(text, file=sys.stderr)
+        else:
+            print(text, file=sys.stderr, flush=True)
+
+    def update(self, step: int, finished_rewards: list[float]) -> None:
+        if not self.enabled:
+            return
+        self.rewards.extend(finished_rewards)
+        if self.bar is not None:
+            if step > self.bar.total:  # the last rollout overshoots a total that is not a multiple of it
+                self.bar.total = step
+            self.bar.update(step - self.bar.n)
+        if step >= self.next_summary:
+            r = np.asarray(self.rewards)
+            stats = (f"Mean Reward: {r.mean():.3f}. Std of Reward: {r.std():.3f}." if r.size
+                     else "No episode was completed since last summary.")
+            self.write(f"Step: {step}. {stats}")
+            self.rewards = []
+            self.next_summary = (step // self.summary_freq + 1) * self.summary_freq
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class _RunCallback(BaseCallback):
+    """Episode rows, progress, and the checkpoint-and-fresh-episodes convention at rollout starts."""
+
+    def __init__(self, venv: PipeInsertionVecEnv, out_dir: Path, start_step: int, interval: int, keep: int,
+                 manifest: dict[str, Any], progress: _Progress) -> None:
+        super().__init__()
+        self.venv = venv
+        self.out_dir = out_dir
+        self.start_step = start_step
+        self.interval = interval
+        self.keep = keep
+        self.manifest = manifest
+        self.progress = progress
+        self.next_checkpoint = (start_step // interval + 1) * interval
+        self.ep_reward = np.zeros(venv.num_envs, dtype=np.float64)
+        self.ep_length = np.zeros(venv.num_envs, dtype=np.int64)
+        self.episodes = open(out_dir / "episodes.csv", "a", newline="")  # closed in close()
+        self.writer = csv.writer(self.episodes)
+
+    def _on_rollout_start(self) -> None:
+        model = self.model
+        if model.num_timesteps > self.start_step and model.num_timesteps >= self.next_checkpoint:
+            self.checkpoint()
+            # Training-time convention (module docstring): fresh episodes at every checkpoint boundary,
+            # exactly what SB3's _setup_learn does when the resumed run starts.
+            model._last_obs = model.env.reset()
+            model._last_episode_starts = np.ones((model.env.num_envs,), dtype=bool)
+            if model._vec_normalize_env is not None:
+                model._last_original_obs = model._vec_normalize_env.get_original_obs()
+            self.ep_reward[:] = 0.0
+            self.ep_length[:] = 0
+
+    def checkpoint(self) -> Path:
+        self.episodes.flush()
+        path = _write_checkpoint(self.model, self.venv, self.out_dir, self.manifest, self.keep)
+        self.next_checkpoint = (self.model.num_timesteps // self.interval + 1) * self.interval
+        return path
+
+    def _on_step(self) -> bool:
+        rewards = np.asarray(self.locals["rewards"], dtype=np.float64)
+        dones = np.asarray(self.locals["dones"])
+        infos = self.locals["infos"]
+        self.ep_reward += rewards
+        self.ep_length += 1
+        finished = []
+        for i in np.flatnonzero(dones):
+            self.writer.writerow([self.num_timesteps, repr(float(self.ep_reward[i])), int(self.ep_length[i]),
+                                  int(bool(infos[i].get("is_success", False)))])
+            finished.append(float(self.ep_reward[i]))
+            self.ep_reward[i] = 0.0
+            self.ep_length[i] = 0
+        if finished:
+            self.episodes.flush()
+        self.progress.update(self.num_timesteps, finished)
+        return True
+
+    def close(self) -> None:
+        self.episodes.close()
+
+
+def _truncate_episodes(path: Path, step: int) -> None:
+    """Keep the header and the rows of episodes that ended at or before ``step``."""
+    if not path.is_file():
+        return
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    kept = [r for r in rows[1:] if r and int(r[0]) <= step]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(EPISODE_FIELDS)
+        w.writerows(kept)
+
+
+# --------------------------------------------------------------------------------------------- the run
+def _demo_list(demo_paths: Sequence[Path] | Path | str | None) -> list[Path] | Path | None:
+    if demo_paths is None:
+        return None
+    if isinstance(demo_paths, (str, os.PathLike)):
+        return Path(demo_paths)
+    return [Path(p) for p in demo_paths]
+
+
+def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path | None, seed: int, out_dir: Path,
+              total_steps: int | None = None, num_envs: int = 4, resume: bool = False, progress: bool = True,
+              device: str = "cpu", behavior: str | None = None) -> RunResult:
+    """Train one agent of ``group`` (see :data:`GROUPS`) for ``total_steps`` environment steps (default
+    the behavior's ``max_steps``), writing TensorBoard logs, ``episodes.csv`` and checkpoints to ``out_dir``.
+
+    ``resume=True`` continues from the newest complete checkpoint in ``out_dir`` (a fresh start when there
+    is none); without it a folder that already has checkpoints is refused. The resumed run ends where the
+    uninterrupted one would (module docstring: checkpoint boundaries start fresh episodes).
+    """
+    if group not in GROUPS:
+        raise ValueError(f"group: expected one of {', '.join(GROUPS)}, got {group!r}")
+    spec = GROUPS[group]
+    settings: TrainerSettings = config.behavior(behavior)
+    total = int(settings.max_steps if total_steps is None else total_steps)
+    if total <= 0:
+        raise ValueError(f"total_steps must be positive, got {total}")
+    out_dir = Path(out_dir)
+    env_config = dataclasses.replace(config.hapticsim, obs_mode=spec.obs_mode)
+
+    demo_obs = demo_actions = None
+    if spec.demos:
+        demos = _demo_list(demo_paths)
+        if demos is None:
+            raise ValueError(f"group {group!r} learns from demonstrations: give demonstration files or a "
+                             "directory (--demos)")
+        for p in [demos] if isinstance(demos, Path) else demos:
+            if not p.exists():
+                raise ValueError(f"group {group!r}: demonstration path {p} does not exist")
+        from hapticsim.demos.format import load_pairs
+
+        demo_obs, demo_actions = load_pairs(demos, obs_mode=spec.obs_mode, env_config=env_config)
+
+    existing = find_checkpoints(out_dir)
+    if existing and not resume:
+        raise ValueError(f"{out_dir} already holds checkpoints (newest: step {existing[-1][0]}); use --resume to "
+                         "continue that run, or another output folder")
+    manifest = {"format": CHECKPOINT_FORMAT, "seed": int(seed), "group": group, "num_envs": int(num_envs),
+                "total_steps": total, "device": device, "config": dump_config(config),
+                "env_config": env_config.to_dict(),
+                "demos": None if demo_paths is None else [str(p) for p in (
+                    [demo_paths] if isinstance(demo_paths, (str, os.PathLike)) else demo_paths)]}
+    if existing:
+        previous = json.loads((existing[-1][1] / "manifest.json").read_text())
+        for key in ("seed", "group", "num_envs", "total_steps", "config"):
+            if previous.get(key) != manifest[key]:
+                raise ValueError(f"--resume: the checkpoint in {existing[-1][1]} was made with another {key} "
+                                 f"({previous.get(key)!r}); resume with the run's own settings")
+
+    venv = PipeInsertionVecEnv(num_envs, config=env_config)
+    model = make_guided_ppo(venv, settings, demo_obs, demo_actions, seed, use_gail=spec.demos, use_bc=spec.demos,
+                            device=device)
+    start = 0
+    out_dir.mkdir(parents=True, exist_ok=True)
+    episodes_path = out_dir / "episodes.csv"
+    if existing:
+        start = _load_checkpoint(model, venv, existing[-1][1])
+        _truncate_episodes(episodes_path, start)
+    else:
+        with open(episodes_path, "w", newline="") as fh:
+            csv.writer(fh).writerow(EPISODE_FIELDS)
+
+    tb = out_dir / "tb"
+    tb.mkdir(exist_ok=True)
+    suffix = f"-resumed-{start}" if start else ""
+    model.set_logger(Logger(str(tb), [make_output_format("csv", str(tb), suffix),
+                                      make_output_format("tensorboard", str(tb))]))
+    bar = _Progress(total, start, settings.summary_freq, progress)
+    callback = _RunCallback(venv, out_dir, start, settings.checkpoint_interval, settings.keep_checkpoints,
+                            manifest, bar)
+    try:
+        if start < total:
+            if start:
+                bar.write(f"Resuming from step {start} ({existing[-1][1]})")
+            model.learn(total - start, callback=callback, log_interval=1, reset_num_timesteps=start == 0)
+            model.logger.dump(model.num_timesteps)
+            if not find_checkpoints(out_dir) or find_checkpoints(out_dir)[-1][0] != model.num_timesteps:
+                callback.checkpoint()
+    finally:
+        callback.close()
+        bar.close()
+        model.logger.close()
+
+    final = out_dir / "final_model.zip"
+    newest = find_checkpoints(out_dir)[-1][1]
+    shutil.copyfile(newest / "model.zip", final)
+    if (newest / "vecnormalize.npz").is_file():
+        shutil.copyfile(newest / "vecnormalize.npz", out_dir / "final_vecnormalize.npz")
+    return RunResult(out_dir=out_dir, final_model_path=final, checkpoints=[p for _, p in find_checkpoints(out_dir)],
+                     reward_curve_path=episodes_path)

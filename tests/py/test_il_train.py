@@ -1,0 +1,187 @@
+"""hapticsim.il.train and `hapticsim-train train`: checkpoints, logs, reward curve, and --resume after SIGKILL."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+import torch
+
+from hapticsim.il.config import load_config
+from hapticsim.il.train import GROUPS, find_checkpoints, train_run
+
+pytestmark = pytest.mark.filterwarnings("ignore:.*recorded with other dynamics:RuntimeWarning")
+
+PYTHON_DIR = Path(__file__).resolve().parents[2] / "python"
+
+# 4 envs x 16 steps = 64 steps per rollout; a checkpoint (and fresh episodes) at every rollout boundary;
+# episodes of at most 10 steps so that some finish within a rollout.
+TINY = """
+behaviors:
+  PipeInsertion:
+    trainer_type: ppo
+    hyperparameters: {batch_size: 32, buffer_size: 64, learning_rate: 3.0e-4, num_epoch: 1}
+    network_settings: {hidden_units: 16, num_layers: 2, normalize: true}
+    reward_signals:
+      extrinsic: {strength: 1.0, gamma: 0.99}
+      gail: {strength: 0.01, gamma: 0.99, demo_path: demos/, use_actions: true,
+             network_settings: {hidden_units: 16, num_layers: 2}}
+    behavioral_cloning: {demo_path: demos/, strength: 1.0, steps: 200, batch_size: 32, samples_per_update: 64}
+    max_steps: 256
+    summary_freq: 128
+    keep_checkpoints: 2
+    checkpoint_interval: 64
+hapticsim: {obs_mode: force, condition: 1, max_episode_steps: 10}
+"""
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    from hapticsim.dci.collect import collect
+
+    torch.set_num_threads(1)
+    root = tmp_path_factory.mktemp("train")
+    config = root / "tiny.yaml"
+    config.write_text(TINY)
+    demos = root / "demos"
+    collect(demos, demos=2, progress=False)
+    return config, demos
+
+
+def _params(model_zip: Path) -> dict[str, torch.Tensor]:
+    with zipfile.ZipFile(model_zip) as z:
+        return torch.load(io.BytesIO(z.read("policy.pth")), weights_only=True)
+
+
+def _episodes(path: Path) -> list[list[str]]:
+    with open(path, newline="") as fh:
+        return list(csv.reader(fh))
+
+
+def _progress_columns(run: Path) -> set[str]:
+    with open(run / "tb" / "progress.csv", newline="") as fh:
+        return set(next(csv.reader(fh)))
+
+
+def test_groups() -> None:
+    assert GROUPS["force"].obs_mode == "force" and GROUPS["force"].demos
+    assert GROUPS["visual"].obs_mode == "visual" and GROUPS["visual"].demos
+    assert GROUPS["rl"].obs_mode == "position" and not GROUPS["rl"].demos
+    assert GROUPS["force-baseline"].obs_mode == "force" and not GROUPS["force-baseline"].demos
+    assert GROUPS["visual-baseline"].obs_mode == "visual" and not GROUPS["visual-baseline"].demos
+
+
+def test_train_run_outputs(setup: tuple[Path, Path], tmp_path: Path) -> None:
+    config_path, demos = setup
+    config = load_config(config_path)
+    run = tmp_path / "force"
+    result = train_run(config, "force", demos, seed=0, out_dir=run, progress=False)
+    steps = [s for s, _ in find_checkpoints(run)]
+    assert steps == [192, 256]  # checkpoints at 64, 128, 192, 256; only the last keep_checkpoints=2 kept
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["step-000000192", "step-000000256"]
+    assert result.checkpoints == [run / "checkpoints" / "step-000000192", run / "checkpoints" / "step-000000256"]
+    for name in ("model.zip", "vecnormalize.npz", "gail.pt", "bc.pt", "rng.pt", "state.json", "manifest.json"):
+        assert (result.checkpoints[-1] / name).is_file(), name
+    assert result.final_model_path.is_file()
+    assert list((run / "tb").glob("events.out.tfevents.*"))
+    rows = _episodes(result.reward_curve_path)
+    assert rows[0] == ["step", "reward", "length", "success"]
+    assert len(rows) > 1 and all(1 <= int(r[2]) <= 10 for r in rows[1:])
+    cols = _progress_columns(run)
+    assert {"bc/loss", "gail/discriminator_loss", "rewards/gail_mean"} <= cols
+    # a second fresh run into the same folder is refused (use --resume)
+    with pytest.raises(ValueError, match="--resume"):
+        train_run(config, "force", demos, seed=0, out_dir=run, progress=False)
+
+    base = tmp_path / "baseline"
+    train_run(config, "force-baseline", None, seed=0, out_dir=base, total_steps=128, progress=False)
+    cols = _progress_columns(base)
+    assert "train/value_loss" in cols
+    assert not any(c.startswith(("gail/", "bc/", "rewards/gail")) for c in cols)
+    assert not (find_checkpoints(base)[-1][1] / "gail.pt").exists()
+
+    with pytest.raises(ValueError, match="learns from demonstrations"):
+        train_run(config, "visual", None, seed=0, out_dir=tmp_path / "nodemos", progress=False)
+    with pytest.raises(ValueError, match="does not exist"):
+        train_run(config, "force", tmp_path / "missing", seed=0, out_dir=tmp_path / "nodemos", progress=False)
+    with pytest.raises(ValueError, match="group"):
+        train_run(config, "nope", demos, seed=0, out_dir=tmp_path / "nodemos", progress=False)
+
+
+def test_resume_after_sigkill_matches_uninterrupted(setup: tuple[Path, Path], tmp_path: Path) -> None:
+    config_path, demos = setup
+    total = 320
+    reference = train_run(load_config(config_path), "force", demos, seed=3, out_dir=tmp_path / "ref",
+                          total_steps=total, progress=False)
+
+    run = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(PYTHON_DIR), os.environ.get("PYTHONPATH", "")]),
+           "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-c", "import sys, torch; torch.set_num_threads(1); from hapticsim.cli import main; "
+           "sys.exit(main())", "train", "--config", str(config_path), "--group", "force", "--demos", str(demos),
+           "--seed", "3", "--out", str(run), "--steps", str(total), "--no-progress"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        while not find_checkpoints(run):
+            assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
+            assert time.monotonic() < deadline, "no checkpoint appeared"
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    first_step, _ = find_checkpoints(run)[0]
+    assert first_step < total
+    # The poll may see the first checkpoint late: drop any later ones so that the resume always continues from
+    # the first (the killed process's episodes.csv rows past it stay, and resume must cut them).
+    for step, path in find_checkpoints(run):
+        if step > first_step:
+            shutil.rmtree(path)
+
+    resumed = train_run(load_config(config_path), "force", demos, seed=3, out_dir=run, total_steps=total,
+                        resume=True, progress=False)
+    assert find_checkpoints(run)[-1][0] == find_checkpoints(tmp_path / "ref")[-1][0] >= total
+    ref_params, res_params = _params(reference.final_model_path), _params(resumed.final_model_path)
+    assert ref_params.keys() == res_params.keys()
+    for key in ref_params:
+        torch.testing.assert_close(res_params[key], ref_params[key], rtol=0, atol=1e-6, msg=key)
+    # the reward curve continues exactly too
+    ref_rows, res_rows = _episodes(reference.reward_curve_path), _episodes(resumed.reward_curve_path)
+    assert len(ref_rows) == len(res_rows) > 1
+    for a, b in zip(ref_rows[1:], res_rows[1:], strict=True):
+        assert a[0] == b[0] and a[2:] == b[2:] and abs(float(a[1]) - float(b[1])) <= 1e-6
+    # resuming a finished run is a no-op
+    again = train_run(load_config(config_path), "force", demos, seed=3, out_dir=run, total_steps=total,
+                      resume=True, progress=False)
+    assert _params(again.final_model_path)["action_net.weight"].equal(res_params["action_net.weight"])
+    # resume with another seed is refused
+    with pytest.raises(ValueError, match="seed"):
+        train_run(load_config(config_path), "force", demos, seed=4, out_dir=run, total_steps=total, resume=True,
+                  progress=False)
+
+
+def test_cli_train(setup: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from hapticsim.cli import main
+
+    config_path, demos = setup
+    out = tmp_path / "cli"
+    rc = main(["train", "--config", str(config_path), "--group", "rl", "--seed", "1", "--out", str(out),
+               "--steps", "128", "--envs", "2"])
+    assert rc == 0
+    assert "final model" in capsys.readouterr().out
+    assert (out / "final_model.zip").is_file() and (out / "episodes.csv").is_file()
+    assert [s for s, _ in find_checkpoints(out)] == [64, 128]
+    rc = main(["train", "--config", str(config_path), "--group", "force", "--seed", "1",
+               "--out", str(tmp_path / "cli2"), "--steps", "64"])
+    assert rc == 2
+    assert "learns from demonstrations" in capsys.readouterr().err
