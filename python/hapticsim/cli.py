@@ -174,6 +174,14 @@ def _add_eval_export_parsers(sub: argparse._SubParsersAction) -> None:
     export.set_defaults(func=_export)
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from hapticsim.study import reproduce
+
+    reproduce(preset=args.preset, out_root=args.out, name=args.name, config_path=args.config, workers=args.workers,
+              seed=args.seed)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hapticsim-train", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -231,6 +239,14 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(func=_train)
     _add_eval_export_parsers(sub)
+    rep = sub.add_parser("reproduce", help="the whole study: demonstrations, all runs, evaluation, tables, figures")
+    rep.add_argument("--preset", choices=["smoke", "quick", "paper"], default="quick")
+    rep.add_argument("--config", type=Path, default=Path("configs/paper.yaml"))
+    rep.add_argument("--out", type=Path, default=Path("results"), help="parent folder of results/<name>/")
+    rep.add_argument("--name", default=None, help="results folder name (default: the preset's)")
+    rep.add_argument("--workers", type=int, default=2, help="local processes for training and evaluation")
+    rep.add_argument("--seed", type=int, default=0)
+    rep.set_defaults(func=_reproduce)
     return parser
 
 

@@ -322,7 +322,8 @@ def test_incompatible_layout_is_refused(tmp_path: Path) -> None:
     wrapped.close()
     # Dynamics differences are reported, not refused.
     assert demo.check_compatible(EnvConfig(handle_mass_kg=3.0)) == ["handle_mass_kg"]
-    assert demo.check_compatible(EnvConfig(condition=2, max_episode_steps=50)) == ["max_episode_steps"]
+    # Neither the start distribution nor the episode limit changes what a recorded step means.
+    assert demo.check_compatible(EnvConfig(condition=2, max_episode_steps=50)) == []
     for change, words in (({"decision_period_ticks": 10}, "decision_period_ticks = 20 recorded, 10 in the environment"),
                           ({"outer_bore_radius_m": 0.07}, "outer_bore_radius_m"),
                           ({"num_normal_rays": 6}, "num_normal_rays"),

@@ -509,7 +509,7 @@ class Demonstration:
             raise ValueError(f"{self.name}: recorded for another observation layout than this environment's: "
                              + "; ".join(problems))
         return sorted(k for k in set(recorded) & set(current)
-                      if k not in rec_layout and k not in ("obs_mode", "condition")
+                      if k not in rec_layout and k not in ("obs_mode", "condition", "max_episode_steps")
                       and not _same(recorded[k], current[k]))
 
 

@@ -1,0 +1,42 @@
+"""`hapticsim-train reproduce --preset smoke` runs end to end and writes every table and figure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from hapticsim.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_reproduce_smoke_writes_every_table_and_figure(tmp_path: Path) -> None:
+    code = main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "paper.yaml"),
+                 "--out", str(tmp_path), "--workers", "1"])
+    assert code == 0
+    out = tmp_path / "smoke"
+    for n, stem in ((2, "force_condition1"), (3, "visual_condition1"), (4, "force_condition2"),
+                    (5, "visual_condition2")):
+        for ext in ("csv", "md"):
+            table = out / f"table{n}_{stem}.{ext}"
+            assert table.exists() and table.stat().st_size > 0, table
+    for fig in ("fig6_reward_curves", "fig7_group_distribution", "fig8_lengths_condition1",
+                "fig9_lengths_condition2"):
+        with Image.open(out / f"{fig}.png") as im:
+            assert im.size[0] > 200 and im.size[1] > 200
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["runs"]) == {"force_1", "visual_1", "rl", "force_baseline", "visual_baseline"}
+    for run in summary["runs"].values():
+        assert 0.0 <= run["success_c1"] <= 1.0 and 0.0 <= run["success_c2"] <= 1.0
+    assert len(list((out / "demos" / "force").glob("*.hsdemo"))) == 1
+    assert (out / "runs" / "force_1" / "final_model.zip").exists()
+
+
+def test_reproduce_rejects_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--preset", "huge"])
+    assert main(["reproduce", "--preset", "smoke", "--workers", "0", "--out", str(tmp_path)]) == 2
+    assert "workers" in capsys.readouterr().err
