@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Set up (idempotent) and run the main job on its defaults.
+# Set up (idempotent) and run the main job on its defaults: the study's quick preset
+# (demonstrations, every training run, evaluation in both conditions, tables and figures in results/quick/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-exec .venv/bin/hapticsim-train demo "$@"
+exec .venv/bin/hapticsim-train reproduce --preset quick "$@"

@@ -9,7 +9,7 @@ randomised trials in condition 1 and condition 2, and (4) writes ``results/<name
 Markdown), Figs. 6-9 (PNG), ``results.csv`` and ``summary.json``. Every step is seeded.
 
 Presets: ``smoke`` (tiny, for CI: every table and figure, no learning to speak of), ``quick`` (2
-demonstrations per group and 60k steps per run: about half an hour on a 2-core machine, enough to show
+demonstrations per group and 250k steps per run: under half an hour on a 2-core machine, enough to show
 the comparison), ``paper`` (20 demonstrations per group with demos 8 and 20 from poor operators, the
 configuration's 5M steps per run, the configuration's 10,000-step episodes).
 """
@@ -48,7 +48,7 @@ class Preset:
 PRESETS: dict[str, Preset] = {
     "smoke": Preset(demos_per_group=1, total_steps=128, trials=4, max_episode_steps=40, buffer_size=64,
                     batch_size=32, num_epoch=1, num_envs=2),
-    "quick": Preset(demos_per_group=2, total_steps=60_000, trials=100, max_episode_steps=1000),
+    "quick": Preset(demos_per_group=2, total_steps=250_000, trials=100, max_episode_steps=1000),
     "paper": Preset(demos_per_group=20, total_steps=None, trials=100, max_episode_steps=None, poor=(8, 20)),
 }
 

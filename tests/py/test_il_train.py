@@ -16,12 +16,15 @@ from pathlib import Path
 import pytest
 import torch
 
+import hapticsim
 from hapticsim.il.config import load_config
 from hapticsim.il.train import GROUPS, find_checkpoints, train_run
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*recorded with other dynamics:RuntimeWarning")
 
-PYTHON_DIR = Path(__file__).resolve().parents[2] / "python"
+# The folder holding the hapticsim this test imported (site-packages in CI, the source tree in development),
+# so the subprocess runs the same build.
+PYTHON_DIR = Path(hapticsim.__file__).resolve().parents[1]
 
 # 4 envs x 16 steps = 64 steps per rollout; a checkpoint (and fresh episodes) at every rollout boundary;
 # episodes of at most 10 steps so that some finish within a rollout.
