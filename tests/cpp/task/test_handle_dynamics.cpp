@@ -3,6 +3,8 @@
 // when dragged, immediate release when moving away, no tunnelling at the highest reachable speed.
 #include <gtest/gtest.h>
 
+#include "test_util.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +16,8 @@
 
 namespace hapticsim {
 namespace {
+
+using hapticsim::testing::ExpectInvalid;
 
 constexpr double kMaxForce = 50.0;         // the task's default max_action_force_n, per axis
 constexpr double kPenetrationTol = 0.002;  // the bound (2 mm)
@@ -72,12 +76,7 @@ TEST_F(HandleDynamicsTest, ParamsValidateNamesFieldAndValue) {
   HandleDynamicsParams p;
   EXPECT_NO_THROW(p.Validate());
   p.mass_kg = 0.0;
-  try {
-    p.Validate();
-    FAIL() << "expected a throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("mass_kg"), std::string::npos) << e.what();
-  }
+  ExpectInvalid([&] { p.Validate(); }, "mass_kg");
   p = HandleDynamicsParams();
   p.damping_n_s_per_m = -1.0;
   EXPECT_THROW(p.Validate(), std::invalid_argument);
@@ -86,12 +85,7 @@ TEST_F(HandleDynamicsTest, ParamsValidateNamesFieldAndValue) {
   EXPECT_THROW(p.Validate(), std::invalid_argument);
   p = HandleDynamicsParams();
   p.contact.stiffness_n_per_m = -5.0;
-  try {
-    p.Validate();
-    FAIL() << "expected a throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("contact.stiffness_n_per_m"), std::string::npos) << e.what();
-  }
+  ExpectInvalid([&] { p.Validate(); }, "contact.stiffness_n_per_m");
   p = HandleDynamicsParams();
   p.request.max_contacts = 0;
   EXPECT_THROW(p.Validate(), std::invalid_argument);
