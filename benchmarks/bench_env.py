@@ -76,6 +76,7 @@ def wall_contact(n: int, steps: int) -> tuple[float, float, float]:
 def ppo_share(total_steps: int) -> tuple[float, float]:
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
     torch.set_num_threads(1)
     vec = PipeInsertionVecEnv(8, condition=1, obs_mode="force")
@@ -91,6 +92,7 @@ def ppo_share(total_steps: int) -> tuple[float, float]:
     vec.step_wait = timed_step_wait  # type: ignore[method-assign]
     model = PPO("MlpPolicy", vec, n_steps=256, batch_size=128, n_epochs=3, learning_rate=3e-4,
                 policy_kwargs={"net_arch": [128, 128]}, seed=0, device="cpu", verbose=0)
+    model.set_logger(Logger(None, []))  # no output (SB3's default logger would create a $TMPDIR/SB3-* folder)
     t0 = time.perf_counter()
     model.learn(total_timesteps=total_steps)
     total = time.perf_counter() - t0

@@ -8,7 +8,12 @@ success_visual_c1, success_rl_c1, the same for c2, and env_steps (per run).
 
 Goal (issue 5): the paper's ordering (force > visual > RL baseline; demonstrations + PPO > PPO alone)
 and the force group above the paper's best means (81.2 % condition 1, 74.1 % condition 2) with at most
-1M environment steps per run. A full run (3 groups x 3 seeds x 1M steps) takes hours on 2 cores.
+1M environment steps per run.
+
+``--config configs/paper.yaml`` (the default) is the paper's ML-Agents setup; ``--config
+configs/guided.yaml`` is hapticsim's guided setup (lateral distance layout, DIL initialisation, constant
+BC); ``--distance-obs`` overrides the layout of either. Runtime on 2 cores: about 4 min per 500k-step
+force or RL run and twice that for a visual run, two runs at a time, plus the evaluation.
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--config", type=Path, default=Path("configs/paper.yaml"))
     parser.add_argument("--out", type=Path, default=Path("results/learning"))
+    parser.add_argument("--distance-obs", choices=["scalar", "lateral"], default=None,
+                        help="distance layout (default: the config's; lateral is hapticsim's extension)")
     args = parser.parse_args()
     for name in ("steps", "seeds", "trials", "workers"):
         if getattr(args, name) < 1:
@@ -44,7 +51,7 @@ def main() -> None:
     from hapticsim.il.train import GROUPS as TRAIN_GROUPS
 
     preset: Preset = dataclasses.replace(PRESETS["quick"], total_steps=args.steps, trials=args.trials)
-    config = _preset_config(load_config(args.config), preset)
+    config = _preset_config(load_config(args.config), preset, args.distance_obs)
     text = dump_config(config)
     args.out.mkdir(parents=True, exist_ok=True)
     demos = {g: collect(args.out / "demos" / g, demos=args.seeds, condition=1, seed=1000 * k, progress=False)
@@ -77,6 +84,7 @@ def main() -> None:
         print(f"{group:<8} {cells[0]:>18} {cells[1]:>18}")
     result = {f"success_{g}_c{c}": round(float(np.mean(rates[(g, c)])), 4) for g in GROUPS for c in (1, 2)}
     result["env_steps"] = args.steps
+    result["distance_obs"] = config.hapticsim.distance_obs
     print(json.dumps(result))
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward']
+__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'DistanceObs', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -754,6 +754,53 @@ class ObsMode:
     @property
     def value(self) -> int:
         ...
+class DistanceObs:
+    """
+    How the tip's offset from the outer pipe's axis is observed.
+    
+    Members:
+    
+      SCALAR : the paper's distance from the axis (1 number, m)
+    
+      LATERAL : its lateral components, the tip centre's y and z in frame O (2 numbers, m; an extension)
+    """
+    LATERAL: typing.ClassVar[DistanceObs]
+    SCALAR: typing.ClassVar[DistanceObs]
+    __members__: typing.ClassVar[dict[str, DistanceObs]]
+    @typing.overload
+    def __eq__(self, other: DistanceObs) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: DistanceObs) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class HandleDynamicsParams:
     """
     Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, Eq. 1 contact impedance (proxy anchor) and contact request.
@@ -869,6 +916,14 @@ class PipeInsertionParams:
         """
     @decision_period_ticks.setter
     def decision_period_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def distance_obs(self) -> DistanceObs:
+        """
+        DistanceObs: SCALAR (the paper's) or LATERAL (y, z in frame O)
+        """
+    @distance_obs.setter
+    def distance_obs(self, arg0: DistanceObs) -> None:
         ...
     @property
     def dynamics(self) -> HandleDynamicsParams:
@@ -1339,9 +1394,9 @@ class HapticLoop:
     """
     def __init__(self, task: PipeInsertionTask, params: HapticLoopParams = ...) -> None:
         ...
-    def observe(self, state: TaskState, obs_mode: ObsMode) -> numpy.typing.NDArray[numpy.float64]:
+    def observe(self, state: TaskState, obs_mode: ObsMode, distance_obs: DistanceObs | None = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        The observation of `state` in layout `obs_mode` (float64), exactly what a task of that mode returns.
+        The observation of `state` in layout `obs_mode` with `distance_obs` (None = the task's own; float64), exactly what a task of that layout returns.
         """
     def reset_stats(self) -> None:
         """
@@ -1389,9 +1444,9 @@ def motion_indicator(previous_position_m: typing.Any, position_m: typing.Any, an
     """
     Eq. 2 (and Eq. 10): delta_mov = 1 while moving towards/into the contact or holding still, 0 when moving away. On the first contact frame, or when x^{t-1} = x_0, the collision direction is -n.
     """
-def observation_dim(mode: ObsMode) -> int:
+def observation_dim(mode: ObsMode, distance_obs: DistanceObs = ...) -> int:
     """
-    Observation length of an ObsMode.
+    Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).
     """
 def pre_collision_impulse(magnitude_n: typing.SupportsFloat | typing.SupportsIndex, direction: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
     """

@@ -89,6 +89,7 @@ def _demos_export(args: argparse.Namespace) -> int:
     if args.minari is None:
         raise ValueError("demos export: give a target, e.g. --minari hapticsim/pipe-force-v0")
     dataset = export_minari(args.dir, args.minari, env_id=args.env_id, obs_mode=args.obs_mode,
+                            distance_obs=args.distance_obs,
                             data_path=args.data_path)
     print(f"Minari dataset {args.minari}: {dataset.total_episodes} episodes, {dataset.total_steps} steps "
           f"({args.obs_mode} observations)")
@@ -126,8 +127,8 @@ def _evaluate(args: argparse.Namespace) -> int:
     for k, run in enumerate(args.run):
         policy = load_policy(run)
         name = run.stem if run.suffix == ".zip" else run.name
-        mode = policy.obs_mode or base.obs_mode  # the model's observation size decides the obs mode
-        config = dataclasses.replace(base, obs_mode=mode)
+        mode = policy.obs_mode or base.obs_mode  # the model's observation size decides the layout
+        config = dataclasses.replace(base, obs_mode=mode, distance_obs=policy.distance_obs or base.distance_obs)
         results[name] = {c: evaluate_policy(policy, config, condition=c, trials=args.trials, seed=args.seed,
                                             num_envs=args.num_envs) for c in args.condition}
         default_group = {"force": "force", "visual": "visual"}.get(mode, "rl")
@@ -178,7 +179,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from hapticsim.study import reproduce
 
     reproduce(preset=args.preset, out_root=args.out, name=args.name, config_path=args.config, workers=args.workers,
-              seed=args.seed)
+              seed=args.seed, distance_obs=args.distance_obs)
     return 0
 
 
@@ -220,6 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("dir", type=Path)
     export.add_argument("--minari", metavar="DATASET_ID", default=None, help="Minari dataset id to create")
     export.add_argument("--obs-mode", choices=["force", "visual", "position"], default="force")
+    export.add_argument("--distance-obs", choices=["scalar", "lateral"], default="scalar",
+                        help="distance layout: the paper's scalar or its lateral components (default scalar)")
     export.add_argument("--env-id", default="hapticsim/PipeInsertion-v0")
     export.add_argument("--data-path", type=Path, default=None,
                         help="datasets root (default $MINARI_DATASETS_PATH or ~/.minari/datasets)")
@@ -246,6 +249,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--name", default=None, help="results folder name (default: the preset's)")
     rep.add_argument("--workers", type=int, default=2, help="local processes for training and evaluation")
     rep.add_argument("--seed", type=int, default=0)
+    rep.add_argument("--distance-obs", choices=["scalar", "lateral"], default=None,
+                     help="distance layout of every run: the paper's scalar or its lateral (y, z) components, "
+                          "an extension (default: the config's, scalar in configs/paper.yaml)")
     rep.set_defaults(func=_reproduce)
     return parser
 

@@ -53,8 +53,9 @@ PRESETS: dict[str, Preset] = {
 }
 
 
-def _preset_config(config: StudyConfig, preset: Preset) -> StudyConfig:
-    """The study's configuration with the preset's overrides applied (the only behavior is used)."""
+def _preset_config(config: StudyConfig, preset: Preset, distance_obs: str | None = None) -> StudyConfig:
+    """The study's configuration with the preset's overrides (and ``distance_obs`` unless None) applied
+    (the only behavior is used)."""
     name = next(iter(config.behaviors)) if len(config.behaviors) == 1 else None
     settings = config.behavior(name)
     hyper = settings.hyperparameters
@@ -70,6 +71,9 @@ def _preset_config(config: StudyConfig, preset: Preset) -> StudyConfig:
     env = config.hapticsim
     if preset.max_episode_steps is not None:
         env = dataclasses.replace(env, max_episode_steps=preset.max_episode_steps)
+    if distance_obs is not None:
+        env = dataclasses.replace(env, distance_obs=distance_obs)
+        env.validate()
     return dataclasses.replace(config, behaviors={name or "PipeInsertion": settings}, hapticsim=env)
 
 
@@ -106,8 +110,9 @@ def _run(executor: ProcessPoolExecutor | None, fn: Callable[..., Any], jobs: lis
 
 def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results", name: str | None = None,
               config_path: str | os.PathLike[str] = "configs/paper.yaml", workers: int = 2, seed: int = 0,
-              log: Callable[[str], None] = print) -> Path:
+              log: Callable[[str], None] = print, distance_obs: str | None = None) -> Path:
     """Run the study for ``preset``; returns ``results/<name>`` (``name`` defaults to the preset's name).
+    ``distance_obs`` ("scalar" | "lateral") overrides the configuration's distance layout for every run.
 
     Re-running continues: finished demonstrations and training runs are kept (runs resume from their
     last checkpoint), evaluation is redone."""
@@ -120,7 +125,7 @@ def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results
     from hapticsim.eval.report import write_figures, write_tables
 
     p = PRESETS[preset]
-    config = _preset_config(load_config(Path(config_path)), p)
+    config = _preset_config(load_config(Path(config_path)), p, distance_obs)
     settings = next(iter(config.behaviors.values()))
     out = Path(out_root) / (name or preset)
     out.mkdir(parents=True, exist_ok=True)

@@ -142,7 +142,8 @@ def test_arrays_have_the_documented_layout(contact_demo) -> None:
         "time_s": (n + 1,), "handle_pose_world": (n + 1, 4, 4), "handle_velocity_m_per_s": (n + 1, 3),
         "joint_positions_rad": (n + 1, 7), "joint_torques_n_m": (n, 7), "action": (n, 3),
         "operator_force_n": (n, 3), "normal_force_n": (n + 1, 3), "friction_force_n": (n + 1, 3),
-        "depth_m": (n + 1,), "distance_m": (n + 1,), "visual": (n + 1, 64, 4), "delta_coll": (n + 1,),
+        "depth_m": (n + 1,), "distance_m": (n + 1,), "lateral_offset_m": (n + 1, 2), "visual": (n + 1, 64, 4),
+        "delta_coll": (n + 1,),
         "delta_mov": (n + 1,), "reward": (n,), "success": (n,), "feedback_peak_n": (n,),
     }
     for key, shape in expected.items():
@@ -158,6 +159,24 @@ def test_arrays_have_the_documented_layout(contact_demo) -> None:
                          "tick_stats"}
     assert meta["env_config"] == env.config.to_dict()
     assert meta["tick_stats"]["ticks"] >= 20 * (n - 1)
+
+
+def test_demonstration_of_a_lateral_environment_serves_both_layouts(tmp_path) -> None:
+    """The collector records the paper's layout plus the lateral components whatever the environment's
+    distance_obs, and the operator acts the same: the same seed gives the same actions, and the file
+    replays exactly in both layouts."""
+    from hapticsim.demos import read_demonstration, write_demonstration
+
+    env = PipeInsertionEnv(obs_mode="force", condition=1, distance_obs="lateral")
+    arrays, meta = run_demonstration(env, _expert(4), SimulatedPandaDevice(env), seed=4)
+    _, _, ref, _ = _demo(condition=1, seed=4)
+    np.testing.assert_array_equal(arrays["action"], ref["action"])
+    np.testing.assert_array_equal(arrays["lateral_offset_m"], ref["lateral_offset_m"])
+    demo = read_demonstration(write_demonstration(tmp_path / "lateral", arrays, meta))
+    for layout in ("scalar", "lateral"):
+        recorded = demo.observations("force", include_final=True, distance_obs=layout)
+        assert recorded.shape[1] == (8 if layout == "scalar" else 9)
+        np.testing.assert_array_equal(demo.replay("force", distance_obs=layout), recorded)
 
 
 def test_force_is_held_over_the_decision_period() -> None:
@@ -191,6 +210,7 @@ def test_replay_reproduces_the_recorded_observations(contact_demo) -> None:
     assert np.abs(force[:, 3:6] - arrays["friction_force_n"]).max() <= 1e-9
     assert np.abs(force[:, 6] - arrays["depth_m"]).max() <= 1e-9
     assert np.abs(force[:, 7] - arrays["distance_m"]).max() <= 1e-9
+    np.testing.assert_array_equal(np.hypot(*arrays["lateral_offset_m"].T), arrays["distance_m"])
     assert np.abs(visual[:, :256].reshape(-1, 64, 4) - arrays["visual"]).max() <= 1e-9
     assert np.abs(np.asarray(arrays["normal_force_n"])).max() > 1.0  # the replay covers contact
     # The environment reset with the recorded seed starts from the recorded start.

@@ -294,6 +294,32 @@ def test_pairs_shapes_for_the_three_modes(tmp_path: Path) -> None:
         demo.observations("pixels")
 
 
+def test_lateral_observations_need_the_recorded_offsets(tmp_path: Path) -> None:
+    arrays, meta = synthetic_demonstration(n=9)
+    old = read_demonstration(write_demonstration(tmp_path / "old", arrays, meta))
+    with pytest.raises(ValueError, match="old.hsdemo: no lateral_offset_m recorded"):
+        old.observations("force", distance_obs="lateral")
+    with pytest.raises(ValueError, match="distance_obs 'lateral' needs lateral_offset_m"):
+        old.check_compatible(EnvConfig(distance_obs="lateral"))
+    with pytest.raises(ValueError, match="distance_obs: expected one of"):
+        old.observations("force", distance_obs="vector")
+    rng = np.random.default_rng(1)
+    lateral = rng.normal(size=(10, 2)) * 0.01
+    arrays = {**arrays, "lateral_offset_m": lateral, "distance_m": np.hypot(*lateral.T)}
+    new = read_demonstration(write_demonstration(tmp_path / "new", arrays, meta))
+    for mode, dim in (("force", 9), ("visual", 259), ("position", 3)):
+        obs = new.observations(mode, distance_obs="lateral")
+        assert obs.shape == (9, dim)
+        np.testing.assert_array_equal(obs[:, :-2], new.observations(mode)[:, :-1])
+        np.testing.assert_array_equal(obs[:, -2:], lateral[:-1])
+    # A lateral environment takes the file (the layout is the caller's choice, not a recorded field).
+    assert new.check_compatible(EnvConfig(distance_obs="lateral")) == []
+    obs, _ = load_pairs(tmp_path / "new.hsdemo", "position", env_config=EnvConfig(distance_obs="lateral"))
+    assert obs.shape == (9, 3)
+    with pytest.raises(ValueError, match="lateral_offset_m"):
+        write_demonstration(tmp_path / "bad", {**arrays, "lateral_offset_m": lateral[:, :1]}, meta)
+
+
 def test_load_directory_sorted_and_load_pairs(tmp_path: Path) -> None:
     lengths = {"demo_002": 5, "demo_000": 7, "demo_001": 3}
     for name, n in lengths.items():

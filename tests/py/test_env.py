@@ -13,6 +13,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from hapticsim import _core
 from hapticsim.envs import ENV_ID, EnvConfig, PipeInsertionEnv, Start
+from hapticsim.envs.config import DISTANCE_OBS
 
 DIMS = {"force": 8, "visual": 258, "position": 2}
 
@@ -26,6 +27,37 @@ def test_spaces_and_checkers(obs_mode: str) -> None:
         warnings.simplefilter("error", category=UserWarning)  # the checkers warn on every soft problem
         gym_check_env(env, skip_render_check=True)
     sb3_check_env(PipeInsertionEnv(obs_mode=obs_mode, condition=1), warn=True)
+
+
+@pytest.mark.parametrize("obs_mode", sorted(DIMS))
+def test_lateral_distance_layout(obs_mode: str) -> None:
+    """distance_obs="lateral" replaces the scalar distance by the tip's (y, z) in the outer pipe's frame:
+    one more value, the rest of the observation, the rewards and the physics unchanged."""
+    scalar = PipeInsertionEnv(obs_mode=obs_mode, condition=2)
+    lateral = PipeInsertionEnv(obs_mode=obs_mode, condition=2, distance_obs="lateral")
+    assert lateral.observation_space.shape == (DIMS[obs_mode] + 1,)
+    assert lateral.config.obs_dim == DIMS[obs_mode] + 1 and scalar.config.obs_dim == DIMS[obs_mode]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", category=UserWarning)
+        gym_check_env(PipeInsertionEnv(obs_mode=obs_mode, distance_obs="lateral"), skip_render_check=True)
+    oa, _ = scalar.reset(seed=11)
+    ob, _ = lateral.reset(seed=11)
+    T = np.asarray(lateral.start.T_world_outer)
+    tip_O = T[:3, :3].T @ (np.asarray(lateral.start.inner_tip_position_m) - T[:3, 3])
+    np.testing.assert_allclose(ob[-2:], tip_O[1:], rtol=0, atol=1e-6)  # float32 of frame-O components
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        np.testing.assert_array_equal(oa[:-1], ob[:-2])
+        assert abs(np.hypot(*ob[-2:].astype(np.float64)) - oa[-1]) <= 1e-6
+        assert lateral.observation_space.contains(ob)
+        action = rng.uniform(-1, 1, 3)
+        oa, ra, ta, tra, _ = scalar.step(action)
+        ob, rb, tb, trb, _ = lateral.step(action)
+        assert (ra, ta, tra) == (rb, tb, trb)
+        if ta or tra:
+            break
+    with pytest.raises(ValueError, match="distance_obs: expected one of \\['lateral', 'scalar'\\], got 'vector'"):
+        EnvConfig(distance_obs="vector")
 
 
 def test_config_defaults_match_the_core() -> None:
@@ -46,7 +78,8 @@ def test_config_defaults_match_the_core() -> None:
         s.outer.bore_radius_m, s.outer.wall_thickness_m, s.outer.length_m)
     assert (c.inner_outer_radius_m, c.inner_wall_thickness_m, c.inner_length_m, c.pad_depth_m) == (
         s.inner.outer_radius_m, s.inner.wall_thickness_m, s.inner.length_m, s.pad_depth_m)
-    assert len(fields(c)) == 19
+    assert DISTANCE_OBS[c.distance_obs] == p.distance_obs
+    assert len(fields(c)) == 20
 
 
 def test_bad_config_names_the_field() -> None:

@@ -32,6 +32,11 @@ def test_obs_mode_and_dims() -> None:
     assert core.observation_dim(core.ObsMode.FORCE) == 8
     assert core.observation_dim(mode=core.ObsMode.VISUAL) == 258
     assert core.observation_dim(core.ObsMode.POSITION) == 2
+    for mode, dim in ((core.ObsMode.FORCE, 9), (core.ObsMode.VISUAL, 259), (core.ObsMode.POSITION, 3)):
+        assert core.observation_dim(mode, distance_obs=core.DistanceObs.LATERAL) == dim
+        assert core.observation_dim(mode, core.DistanceObs.SCALAR) == dim - 1
+    p = core.PipeInsertionParams()
+    assert p.distance_obs == core.DistanceObs.SCALAR
 
 
 def test_params_fields_and_validate() -> None:

@@ -168,3 +168,15 @@ def test_cli_evaluate_writes_tables(tmp_path, capsys):
                  "table5_visual_condition2"):
         assert (out / f"{name}.csv").is_file() and (out / f"{name}.md").is_file()
     assert list(csv.reader((out / "table2_force_condition1.csv").open()))[1] == ["Run", "rl_run"]
+
+
+def test_observation_length_names_the_layout():
+    """load_policy infers the environment layout from the model's observation length: every layout's
+    length is listed, once."""
+    from hapticsim import _core
+    from hapticsim.envs.config import DISTANCE_OBS, OBS_MODES
+    from hapticsim.eval.evaluate import OBS_DIM_TO_LAYOUT
+
+    expected = {int(_core.observation_dim(OBS_MODES[m], DISTANCE_OBS[d])): (m, d)
+                for m in OBS_MODES for d in DISTANCE_OBS}
+    assert len(expected) == 6 and OBS_DIM_TO_LAYOUT == expected

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import textwrap
 import warnings
@@ -14,6 +15,7 @@ from hapticsim.il.config import (
     BehavioralCloningSettings,
     ConfigError,
     GAILSettings,
+    GuidanceSettings,
     NetworkSettings,
     PPOHyperparameters,
     RewardSignalSettings,
@@ -209,6 +211,29 @@ def test_paper_yaml_has_table_1_values() -> None:
     env = config.hapticsim
     assert isinstance(env, EnvConfig)
     assert (env.obs_mode, env.condition, env.max_episode_steps) == ("force", 1, 10000)
+
+
+def test_guided_yaml_is_the_paper_yaml_with_three_changes() -> None:
+    paper, guided = load_config(PAPER), load_config(PAPER.parent / "guided.yaml")
+    assert paper.guidance == GuidanceSettings(bc_pretrain_updates=0) and paper.hapticsim.distance_obs == "scalar"
+    assert guided.guidance == GuidanceSettings(bc_pretrain_updates=200)
+    assert guided.hapticsim == dataclasses.replace(paper.hapticsim, distance_obs="lateral")
+    b = paper.behavior()
+    expected = dataclasses.replace(b, behavioral_cloning=dataclasses.replace(b.behavioral_cloning, steps=0,
+                                                                             batch_size=32))
+    assert guided.behavior() == expected
+
+
+def test_guidance_section() -> None:
+    config = load_config(MINIMAL + "guidance:\n  bc_pretrain_updates: 50\n")
+    assert config.guidance.bc_pretrain_updates == 50
+    assert load_config(dump_config(config)) == config
+    assert load_config(MINIMAL).guidance == GuidanceSettings()
+    assert _error(MINIMAL + "guidance:\n  bc_pretrain_updates: -1\n") == (
+        "guidance.bc_pretrain_updates: must be non-negative, got -1")
+    assert _error(MINIMAL + "guidance:\n  bc_pretrain_updates: many\n") == (
+        "guidance.bc_pretrain_updates: expected an integer, got 'many'")
+    assert _error(MINIMAL + "guidance:\n  pretrain: 5\n").startswith("guidance.pretrain: unknown key")
 
 
 def test_paper_yaml_comments_cite_the_paper() -> None:
@@ -461,12 +486,15 @@ def test_hapticsim_section_builds_env_config() -> None:
                             max_action_force_n=40.0, friction_coefficient=0.5)
     assert isinstance(env.max_action_force_n, float)
     assert load_config(MINIMAL + "hapticsim:\n  condition: fixed\n").hapticsim.condition == "fixed"
+    assert load_config(MINIMAL + "hapticsim:\n  distance_obs: lateral\n").hapticsim.distance_obs == "lateral"
     assert load_config(MINIMAL + "hapticsim:\n  condition: '1'\n").hapticsim.condition == 1
 
 
 def test_hapticsim_section_bad_values() -> None:
     msg = _error(MINIMAL + "hapticsim:\n  obs_mode: pixels\n")
     assert msg.startswith("hapticsim.obs_mode: expected one of ['force', 'position', 'visual'], got 'pixels'")
+    assert _error(MINIMAL + "hapticsim:\n  distance_obs: vector\n") == (
+        "hapticsim.distance_obs: expected one of ['lateral', 'scalar'], got 'vector'")
     assert _error(MINIMAL + "hapticsim:\n  condition: 3\n") == (
         "hapticsim.condition: expected one of 'fixed', 1, 2, got 3")
     assert _error(MINIMAL + "hapticsim:\n  max_episode_steps: ten\n") == (

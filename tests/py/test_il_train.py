@@ -27,7 +27,8 @@ pytestmark = pytest.mark.filterwarnings("ignore:.*recorded with other dynamics:R
 PYTHON_DIR = Path(hapticsim.__file__).resolve().parents[1]
 
 # 4 envs x 16 steps = 64 steps per rollout; a checkpoint (and fresh episodes) at every rollout boundary;
-# episodes of at most 10 steps so that some finish within a rollout.
+# episodes of at most 10 steps so that some finish within a rollout. The guided extensions are on (the
+# lateral distance layout, DIL initialisation), so the resume test covers them.
 TINY = """
 behaviors:
   PipeInsertion:
@@ -43,7 +44,8 @@ behaviors:
     summary_freq: 128
     keep_checkpoints: 2
     checkpoint_interval: 64
-hapticsim: {obs_mode: force, condition: 1, max_episode_steps: 10}
+hapticsim: {obs_mode: force, condition: 1, max_episode_steps: 10, distance_obs: lateral}
+guidance: {bc_pretrain_updates: 3}
 """
 
 

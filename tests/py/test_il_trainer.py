@@ -198,3 +198,38 @@ def test_short_learn_with_gail_and_bc_logs_and_trains_the_discriminator() -> Non
     assert model.bc.has_updated
     assert any(not torch.equal(a, b) for a, b in zip(disc_before, model.gail.discriminator.parameters(), strict=True))
     assert any(not torch.equal(a, b) for a, b in zip(actor_before, model.bc.parameters, strict=True))
+
+
+def test_pretrain_bc_seeds_the_normaliser_and_clones_before_the_first_rollout() -> None:
+    """DIL initialisation (guidance.bc_pretrain_updates): the normaliser takes the demonstrations' statistics
+    (constant columns keep variance 1) and the BC loss on them falls; refused without BC or after training."""
+    env = PipeInsertionVecEnv(2, condition=1, max_episode_steps=50)
+    obs, _ = demos(n=96)
+    obs[:, 0] = 0.25  # a column constant in the demonstrations
+    act = np.clip(obs[:, 1:4] * 8.0, -1.0, 1.0)  # a mapping the policy can clone
+    model = make_guided_ppo(env, settings(gail=False), obs, act, seed=0)
+    assert model.bc is not None
+
+    def mean_action_error() -> float:
+        normalised = model.get_env().normalize_obs(obs)
+        return float(np.mean((model.predict(normalised, deterministic=True)[0] - act) ** 2))
+
+    before = mean_action_error()
+    stats = model.pretrain_bc(150)
+    rms = model.get_env().obs_rms
+    np.testing.assert_allclose(rms.mean, obs.astype(np.float64).mean(axis=0))
+    assert rms.var[0] == 1.0
+    np.testing.assert_allclose(rms.var[1:], obs[:, 1:].astype(np.float64).var(axis=0))
+    assert rms.count == 96.0
+    assert stats["updates"] == 150.0 and np.isfinite(stats["loss"])
+    assert mean_action_error() < 0.25 * before
+    assert model.bc.steps == 10_000  # the inline schedule is unchanged
+    model.pretrain_bc(0)  # nothing to do
+    with pytest.raises(ValueError, match="updates"):
+        model.pretrain_bc(-1)
+    model.learn(model.n_steps * model.n_envs)
+    with pytest.raises(ValueError, match="only before training"):
+        model.pretrain_bc(1)
+    baseline = make_guided_ppo(PipeInsertionVecEnv(1, condition=1), settings(gail=False, bc=False), None, None, seed=0)
+    with pytest.raises(ValueError, match="no behavioural cloning"):
+        baseline.pretrain_bc(1)

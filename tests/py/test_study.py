@@ -35,6 +35,24 @@ def test_reproduce_smoke_writes_every_table_and_figure(tmp_path: Path) -> None:
     assert (out / "runs" / "force_1" / "final_model.zip").exists()
 
 
+def test_reproduce_smoke_with_the_guided_config(tmp_path: Path) -> None:
+    """configs/guided.yaml: every run observes the lateral layout and the demonstration runs are
+    initialised by behavioural cloning; --distance-obs overrides the configuration's layout."""
+    from hapticsim.eval.evaluate import load_policy
+    from hapticsim.il.config import load_config
+
+    assert main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "guided.yaml"),
+                 "--out", str(tmp_path), "--workers", "1"]) == 0
+    out = tmp_path / "smoke"
+    config = load_config(out / "config.yaml")
+    assert config.hapticsim.distance_obs == "lateral" and config.guidance.bc_pretrain_updates == 200
+    dims = {run: load_policy(out / "runs" / run).obs_dim for run in ("force_1", "visual_1", "rl")}
+    assert dims == {"force_1": 9, "visual_1": 259, "rl": 3}
+    assert main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "guided.yaml"),
+                 "--out", str(tmp_path), "--name", "scalar", "--workers", "1", "--distance-obs", "scalar"]) == 0
+    assert load_policy(tmp_path / "scalar" / "runs" / "force_1").obs_dim == 8
+
+
 def test_reproduce_rejects_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         main(["reproduce", "--preset", "huge"])

@@ -3,6 +3,7 @@
 // in there).
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <string>
 
 #include "bindings.hpp"
@@ -113,17 +114,19 @@ void BindDci(py::module_& m) {
           "tick). Same errors as PipeInsertionTask.step.")
       .def(
           "observe",
-          [](const HapticLoop& loop, const TaskState& state, ObsMode mode) {
-            py::array_t<double> obs(static_cast<py::ssize_t>(ObservationDim(mode)));
+          [](const HapticLoop& loop, const TaskState& state, ObsMode mode, std::optional<DistanceObs> distance) {
+            const DistanceObs layout = distance.value_or(loop.task().params().distance_obs);
+            py::array_t<double> obs(static_cast<py::ssize_t>(ObservationDim(mode, layout)));
             double* p = obs.mutable_data();
             {
               py::gil_scoped_release release;
-              loop.task().ObserveAs(state, mode, p);
+              loop.task().ObserveAs(state, mode, layout, p);
             }
             return obs;
           },
-          py::arg("state"), py::arg("obs_mode"),
-          "The observation of `state` in layout `obs_mode` (float64), exactly what a task of that mode returns.")
+          py::arg("state"), py::arg("obs_mode"), py::arg("distance_obs") = py::none(),
+          "The observation of `state` in layout `obs_mode` with `distance_obs` (None = the task's own; float64), "
+          "exactly what a task of that layout returns.")
       .def_property_readonly(
           "last_feedback_n", [](const HapticLoop& loop) { return FromVector3(loop.last_feedback_n()); },
           "(3,) force rendered on the last tick (N, world)")

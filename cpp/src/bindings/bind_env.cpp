@@ -49,10 +49,15 @@ void BindEnv(py::module_& m) {
       .value("FORCE", ObsMode::kForce, "8: F_normal (3), F_friction (3), depth, distance")
       .value("VISUAL", ObsMode::kVisual, "258: 64 rays x [outer pipe, pad, nothing, distance], depth, distance")
       .value("POSITION", ObsMode::kPosition, "2: depth, distance");
+  py::enum_<DistanceObs>(m, "DistanceObs", "How the tip's offset from the outer pipe's axis is observed.")
+      .value("SCALAR", DistanceObs::kScalar, "the paper's distance from the axis (1 number, m)")
+      .value("LATERAL", DistanceObs::kLateral,
+             "its lateral components, the tip centre's y and z in frame O (2 numbers, m; an extension)");
   m.attr("FORCE_OBS_DIM") = kForceObsDim;
   m.attr("VISUAL_OBS_DIM") = kVisualObsDim;
   m.attr("POSITION_OBS_DIM") = kPositionObsDim;
-  m.def("observation_dim", &ObservationDim, py::arg("mode"), "Observation length of an ObsMode.");
+  m.def("observation_dim", &ObservationDim, py::arg("mode"), py::arg("distance_obs") = DistanceObs::kScalar,
+        "Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).");
 
   // ---- handle dynamics -------------------------------------------------------------------------
   py::class_<HandleDynamicsParams>(m, "HandleDynamicsParams",
@@ -113,6 +118,8 @@ void BindEnv(py::module_& m) {
                      "Eq. 4-6 estimator of the observed normal (NormalEstimatorParams)")
       .def_readwrite("visual", &PipeInsertionParams::visual, "64-ray visual sensor (VisualSensorParams)")
       .def_readwrite("obs_mode", &PipeInsertionParams::obs_mode, "ObsMode")
+      .def_readwrite("distance_obs", &PipeInsertionParams::distance_obs,
+                     "DistanceObs: SCALAR (the paper's) or LATERAL (y, z in frame O)")
       .def_readwrite("decision_period_ticks", &PipeInsertionParams::decision_period_ticks,
                      "haptic ticks per policy step, >= 1")
       .def_readwrite("max_episode_steps", &PipeInsertionParams::max_episode_steps,

@@ -17,14 +17,19 @@ void RequireAtLeastOne(const char* field, int value) {
 
 }  // namespace
 
-int ObservationDim(ObsMode mode) {
+int ObservationDim(ObsMode mode, DistanceObs distance) {
+  if (distance != DistanceObs::kScalar && distance != DistanceObs::kLateral) {
+    throw std::invalid_argument("distance_obs: must be kScalar (0) or kLateral (1), got " +
+                                std::to_string(static_cast<int>(distance)));
+  }
+  const int extra = distance == DistanceObs::kLateral ? 1 : 0;
   switch (mode) {
     case ObsMode::kForce:
-      return kForceObsDim;
+      return kForceObsDim + extra;
     case ObsMode::kVisual:
-      return kVisualObsDim;
+      return kVisualObsDim + extra;
     case ObsMode::kPosition:
-      return kPositionObsDim;
+      return kPositionObsDim + extra;
   }
   throw std::invalid_argument("obs_mode: must be kForce (0), kVisual (1) or kPosition (2), got " +
                               std::to_string(static_cast<int>(mode)));
@@ -34,7 +39,7 @@ void PipeInsertionParams::Validate() const {
   ValidateNested("dynamics", dynamics);
   ValidateNested("normal_estimator", normal_estimator);
   ValidateNested("visual", visual);
-  ObservationDim(obs_mode);  // throws on an unknown mode
+  ObservationDim(obs_mode, distance_obs);  // throws on an unknown mode or distance layout
   RequireAtLeastOne("decision_period_ticks", decision_period_ticks);
   RequireAtLeastOne("max_episode_steps", max_episode_steps);
   RequirePositive("max_action_force_n", max_action_force_n);
@@ -148,36 +153,39 @@ void PipeInsertionTask::Step(TaskState& state, const double* action, double* obs
 }
 
 void PipeInsertionTask::Observe(const TaskState& state, double* obs) const {
-  ObserveAs(state, params_.obs_mode, obs);
+  ObserveAs(state, params_.obs_mode, params_.distance_obs, obs);
 }
 
-void PipeInsertionTask::ObserveAs(const TaskState& state, ObsMode mode, double* obs) const {
+void PipeInsertionTask::ObserveAs(const TaskState& state, ObsMode mode, DistanceObs distance, double* obs) const {
   if (obs == nullptr) throw std::invalid_argument("obs: must not be null");
-  ObservationDim(mode);  // throws on an unknown mode
-  // Tip centre in frame O: depth along the axis, distance from the centre line.
+  ObservationDim(mode, distance);  // throws on an unknown mode or distance layout
+  // Tip centre in frame O: depth along the axis, then the distance from the centre line (or its
+  // lateral components) at `tail`.
   const Eigen::Vector3d tip_O = state.T_world_outer.inverse(Eigen::Isometry) * state.handle.position_m;
-  const double depth = tip_O.x();
-  const double distance = std::hypot(tip_O.y(), tip_O.z());
+  double* tail = obs;
   switch (mode) {
     case ObsMode::kForce:
       for (int i = 0; i < 3; ++i) {
         obs[i] = state.previous_normal_force_n[i];
         obs[3 + i] = state.previous_friction_force_n[i];
       }
-      obs[6] = depth;
-      obs[7] = distance;
-      return;
+      tail = obs + 6;
+      break;
     case ObsMode::kVisual: {
       Eigen::Map<VisualObservation> visual(obs);  // row-major 64 x 4, written in place
       rays_.SenseVisual(state.T_world_outer, state.handle.T_world_inner(), params_.visual, visual);
-      obs[kVisualRays * 4] = depth;
-      obs[kVisualRays * 4 + 1] = distance;
-      return;
+      tail = obs + kVisualRays * 4;
+      break;
     }
     case ObsMode::kPosition:
-      obs[0] = depth;
-      obs[1] = distance;
-      return;
+      break;
+  }
+  tail[0] = tip_O.x();
+  if (distance == DistanceObs::kLateral) {
+    tail[1] = tip_O.y();
+    tail[2] = tip_O.z();
+  } else {
+    tail[1] = std::hypot(tip_O.y(), tip_O.z());
   }
 }
 

@@ -17,6 +17,7 @@ before step i and row N the final one; the others have N rows, row i describes s
   operator_force_n (N, 3)          action x max_action_force_n (the force applied to the handle)
   normal_force_n, friction_force_n (N+1, 3)   F_normal/F_friction of the force observation
   depth_m, distance_m (N+1,)
+  lateral_offset_m (N+1, 2)        tip centre's y, z in the outer pipe's frame (distance_m is their norm)
   visual (N+1, 64, 4)              the visual observation's rays
   delta_coll (N+1,) uint8, delta_mov (N+1,) int8   of the last tick before the row (row 0: 0)
   reward (N,), success (N,) uint8
@@ -42,8 +43,8 @@ logger = logging.getLogger("hapticsim.dci")
 
 ARRAY_KEYS: tuple[str, ...] = (
     "time_s", "handle_pose_world", "handle_velocity_m_per_s", "joint_positions_rad", "joint_torques_n_m",
-    "action", "operator_force_n", "normal_force_n", "friction_force_n", "depth_m", "distance_m", "visual",
-    "delta_coll", "delta_mov", "reward", "success", "feedback_peak_n",
+    "action", "operator_force_n", "normal_force_n", "friction_force_n", "depth_m", "distance_m", "lateral_offset_m",
+    "visual", "delta_coll", "delta_mov", "reward", "success", "feedback_peak_n",
 )
 
 
@@ -88,8 +89,12 @@ def run_demonstration(env: PipeInsertionEnv, operator: SimulatedExpertOperator, 
     rows: dict[str, list[Any]] = {k: [] for k in ARRAY_KEYS}
 
     def record_observation(delta_coll: bool, delta_mov: int) -> np.ndarray:
-        force_obs = np.asarray(loop.observe(state, _core.ObsMode.FORCE))
-        visual_obs = np.asarray(loop.observe(state, _core.ObsMode.VISUAL))
+        # Recorded in the paper's layout plus the lateral components, so a file serves either distance_obs;
+        # the operator perceives the paper's force observation whatever the environment's layout.
+        scalar = _core.DistanceObs.SCALAR
+        force_obs = np.asarray(loop.observe(state, _core.ObsMode.FORCE, scalar))
+        visual_obs = np.asarray(loop.observe(state, _core.ObsMode.VISUAL, scalar))
+        lateral = np.asarray(loop.observe(state, _core.ObsMode.POSITION, _core.DistanceObs.LATERAL))
         reading = device.read()
         rows["time_s"].append(reading.time_s)
         rows["handle_pose_world"].append(reading.handle_pose_world)
@@ -99,6 +104,7 @@ def run_demonstration(env: PipeInsertionEnv, operator: SimulatedExpertOperator, 
         rows["friction_force_n"].append(force_obs[3:6])
         rows["depth_m"].append(force_obs[6])
         rows["distance_m"].append(force_obs[7])
+        rows["lateral_offset_m"].append(lateral[1:3])
         rows["visual"].append(visual_obs[: _core.VISUAL_RAYS * 4].reshape(_core.VISUAL_RAYS, 4))
         rows["delta_coll"].append(int(bool(delta_coll)))
         rows["delta_mov"].append(int(delta_mov))
@@ -158,7 +164,7 @@ def _to_arrays(rows: dict[str, list[Any]]) -> dict[str, np.ndarray]:
     n = len(rows["action"])
     shapes = {"handle_pose_world": (4, 4), "handle_velocity_m_per_s": (3,), "joint_positions_rad": (7,),
               "joint_torques_n_m": (7,), "action": (3,), "operator_force_n": (3,), "normal_force_n": (3,),
-              "friction_force_n": (3,), "visual": (_core.VISUAL_RAYS, 4)}
+              "friction_force_n": (3,), "lateral_offset_m": (2,), "visual": (_core.VISUAL_RAYS, 4)}
     dtypes = {"delta_coll": np.uint8, "delta_mov": np.int8, "success": np.uint8}
     out: dict[str, np.ndarray] = {}
     for key in ARRAY_KEYS:

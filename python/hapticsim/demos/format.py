@@ -29,7 +29,10 @@ N + 1 rows, the state before each step plus the final one):
     delta_coll (N+1,) uint8       delta_mov (N+1,) int8             reward (N,)
     success (N,) uint8            feedback_peak_n (N,)
 
-Further arrays may be stored (readers ignore what they do not know). Required meta keys: ``seed``,
+Optional (validated when present): lateral_offset_m (N+1, 2), the tip centre's y, z in the outer pipe's
+frame (m), recorded by the collector since the ``distance_obs="lateral"`` layout; a file without it gives
+only the paper's scalar-distance observations. Further arrays may be stored (readers ignore what they do
+not know). Required meta keys: ``seed``,
 ``condition``, ``start`` ({``T_world_outer`` 4x4, ``inner_tip_position_m`` 3}), ``success``, ``length``
 (= N) and the environment's ``EnvConfig.to_dict()`` under ``env_config`` (``env`` or ``config`` are
 accepted too); ``operator_style`` and ``tick_stats`` are recorded by the collector.
@@ -41,8 +44,9 @@ warning by :func:`load_directory`. Reading validates everything and raises :clas
 
 Observations by mode (rows 0..N-1, the observation each action was chosen on; float64):
 ``force`` (8) = normal_force_n, friction_force_n, depth_m, distance_m; ``visual`` (258) = visual
-flattened row-major, depth_m, distance_m; ``position`` (2) = depth_m, distance_m. They are the C++
-task's observations of that mode (the Gymnasium env returns them as float32).
+flattened row-major, depth_m, distance_m; ``position`` (2) = depth_m, distance_m; with
+``distance_obs="lateral"`` distance_m is replaced by the two columns of lateral_offset_m (9, 259, 3).
+They are the C++ task's observations of that layout (the Gymnasium env returns them as float32).
 """
 
 from __future__ import annotations
@@ -90,10 +94,14 @@ ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...], str]] = {
     "success": ("|u1", (), "step"),
     "feedback_peak_n": ("<f8", (), "step"),
 }
+OPTIONAL_ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...], str]] = {
+    "lateral_offset_m": ("<f8", (2,), "obs"),
+}
 REQUIRED_META = ("seed", "condition", "start", "success", "length")
 ENV_CONFIG_KEYS = ("env_config", "env", "config")
 OPERATOR_STYLE_KEYS = ("operator_style", "operator", "style")
-OBS_DIMS = {"force": 8, "visual": VISUAL_RAYS * 4 + 2, "position": 2}
+OBS_DIMS = {"force": 8, "visual": VISUAL_RAYS * 4 + 2, "position": 2}  # scalar distance; lateral: + 1
+DISTANCE_LAYOUTS = ("scalar", "lateral")
 
 # EnvConfig fields that change what an observation or an action means (plus any "visual*" field).
 LAYOUT_FIELDS = ("decision_period_ticks", "dt_s", "max_action_force_n", "num_normal_rays",
@@ -147,8 +155,9 @@ def _check_arrays(arrays: Mapping[str, np.ndarray], where: str) -> tuple[dict[st
     out: dict[str, np.ndarray] = {}
     for name in sorted(arrays):
         raw = np.asarray(arrays[name])
-        if name in ARRAY_SCHEMA:
-            dtype_str, tail, rows = ARRAY_SCHEMA[name]
+        schema = ARRAY_SCHEMA.get(name) or OPTIONAL_ARRAY_SCHEMA.get(name)
+        if schema is not None:
+            dtype_str, tail, rows = schema
             dtype = np.dtype(dtype_str)
             expected = ((n + 1) if rows == "obs" else n, *tail)
             if raw.shape != expected:
@@ -425,11 +434,21 @@ class Demonstration:
             "peak_feedback_n": float(np.max(a["feedback_peak_n"])),
         }
 
-    def observations(self, obs_mode: str = "force", include_final: bool = False) -> np.ndarray:
-        """(N, D) float64 observations each action was chosen on ((N + 1, D) with the final one)."""
+    def observations(self, obs_mode: str = "force", include_final: bool = False,
+                     distance_obs: str = "scalar") -> np.ndarray:
+        """(N, D) float64 observations each action was chosen on ((N + 1, D) with the final one), in the
+        layout of `obs_mode` and `distance_obs` ("scalar" or "lateral"; "lateral" needs lateral_offset_m)."""
         a = self.arrays
         rows = self.length + 1 if include_final else self.length
-        tail = np.stack([a["depth_m"], a["distance_m"]], axis=1)
+        if distance_obs == "scalar":
+            tail = np.stack([a["depth_m"], a["distance_m"]], axis=1)
+        elif distance_obs == "lateral":
+            if "lateral_offset_m" not in a:
+                raise ValueError(f"{self.name}: no lateral_offset_m recorded (a file written before the lateral "
+                                 "layout existed) so it has no distance_obs='lateral' observations; re-collect it")
+            tail = np.concatenate([a["depth_m"][:, None], a["lateral_offset_m"]], axis=1)
+        else:
+            raise ValueError(f"distance_obs: expected one of {list(DISTANCE_LAYOUTS)}, got {distance_obs!r}")
         if obs_mode == "force":
             obs = np.concatenate([a["normal_force_n"], a["friction_force_n"], tail], axis=1)
         elif obs_mode == "visual":
@@ -444,9 +463,9 @@ class Demonstration:
         """(N, 3) float64 actions in the environment's units (1.0 = max_action_force_n per axis)."""
         return np.array(self.arrays["action"], dtype=np.float64)
 
-    def pairs(self, obs_mode: str = "force") -> tuple[np.ndarray, np.ndarray]:
-        """(observations (N, D), actions (N, 3)): the imitation-learning pairs of `obs_mode`."""
-        return self.observations(obs_mode), self.actions()
+    def pairs(self, obs_mode: str = "force", distance_obs: str = "scalar") -> tuple[np.ndarray, np.ndarray]:
+        """(observations (N, D), actions (N, 3)): the imitation-learning pairs of that layout."""
+        return self.observations(obs_mode, distance_obs=distance_obs), self.actions()
 
     def start_state(self) -> Any:
         """The episode's start as an :class:`hapticsim.envs.Start`."""
@@ -456,16 +475,18 @@ class Demonstration:
         return Start(np.asarray(start["T_world_outer"], dtype=np.float64),
                      np.asarray(start["inner_tip_position_m"], dtype=np.float64))
 
-    def replay(self, obs_mode: str = "force") -> np.ndarray:
+    def replay(self, obs_mode: str = "force", distance_obs: str = "scalar") -> np.ndarray:
         """Replay the recorded actions in a fresh C++ task of the recorded EnvConfig from the recorded
         start; returns its (N + 1, D) float64 observations (to compare with
-        ``observations(obs_mode, include_final=True)``). Stops early if the episode ends early."""
+        ``observations(obs_mode, include_final=True, distance_obs=distance_obs)``). Stops early if the
+        episode ends early."""
         from hapticsim import _core
         from hapticsim.envs.config import EnvConfig
 
         known = {f for f in EnvConfig.__dataclass_fields__}
-        config = EnvConfig(**{k: v for k, v in self.env_config.items() if k in known and k != "obs_mode"},
-                           obs_mode=obs_mode)
+        config = EnvConfig(**{k: v for k, v in self.env_config.items()
+                              if k in known and k not in ("obs_mode", "distance_obs")},
+                           obs_mode=obs_mode, distance_obs=distance_obs)
         scene = _core.PipeScene(config.scene_params())
         task = _core.PipeInsertionTask(scene, config.task_params())
         state = _core.TaskState()
@@ -484,14 +505,20 @@ class Demonstration:
         recorded = self.env_config
         problems = []
         obs_mode = current.get("obs_mode", "force")
+        distance_obs = current.get("distance_obs", "scalar")
         if obs_mode not in OBS_DIMS:
             problems.append(f"obs_mode {obs_mode!r} is not one of {sorted(OBS_DIMS)}")
+        elif distance_obs not in DISTANCE_LAYOUTS:
+            problems.append(f"distance_obs {distance_obs!r} is not one of {list(DISTANCE_LAYOUTS)}")
+        elif distance_obs == "lateral" and "lateral_offset_m" not in self.arrays:
+            problems.append("distance_obs 'lateral' needs lateral_offset_m, not recorded in this file "
+                            "(written before the lateral layout existed; re-collect it)")
         else:
             from hapticsim import _core
-            from hapticsim.envs.config import OBS_MODES
+            from hapticsim.envs.config import DISTANCE_OBS, OBS_MODES
 
-            env_dim = int(_core.observation_dim(OBS_MODES[obs_mode]))
-            rec_dim = int(self.observations(obs_mode).shape[1])
+            env_dim = int(_core.observation_dim(OBS_MODES[obs_mode], DISTANCE_OBS[distance_obs]))
+            rec_dim = int(self.observations(obs_mode, distance_obs=distance_obs).shape[1])
             if env_dim != rec_dim:
                 problems.append(f"{obs_mode} observation has {rec_dim} values recorded, {env_dim} in the environment")
         rec_layout, cur_layout = _layout_of(recorded), _layout_of(current)
@@ -509,7 +536,8 @@ class Demonstration:
             raise ValueError(f"{self.name}: recorded for another observation layout than this environment's: "
                              + "; ".join(problems))
         return sorted(k for k in set(recorded) & set(current)
-                      if k not in rec_layout and k not in ("obs_mode", "condition", "max_episode_steps")
+                      if k not in rec_layout
+                      and k not in ("obs_mode", "distance_obs", "condition", "max_episode_steps")
                       and not _same(recorded[k], current[k]))
 
 
@@ -557,19 +585,22 @@ def _as_demonstrations(paths_or_dir: Any) -> list[Demonstration]:
 def load_pairs(paths_or_dir: Any, obs_mode: str = "force", env_config: Any = None
                ) -> tuple[np.ndarray, np.ndarray]:
     """Concatenated (observations (M, D), actions (M, 3)) float64 of every demonstration given (a
-    directory, files or Demonstrations). With `env_config` each demonstration must match its layout;
+    directory, files or Demonstrations), in the layout of `obs_mode` and `env_config`'s distance_obs
+    (the paper's scalar without one). With `env_config` each demonstration must match its layout;
     without, they must match each other's. ValueError otherwise, or when there is nothing to load."""
     demos = _as_demonstrations(paths_or_dir)
     if not demos:
         raise ValueError(f"{paths_or_dir}: no demonstrations to load")
-    reference = env_config if env_config is not None else {**demos[0].env_config, "obs_mode": obs_mode}
+    reference = env_config if env_config is not None else {**demos[0].env_config, "obs_mode": obs_mode,
+                                                           "distance_obs": "scalar"}
+    distance_obs = _config_dict(reference).get("distance_obs", "scalar")
     observations, actions = [], []
     for demo in demos:
         differing = demo.check_compatible(reference)
         if differing and env_config is not None:
             warnings.warn(f"{demo.name}: recorded with other dynamics than the environment's ({differing})",
                           RuntimeWarning, stacklevel=2)
-        obs, act = demo.pairs(obs_mode)
+        obs, act = demo.pairs(obs_mode, distance_obs=distance_obs)
         observations.append(obs)
         actions.append(act)
     return np.concatenate(observations), np.concatenate(actions)

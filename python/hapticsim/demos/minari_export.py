@@ -34,7 +34,7 @@ def _import_minari() -> Any:
 
 
 def export_minari(demos: Iterable[Demonstration] | str | os.PathLike[str], dataset_id: str,
-                  env_id: str = DEFAULT_ENV_ID, obs_mode: str = "force",
+                  env_id: str = DEFAULT_ENV_ID, obs_mode: str = "force", distance_obs: str = "scalar",
                   data_path: str | os.PathLike[str] | None = None, description: str | None = None) -> Any:
     """Write `demos` (Demonstrations, files or a directory) as the Minari dataset `dataset_id` and
     return the MinariDataset. All demonstrations must share one observation layout (ValueError)."""
@@ -46,14 +46,14 @@ def export_minari(demos: Iterable[Demonstration] | str | os.PathLike[str], datas
     demonstrations = _as_demonstrations(demos)
     if not demonstrations:
         raise ValueError("export_minari: no demonstrations given")
-    config = {**demonstrations[0].env_config, "obs_mode": obs_mode}
+    config = {**demonstrations[0].env_config, "obs_mode": obs_mode, "distance_obs": distance_obs}
     for demo in demonstrations:
         demo.check_compatible(config)
     kwargs = {k: v for k, v in config.items()}
     env = gym.make(env_id, **kwargs)
     buffers = []
     for i, demo in enumerate(demonstrations):
-        obs = demo.observations(obs_mode, include_final=True).astype(np.float32)
+        obs = demo.observations(obs_mode, include_final=True, distance_obs=distance_obs).astype(np.float32)
         n = demo.length
         terminations = np.zeros(n, dtype=bool)
         truncations = np.zeros(n, dtype=bool)
@@ -79,7 +79,7 @@ def export_minari(demos: Iterable[Demonstration] | str | os.PathLike[str], datas
                 dataset_id=dataset_id, buffer=buffers, env=env, eval_env=env.spec,
                 algorithm_name="hapticsim DCI simulated operator", author="hapticsim",
                 description=description or (f"{len(buffers)} hapticsim demonstrations, obs_mode={obs_mode}, "
-                                            f"condition={config.get('condition')}"),
+                                            f"distance_obs={distance_obs}, condition={config.get('condition')}"),
                 requirements=["hapticsim"])
     finally:
         env.close()

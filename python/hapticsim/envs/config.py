@@ -18,11 +18,16 @@ OBS_MODES: dict[str, Any] = {
     "visual": _core.ObsMode.VISUAL,
     "position": _core.ObsMode.POSITION,
 }
+DISTANCE_OBS: dict[str, Any] = {
+    "scalar": _core.DistanceObs.SCALAR,    # the paper's distance from the outer pipe's axis (1 number)
+    "lateral": _core.DistanceObs.LATERAL,  # its components y, z in the outer pipe's frame (2 numbers)
+}
 
 
 @dataclass
 class EnvConfig:
     obs_mode: str = "force"              # force (8) | visual (258) | position (2)
+    distance_obs: str = "scalar"         # scalar (the paper's) | lateral (+1 value: y, z of the tip, m)
     condition: str | int = 1             # "fixed" | 1 | 2 (start-state distribution, Sec. 5.2/5.3)
     decision_period_ticks: int = 20      # haptic ticks per policy step (20 x 1 ms = 20 ms)
     max_episode_steps: int = 1000        # policy steps before truncation; also the reward's MaxStep
@@ -49,10 +54,12 @@ class EnvConfig:
         """Raise ValueError naming the first bad field (the C++ structs check the rest)."""
         if self.obs_mode not in OBS_MODES:
             raise ValueError(f"obs_mode: expected one of {sorted(OBS_MODES)}, got {self.obs_mode!r}")
+        if self.distance_obs not in DISTANCE_OBS:
+            raise ValueError(f"distance_obs: expected one of {sorted(DISTANCE_OBS)}, got {self.distance_obs!r}")
         self.condition = normalize_condition(self.condition)
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("obs_mode", "condition"):
+            if f.name in ("obs_mode", "distance_obs", "condition"):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ValueError(f"{f.name}: expected a number, got {value!r}")
@@ -60,6 +67,11 @@ class EnvConfig:
                 raise ValueError(f"{f.name}: expected an integer, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"{f.name}: must be finite, got {value!r}")
+
+    @property
+    def obs_dim(self) -> int:
+        """Length of this configuration's observation."""
+        return int(_core.observation_dim(OBS_MODES[self.obs_mode], DISTANCE_OBS[self.distance_obs]))
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -79,6 +91,7 @@ class EnvConfig:
     def task_params(self) -> _core.PipeInsertionParams:
         p = _core.PipeInsertionParams()
         p.obs_mode = OBS_MODES[self.obs_mode]
+        p.distance_obs = DISTANCE_OBS[self.distance_obs]
         p.decision_period_ticks = self.decision_period_ticks
         p.max_episode_steps = self.max_episode_steps
         p.max_action_force_n = self.max_action_force_n

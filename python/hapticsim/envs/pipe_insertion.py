@@ -5,7 +5,9 @@ Observation (float32), by ``obs_mode`` (Sec. 4; layouts in cpp/include/hapticsim
   visual (258): 64 rays x [hit outer pipe, hit pad, hit nothing, hit distance (m)], depth, distance
   position (2): depth, distance
 depth = x of the inner pipe's tip centre in the outer pipe's frame (0 at the mouth, 0.5 m at the pad);
-distance = distance of the tip centre from the outer pipe's centre line.
+distance = distance of the tip centre from the outer pipe's centre line. With ``distance_obs="lateral"``
+(an extension, not in the paper) the distance is replaced by its components, the tip centre's y and z in
+the outer pipe's frame (m), and every layout grows by one (force 9, visual 259, position 3).
 Action: Box(-1, 1, (3,)), the Cartesian force on the handle in units of ``max_action_force_n`` per axis;
 finite values outside [-1, 1] are clipped, NaN/Inf or a wrong shape raise ValueError.
 Reward: Eq. 11 + 1 on success - 1/MaxStep per other step. terminated = the pad is touched (success);
@@ -32,7 +34,11 @@ FORCE_BOUND_N = 1.0e5
 
 def observation_space(config: EnvConfig) -> spaces.Box:
     """The Box of ``config.obs_mode`` with the bounds each component can take."""
-    depth_distance_low, depth_distance_high = [-POSITION_BOUND_M, 0.0], [POSITION_BOUND_M, POSITION_BOUND_M]
+    if config.distance_obs == "lateral":
+        depth_distance_low = [-POSITION_BOUND_M] * 3
+        depth_distance_high = [POSITION_BOUND_M] * 3
+    else:
+        depth_distance_low, depth_distance_high = [-POSITION_BOUND_M, 0.0], [POSITION_BOUND_M, POSITION_BOUND_M]
     if config.obs_mode == "force":
         low = [-FORCE_BOUND_N] * 6 + depth_distance_low
         high = [FORCE_BOUND_N] * 6 + depth_distance_high

@@ -36,7 +36,9 @@ PolicyFn = Callable[[np.ndarray], np.ndarray]
 OBS_RMS_FILE = "obs_rms.npz"
 # looked up in this order in the model's directory (the last two are written by hapticsim.il.train)
 OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
-OBS_DIM_TO_MODE = {8: "force", 258: "visual", 2: "position"}
+# observation length -> (obs_mode, distance_obs): the lengths of the six layouts are distinct
+OBS_DIM_TO_LAYOUT = {8: ("force", "scalar"), 258: ("visual", "scalar"), 2: ("position", "scalar"),
+                     9: ("force", "lateral"), 259: ("visual", "lateral"), 3: ("position", "lateral")}
 
 
 # --------------------------------------------------------------------------------------------- results
@@ -207,7 +209,7 @@ class LoadedPolicy:
         self.obs_rms = obs_rms
         self.path = path
         self.obs_dim = int(np.prod(model.observation_space.shape))
-        self.obs_mode = OBS_DIM_TO_MODE.get(self.obs_dim)
+        self.obs_mode, self.distance_obs = OBS_DIM_TO_LAYOUT.get(self.obs_dim, (None, None))
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)

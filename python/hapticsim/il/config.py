@@ -15,6 +15,8 @@ An ML-Agents trainer configuration file is accepted as is::
     hapticsim:            # EnvConfig fields (hapticsim.envs.config), SI units
       obs_mode: force
       condition: 1
+    guidance:             # hapticsim's extension (GuidanceSettings): DIL initialisation before PPO
+      bc_pretrain_updates: 0
 
 The dataclasses below carry ML-Agents' key names and ML-Agents' defaults. Defaults are those of
 ``ml-agents/mlagents/trainers/settings.py`` (release 20+, the plugin-based one with
@@ -383,11 +385,32 @@ def _check_trainer_type(value: Any) -> None:
 
 
 @dataclass
+class GuidanceSettings:
+    """``guidance:``, hapticsim's extension of the ML-Agents learner (not an ML-Agents section).
+
+    ``bc_pretrain_updates``: behavioural-cloning updates (each ``behavioral_cloning.num_epoch`` epochs over
+    the demonstrations at BC's initial learning rate) run before the first rollout of a run that learns
+    from demonstrations, after seeding the policy's observation normaliser with the demonstrations'
+    statistics. This is the paper's "first initialized using deep imitation learning (DIL) and then further
+    refined with deep reinforcement learning" (Sec. 5.1) as a separate phase; 0 (the default) is
+    ML-Agents' behaviour, where BC only runs inline after each PPO update.
+    """
+
+    bc_pretrain_updates: int = 0
+
+    def __post_init__(self) -> None:
+        _coerce(self)
+        _non_negative(self, "bc_pretrain_updates")
+
+
+@dataclass
 class StudyConfig:
-    """A loaded configuration: ML-Agents behaviors plus the environment (``hapticsim:``) section."""
+    """A loaded configuration: ML-Agents behaviors, the environment (``hapticsim:``) and hapticsim's
+    ``guidance:`` extension."""
 
     behaviors: dict[str, TrainerSettings] = field(default_factory=dict)
     hapticsim: EnvConfig = field(default_factory=EnvConfig)
+    guidance: GuidanceSettings = field(default_factory=GuidanceSettings)
     source: Path | None = field(default=None, compare=False)  # the file it was read from, if any
     default_settings: TrainerSettings | None = None  # ML-Agents' default_settings (already merged into behaviors)
 
@@ -624,7 +647,7 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
         data = {}
     if not isinstance(data, Mapping):
         raise ConfigError("", f"the configuration must be a mapping of sections, got {data!r}")
-    allowed = ("behaviors", "default_settings", "hapticsim", *RUN_SECTIONS_UNSUPPORTED)
+    allowed = ("behaviors", "default_settings", "hapticsim", "guidance", *RUN_SECTIONS_UNSUPPORTED)
     for key in data:
         if key not in allowed:
             raise ConfigError(str(key), _did_you_mean(str(key), allowed))
@@ -668,7 +691,11 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     raw_env = data.get("hapticsim")
     with _at("hapticsim"):
         env = _build(EnvConfig, raw_env if raw_env is not None else {})
-    return StudyConfig(behaviors=behaviors, hapticsim=env, source=source, default_settings=default_settings)
+    raw_guidance = data.get("guidance")
+    with _at("guidance"):
+        guidance = _build(GuidanceSettings, raw_guidance if raw_guidance is not None else {})
+    return StudyConfig(behaviors=behaviors, hapticsim=env, guidance=guidance, source=source,
+                       default_settings=default_settings)
 
 
 def dump_config(config: StudyConfig) -> str:
@@ -678,5 +705,7 @@ def dump_config(config: StudyConfig) -> str:
         data["default_settings"] = _settings_dict(config.default_settings)
     data["behaviors"] = {name: _settings_dict(s) for name, s in config.behaviors.items()}
     data["hapticsim"] = config.hapticsim.to_dict()
-    header = "# hapticsim study configuration (ML-Agents trainer format + hapticsim section), written by dump_config\n"
+    data["guidance"] = dataclasses.asdict(config.guidance)
+    header = ("# hapticsim study configuration (ML-Agents trainer format + hapticsim and guidance sections), "
+              "written by dump_config\n")
     return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=False)

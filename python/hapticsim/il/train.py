@@ -390,6 +390,10 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     bar = _Progress(total, start, settings.summary_freq, progress)
     callback = _RunCallback(venv, out_dir, start, settings.checkpoint_interval, settings.keep_checkpoints,
                             manifest, bar)
+    pretrain = config.guidance.bc_pretrain_updates if model.bc is not None else 0
+    if start == 0 and pretrain > 0:
+        stats = model.pretrain_bc(pretrain)
+        bar.write(f"DIL initialisation: {pretrain} behavioural-cloning updates, final loss {stats['loss']:.4f}")
     try:
         if start < total:
             if start:

@@ -268,6 +268,38 @@ class GuidedPPO(PPO):
                 ppo_num_epoch=self.n_epochs, ppo_batch_size=self.batch_size,
                 obs_transform=vec_norm.normalize_obs if vec_norm is not None else None, **(bc_kwargs or {}))
 
+    def pretrain_bc(self, updates: int) -> dict[str, float]:
+        """DIL initialisation before the first rollout: seed the observation normaliser (when the env has a
+        VecNormalize) with the demonstrations' statistics, then run ``updates`` BC updates at BC's initial
+        learning rate. Returns the last update's statistics (``loss`` ...) plus ``updates``.
+
+        The normaliser is seeded first because BC trains on normalised demonstrations: against the
+        normaliser's blank start (mean 0, variance 1) the cloned policy would see other inputs as soon as
+        the first rollout updates the statistics. Columns constant in the demonstrations keep variance 1.
+        """
+        if self.bc is None:
+            raise ValueError("pretrain_bc: this model has no behavioural cloning (no demonstrations)")
+        if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
+            raise ValueError(f"updates: expected an integer >= 0, got {updates!r}")
+        if self.num_timesteps != 0:
+            raise ValueError(f"pretrain_bc: only before training (the model has {self.num_timesteps} steps)")
+        vec_norm = unwrap_vec_normalize(self.env) if self.env is not None else None
+        if vec_norm is not None and vec_norm.norm_obs and updates > 0:
+            demo = self.bc.demo_obs.astype(np.float64)
+            var = demo.var(axis=0)
+            vec_norm.obs_rms.mean = demo.mean(axis=0)
+            vec_norm.obs_rms.var = np.where(var > 0.0, var, 1.0)
+            vec_norm.obs_rms.count = float(demo.shape[0])
+        stats: dict[str, float] = {"loss": float("nan")}
+        steps = self.bc.steps
+        self.bc.steps = 0  # the initial rate throughout the pretraining
+        try:
+            for _ in range(updates):
+                stats = self.bc.update(0)
+        finally:
+            self.bc.steps = steps
+        return {**stats, "updates": float(updates)}
+
     @property
     def gammas(self) -> list[float]:
         """Discount per reward signal, in ``signal_names`` order."""

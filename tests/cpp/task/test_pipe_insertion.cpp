@@ -142,6 +142,53 @@ TEST_F(PipeInsertionTest, ObservationLayoutsAtKnownPose) {
   }
 }
 
+TEST_F(PipeInsertionTest, LateralDistanceLayoutReplacesTheScalarByItsComponents) {
+  for (ObsMode m : {ObsMode::kForce, ObsMode::kVisual, ObsMode::kPosition}) {
+    EXPECT_EQ(ObservationDim(m, DistanceObs::kLateral), ObservationDim(m) + 1);
+  }
+  EXPECT_THROW(ObservationDim(ObsMode::kForce, static_cast<DistanceObs>(5)), std::invalid_argument);
+  PipeInsertionParams bad;
+  bad.distance_obs = static_cast<DistanceObs>(5);
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+
+  // Rotated outer pipe: the components are in frame O, not the world's.
+  Eigen::Isometry3d T_outer = Translation(0.3, 0.1, -0.05);
+  T_outer.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const StartState start = Start(T_outer, -0.1, 0.03, -0.04);
+  const std::array<double, 3> action = {0.8, -0.3, 0.2};
+  for (ObsMode m : {ObsMode::kForce, ObsMode::kVisual, ObsMode::kPosition}) {
+    PipeInsertionParams p = WithMode(m);
+    const PipeInsertionTask scalar(scene_, p);
+    p.distance_obs = DistanceObs::kLateral;
+    const PipeInsertionTask lateral(scene_, p);
+    ASSERT_EQ(lateral.obs_dim(), scalar.obs_dim() + 1);
+    TaskState a, b;
+    std::vector<double> oa(scalar.obs_dim()), ob(lateral.obs_dim());
+    scalar.Reset(a, start, oa.data());
+    lateral.Reset(b, start, ob.data());
+    const int n = scalar.obs_dim() - 1;  // the scalar distance's index; everything before it is shared
+    for (int step = 0; step < 30; ++step) {
+      for (int i = 0; i < n; ++i) ASSERT_EQ(oa[i], ob[i]) << "mode " << static_cast<int>(m) << " index " << i;
+      if (step == 0) {
+        EXPECT_NEAR(ob[n], 0.03, 1e-12);
+        EXPECT_NEAR(ob[n + 1], -0.04, 1e-12);
+      }
+      EXPECT_NEAR(std::hypot(ob[n], ob[n + 1]), oa[n], 1e-15);
+      StepResult ra, rb;
+      scalar.Step(a, action.data(), oa.data(), &ra);
+      lateral.Step(b, action.data(), ob.data(), &rb);
+      ASSERT_EQ(ra.reward, rb.reward);  // the layout changes what is observed, not the physics
+      if (a.done) break;
+    }
+    // ObserveAs gives either layout from either task.
+    std::vector<double> got(lateral.obs_dim());
+    scalar.ObserveAs(a, m, DistanceObs::kLateral, got.data());
+    std::vector<double> expected(lateral.obs_dim());
+    lateral.Observe(b, expected.data());
+    EXPECT_EQ(got, expected);
+  }
+}
+
 TEST_F(PipeInsertionTest, ResetRejectsStartsInContactOrNonFinite) {
   const PipeInsertionTask task(scene_);
   TaskState st;

@@ -10,6 +10,11 @@
 // depth    = insertion depth: the inner pipe's tip centre's x coordinate in the outer pipe's frame O
 //            (0 at the mouth plane, negative in front of it, 0.5 m at the pad).
 // distance = distance of the tip centre from the outer pipe's centre line (the x axis of O), m.
+//            With distance_obs = kLateral (an extension, not in the paper) the scalar is replaced by
+//            the two numbers it is the norm of, the tip centre's y and z in frame O (m), so each layout
+//            grows by one: force 9, visual 259, position 3. The paper's scalar tells a memoryless
+//            policy how far it is from the axis but not in which direction, so from a start off the
+//            axis only a search (or the rays of the visual group) finds the bore.
 // F_normal, F_friction = Eq. 9 split of the step's contact force on the handle, i.e. its contact
 //            impulse over the step time (the mean of HandleTickOutput::contact_force_n over the
 //            step's ticks), about the Eq. 4-6 ray-cast normal at the deepest contact of the step's
@@ -42,17 +47,22 @@
 namespace hapticsim {
 
 enum class ObsMode : int { kForce = 0, kVisual = 1, kPosition = 2 };
+// How the tip's offset from the outer pipe's axis is observed: the paper's scalar distance, or its
+// lateral (y, z) components in frame O.
+enum class DistanceObs : int { kScalar = 0, kLateral = 1 };
 
-inline constexpr int kForceObsDim = 8;
+inline constexpr int kForceObsDim = 8;                     // with DistanceObs::kScalar
 inline constexpr int kVisualObsDim = kVisualRays * 4 + 2;  // 258
 inline constexpr int kPositionObsDim = 2;
-int ObservationDim(ObsMode mode);
+// Observation length of `mode` (throws std::invalid_argument on an unknown mode or distance layout).
+int ObservationDim(ObsMode mode, DistanceObs distance = DistanceObs::kScalar);
 
 struct PipeInsertionParams {
   HandleDynamicsParams dynamics;
   NormalEstimatorParams normal_estimator;
   VisualSensorParams visual;
   ObsMode obs_mode = ObsMode::kForce;
+  DistanceObs distance_obs = DistanceObs::kScalar;
   int decision_period_ticks = 20;    // haptic ticks per policy step, >= 1
   int max_episode_steps = 1000;      // >= 1; also the reward's MaxStep
   double max_action_force_n = 50.0;  // per axis, > 0
@@ -101,7 +111,7 @@ class PipeInsertionTask {
   const PipeScene& scene() const { return dynamics_.contact_query().scene(); }
   const HandleDynamics& dynamics() const { return dynamics_; }
   const RayCaster& ray_caster() const { return rays_; }
-  int obs_dim() const { return ObservationDim(params_.obs_mode); }
+  int obs_dim() const { return ObservationDim(params_.obs_mode, params_.distance_obs); }
 
   // Starts an episode; throws std::invalid_argument if the start pose is non-finite or the inner
   // pipe starts in contact with the outer pipe. Writes the first observation.
@@ -119,9 +129,12 @@ class PipeInsertionTask {
 
   // The observation of `state` as it stands (no physics), e.g. for rendering.
   void Observe(const TaskState& state, double* obs) const;
-  // The observation of `state` in another layout (`obs` points at ObservationDim(mode) doubles);
-  // Observe(state, obs) is ObserveAs(state, params().obs_mode, obs).
-  void ObserveAs(const TaskState& state, ObsMode mode, double* obs) const;
+  // The observation of `state` in another layout (`obs` points at ObservationDim(mode, distance)
+  // doubles); Observe(state, obs) is ObserveAs(state, params().obs_mode, params().distance_obs, obs).
+  void ObserveAs(const TaskState& state, ObsMode mode, DistanceObs distance, double* obs) const;
+  void ObserveAs(const TaskState& state, ObsMode mode, double* obs) const {
+    ObserveAs(state, mode, params_.distance_obs, obs);
+  }
 
  private:
   PipeInsertionParams params_;
