@@ -75,9 +75,14 @@ def main() -> None:
         if executor is not None:
             executor.shutdown()
     rates: dict[tuple[str, int], list[float]] = {}
+    per_run: dict[str, dict[str, float]] = {}
     for (run_dir, _, condition, _, _), r in zip(eval_jobs, raw, strict=True):
         group = Path(run_dir).name.rsplit("_", 1)[0]
         rates.setdefault((group, condition), []).append(r["successes"] / r["trials"])
+        per_run.setdefault(Path(run_dir).name, {})[f"success_c{condition}"] = r["successes"] / r["trials"]
+    print("per run: " + ", ".join(f"{name} {v['success_c1'] * 100:.0f}/{v['success_c2'] * 100:.0f} %"
+                                  for name, v in per_run.items()))
+    (args.out / "per_run.json").write_text(json.dumps(per_run, indent=1) + "\n")
     print(f"{'group':<8} {'condition 1':>18} {'condition 2':>18}   ({args.seeds} seeds, {args.steps} steps each)")
     for group in GROUPS:
         cells = [f"{np.mean(rates[(group, c)]) * 100:6.1f} ± {np.std(rates[(group, c)]) * 100:4.1f} %" for c in (1, 2)]

@@ -4,7 +4,7 @@
 #   1. hapticsim.distance_obs: lateral - the tip's offset from the outer pipe's axis is observed as its
 #      (y, z) components instead of the paper's scalar distance, so a memoryless policy knows which way the
 #      bore is (force 9, visual 259, position 3 values);
-#   2. guidance.bc_pretrain_updates: 200 - the paper's DIL initialisation as its own phase before PPO;
+#   2. guidance.bc_pretrain_updates: 1000 - the paper's DIL initialisation as its own phase before PPO;
 #   3. behavioral_cloning.steps: 0 and batch_size: 32 - BC at constant strength for the whole run
 #      (ML-Agents' meaning of 0) instead of the first 10,000 steps, in minibatches of 32, so PPO refines
 #      the cloned policy rather than replacing it.
@@ -68,4 +68,4 @@ hapticsim:                            # hapticsim.envs.EnvConfig fields (SI unit
   max_action_force_n: 50.0            # not in the paper: hapticsim's action scale (N per axis)
 
 guidance:                             # hapticsim's extension (hapticsim.il.config.GuidanceSettings)
-  bc_pretrain_updates: 200            # guided: DIL initialisation, 200 BC updates before the first rollout
+  bc_pretrain_updates: 1000           # guided: DIL initialisation, 1000 BC updates before the first rollout

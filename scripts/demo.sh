@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Set up (idempotent) and run the main job on its defaults: the study's quick preset
+# Set up (idempotent) and run the main job on its defaults: the study's quick preset with hapticsim's guided
+# setup (configs/guided.yaml; the paper-literal one is configs/paper.yaml)
 # (demonstrations, every training run, evaluation in both conditions, tables and figures in results/quick/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-exec .venv/bin/hapticsim-train reproduce --preset quick "$@"
+exec .venv/bin/hapticsim-train reproduce --preset quick --config configs/guided.yaml "$@"

@@ -216,7 +216,7 @@ def test_paper_yaml_has_table_1_values() -> None:
 def test_guided_yaml_is_the_paper_yaml_with_three_changes() -> None:
     paper, guided = load_config(PAPER), load_config(PAPER.parent / "guided.yaml")
     assert paper.guidance == GuidanceSettings(bc_pretrain_updates=0) and paper.hapticsim.distance_obs == "scalar"
-    assert guided.guidance == GuidanceSettings(bc_pretrain_updates=200)
+    assert guided.guidance == GuidanceSettings(bc_pretrain_updates=1000)
     assert guided.hapticsim == dataclasses.replace(paper.hapticsim, distance_obs="lateral")
     b = paper.behavior()
     expected = dataclasses.replace(b, behavioral_cloning=dataclasses.replace(b.behavioral_cloning, steps=0,

@@ -45,7 +45,7 @@ def test_reproduce_smoke_with_the_guided_config(tmp_path: Path) -> None:
                  "--out", str(tmp_path), "--workers", "1"]) == 0
     out = tmp_path / "smoke"
     config = load_config(out / "config.yaml")
-    assert config.hapticsim.distance_obs == "lateral" and config.guidance.bc_pretrain_updates == 200
+    assert config.hapticsim.distance_obs == "lateral" and config.guidance.bc_pretrain_updates == 1000
     dims = {run: load_policy(out / "runs" / run).obs_dim for run in ("force_1", "visual_1", "rl")}
     assert dims == {"force_1": 9, "visual_1": 259, "rl": 3}
     assert main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "guided.yaml"),
