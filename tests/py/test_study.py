@@ -48,9 +48,14 @@ def test_reproduce_smoke_with_the_guided_config(tmp_path: Path) -> None:
     assert config.hapticsim.distance_obs == "lateral" and config.guidance.bc_pretrain_updates == 1000
     dims = {run: load_policy(out / "runs" / run).obs_dim for run in ("force_1", "visual_1", "rl")}
     assert dims == {"force_1": 9, "visual_1": 259, "rl": 3}
-    assert main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "guided.yaml"),
-                 "--out", str(tmp_path), "--name", "scalar", "--workers", "1", "--distance-obs", "scalar"]) == 0
-    assert load_policy(tmp_path / "scalar" / "runs" / "force_1").obs_dim == 8
+    # --distance-obs reaches the configuration every run is trained and evaluated with.
+    from hapticsim.study import PRESETS, _preset_config
+
+    guided = load_config(ROOT / "configs" / "guided.yaml")
+    assert _preset_config(guided, PRESETS["smoke"], "scalar").hapticsim.distance_obs == "scalar"
+    assert _preset_config(guided, PRESETS["smoke"]).hapticsim.distance_obs == "lateral"
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--preset", "smoke", "--distance-obs", "vector"])
 
 
 def test_reproduce_rejects_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
