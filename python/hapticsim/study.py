@@ -72,8 +72,7 @@ def _preset_config(config: StudyConfig, preset: Preset, distance_obs: str | None
     if preset.max_episode_steps is not None:
         env = dataclasses.replace(env, max_episode_steps=preset.max_episode_steps)
     if distance_obs is not None:
-        env = dataclasses.replace(env, distance_obs=distance_obs)
-        env.validate()
+        env = dataclasses.replace(env, distance_obs=distance_obs)  # validated by EnvConfig.__post_init__
     return dataclasses.replace(config, behaviors={name or "PipeInsertion": settings}, hapticsim=env)
 
 

@@ -172,11 +172,9 @@ def test_cli_evaluate_writes_tables(tmp_path, capsys):
 
 def test_observation_length_names_the_layout():
     """load_policy infers the environment layout from the model's observation length: every layout's
-    length is listed, once."""
-    from hapticsim import _core
-    from hapticsim.envs.config import DISTANCE_OBS, OBS_MODES
+    length is listed, once (six distinct lengths)."""
     from hapticsim.eval.evaluate import OBS_DIM_TO_LAYOUT
 
-    expected = {int(_core.observation_dim(OBS_MODES[m], DISTANCE_OBS[d])): (m, d)
-                for m in OBS_MODES for d in DISTANCE_OBS}
-    assert len(expected) == 6 and OBS_DIM_TO_LAYOUT == expected
+    expected = {8: ("force", "scalar"), 258: ("visual", "scalar"), 2: ("position", "scalar"),
+                9: ("force", "lateral"), 259: ("visual", "lateral"), 3: ("position", "lateral")}
+    assert OBS_DIM_TO_LAYOUT == expected

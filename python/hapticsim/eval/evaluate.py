@@ -29,16 +29,17 @@ from typing import Any
 
 import numpy as np
 
-from hapticsim.envs.config import EnvConfig
+from hapticsim import _core
+from hapticsim.envs.config import DISTANCE_OBS, OBS_MODES, EnvConfig
 from hapticsim.envs.start_states import normalize_condition
 
 PolicyFn = Callable[[np.ndarray], np.ndarray]
 OBS_RMS_FILE = "obs_rms.npz"
 # looked up in this order in the model's directory (the last two are written by hapticsim.il.train)
 OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
-# observation length -> (obs_mode, distance_obs): the lengths of the six layouts are distinct
-OBS_DIM_TO_LAYOUT = {8: ("force", "scalar"), 258: ("visual", "scalar"), 2: ("position", "scalar"),
-                     9: ("force", "lateral"), 259: ("visual", "lateral"), 3: ("position", "lateral")}
+# observation length -> (obs_mode, distance_obs), from the core (the six lengths are distinct: tested)
+OBS_DIM_TO_LAYOUT = {int(_core.observation_dim(OBS_MODES[m], DISTANCE_OBS[d])): (m, d)
+                     for m in OBS_MODES for d in DISTANCE_OBS}
 
 
 # --------------------------------------------------------------------------------------------- results

@@ -291,13 +291,8 @@ class GuidedPPO(PPO):
             vec_norm.obs_rms.var = np.where(var > 0.0, var, 1.0)
             vec_norm.obs_rms.count = float(demo.shape[0])
         stats: dict[str, float] = {"loss": float("nan")}
-        steps = self.bc.steps
-        self.bc.steps = 0  # the initial rate throughout the pretraining
-        try:
-            for _ in range(updates):
-                stats = self.bc.update(0)
-        finally:
-            self.bc.steps = steps
+        for _ in range(updates):
+            stats = self.bc.update(0)  # at environment step 0: BC's initial rate
         return {**stats, "updates": float(updates)}
 
     @property
