@@ -1,19 +1,25 @@
 """Learning benchmark (not in CI): force group, visual group and RL baseline on condition 1.
 
-For each group, trains ``--seeds`` agents (each on its own demonstration for the demonstration groups)
-for ``--steps`` environment steps with the configuration's hyperparameters, evaluates every agent over
-``--trials`` randomised trials in condition 1 and in condition 2, and prints the success rates with their
-spread (mean ± standard deviation over seeds). Last line: one JSON object with success_force_c1,
-success_visual_c1, success_rl_c1, the same for c2, and env_steps (per run).
+For each group (``--groups``: by default force, visual and rl; force-baseline and visual-baseline are PPO
+alone on the same observations, for "demonstrations + PPO > PPO alone"), trains ``--seeds`` agents (each
+on its own demonstration for the demonstration groups) for ``--steps`` environment steps with the
+configuration's hyperparameters, evaluates every agent over ``--trials`` randomised trials in condition 1
+and in condition 2, and prints the success rates with their spread (mean ± standard deviation over
+seeds). Every run is evaluated twice: with the configuration's action selection (ML-Agents' inference
+samples the policy's Gaussian unless ``network_settings.deterministic``) and with the mean action. Last
+line: one JSON object with success_force_c1, success_visual_c1, success_rl_c1 (and
+success_force_baseline_c1 ... for the baselines), the same for c2, the same with ``_mean_action``,
+sampled_actions (the groups evaluated with sampled actions), env_steps (per run) and distance_obs.
 
 Goal (issue 5): the paper's ordering (force > visual > RL baseline; demonstrations + PPO > PPO alone)
 and the force group above the paper's best means (81.2 % condition 1, 74.1 % condition 2) with at most
 1M environment steps per run.
 
 ``--config configs/paper.yaml`` (the default) is the paper's ML-Agents setup; ``--config
-configs/guided.yaml`` is hapticsim's guided setup (lateral distance layout, DIL initialisation, constant
-BC); ``--distance-obs`` overrides the layout of either. Runtime on 2 cores: about 4 min per 500k-step
-force or RL run and twice that for a visual run, two runs at a time, plus the evaluation.
+configs/guided.yaml`` is hapticsim's guided setup (lateral distance layout; DIL initialisation and
+constant BC for the force group); ``--distance-obs`` overrides the layout of either. Runtime on 2 cores:
+about 4 min per 500k-step force or RL run and twice that for a visual run, two runs at a time, plus the
+evaluation.
 """
 
 from __future__ import annotations
@@ -29,7 +35,8 @@ import numpy as np
 from hapticsim.il.config import dump_config, load_config
 from hapticsim.study import PRESETS, Preset, _eval_job, _preset_config, _run, _train_job
 
-GROUPS = ("force", "visual", "rl")
+GROUPS = ("force", "visual", "rl", "force-baseline", "visual-baseline")
+DEFAULT_GROUPS = ("force", "visual", "rl")
 
 
 def main() -> None:
@@ -40,6 +47,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--config", type=Path, default=Path("configs/paper.yaml"))
     parser.add_argument("--out", type=Path, default=Path("results/learning"))
+    parser.add_argument("--groups", nargs="+", choices=GROUPS, default=list(DEFAULT_GROUPS),
+                        help="groups to train (the baselines are PPO alone on the force / visual observations)")
     parser.add_argument("--distance-obs", choices=["scalar", "lateral"], default=None,
                         help="distance layout (default: the config's; lateral is hapticsim's extension)")
     args = parser.parse_args()
@@ -57,7 +66,8 @@ def main() -> None:
     demos = {g: collect(args.out / "demos" / g, demos=args.seeds, condition=1, seed=1000 * k, progress=False)
              for k, g in enumerate(("force", "visual"))}
     jobs, runs = [], []
-    for group in GROUPS:
+    groups = list(dict.fromkeys(args.groups))
+    for group in groups:
         for s in range(args.seeds):
             run = args.out / "runs" / f"{group}_{s}"
             demo = str(demos[group][s]) if group in demos else None
@@ -69,25 +79,42 @@ def main() -> None:
         eval_jobs = []
         for group, run in runs:
             env = dataclasses.replace(config.hapticsim, obs_mode=TRAIN_GROUPS[group].obs_mode).to_dict()
-            eval_jobs += [(str(run), env, c, args.trials, 10_000) for c in (1, 2)]
+            # the configuration's action selection (ML-Agents: sampled) and, for comparison, the mean action
+            eval_jobs += [(str(run), env, c, args.trials, 10_000, det) for det in (None, True) for c in (1, 2)]
         raw = _run(executor, _eval_job, eval_jobs)
     finally:
         if executor is not None:
             executor.shutdown()
-    rates: dict[tuple[str, int], list[float]] = {}
+    rates: dict[tuple[str, int, bool], list[float]] = {}
     per_run: dict[str, dict[str, float]] = {}
-    for (run_dir, _, condition, _, _), r in zip(eval_jobs, raw, strict=True):
+    sampled = set()
+    for (run_dir, _, condition, _, _, det), r in zip(eval_jobs, raw, strict=True):
         group = Path(run_dir).name.rsplit("_", 1)[0]
-        rates.setdefault((group, condition), []).append(r["successes"] / r["trials"])
-        per_run.setdefault(Path(run_dir).name, {})[f"success_c{condition}"] = r["successes"] / r["trials"]
-    print("per run: " + ", ".join(f"{name} {v['success_c1'] * 100:.0f}/{v['success_c2'] * 100:.0f} %"
-                                  for name, v in per_run.items()))
+        mean_action = det is True
+        if not mean_action and not r["deterministic"]:
+            sampled.add(group)
+        rates.setdefault((group, condition, mean_action), []).append(r["successes"] / r["trials"])
+        key = f"success_c{condition}" + ("_mean_action" if mean_action else "")
+        per_run.setdefault(Path(run_dir).name, {})[key] = r["successes"] / r["trials"]
+    print("per run (configured actions; mean action): " + ", ".join(
+        f"{name} {v['success_c1'] * 100:.0f}/{v['success_c2'] * 100:.0f} %; "
+        f"{v['success_c1_mean_action'] * 100:.0f}/{v['success_c2_mean_action'] * 100:.0f} %"
+        for name, v in per_run.items()))
     (args.out / "per_run.json").write_text(json.dumps(per_run, indent=1) + "\n")
-    print(f"{'group':<8} {'condition 1':>18} {'condition 2':>18}   ({args.seeds} seeds, {args.steps} steps each)")
-    for group in GROUPS:
-        cells = [f"{np.mean(rates[(group, c)]) * 100:6.1f} ± {np.std(rates[(group, c)]) * 100:4.1f} %" for c in (1, 2)]
-        print(f"{group:<8} {cells[0]:>18} {cells[1]:>18}")
-    result = {f"success_{g}_c{c}": round(float(np.mean(rates[(g, c)])), 4) for g in GROUPS for c in (1, 2)}
+    for mean_action in (False, True):
+        how = "mean action" if mean_action else "actions as configured (sampled: " + (
+            ", ".join(g for g in groups if g in sampled) or "none") + ")"
+        print(f"{'group':<16} {'condition 1':>18} {'condition 2':>18}   ({args.seeds} seeds, {args.steps} steps "
+              f"each; {how})")
+        for group in groups:
+            cells = [f"{np.mean(rates[(group, c, mean_action)]) * 100:6.1f} ± "
+                     f"{np.std(rates[(group, c, mean_action)]) * 100:4.1f} %" for c in (1, 2)]
+            print(f"{group:<16} {cells[0]:>18} {cells[1]:>18}")
+    result: dict[str, object] = {}
+    for mean_action in (False, True):
+        result.update({f"success_{g.replace('-', '_')}_c{c}" + ("_mean_action" if mean_action else ""):
+                       round(float(np.mean(rates[(g, c, mean_action)])), 4) for g in groups for c in (1, 2)})
+    result["sampled_actions"] = sorted(sampled)
     result["env_steps"] = args.steps
     result["distance_obs"] = config.hapticsim.distance_obs
     print(json.dumps(result))

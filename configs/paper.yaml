@@ -38,6 +38,8 @@ behaviors:
         network_settings:             # Sec. 4: the discriminator has "two 256-neuron hidden layers"
           hidden_units: 256
           num_layers: 2
+          normalize: true             # Sec. 4 "Inputs are normalized", read as the discriminator's inputs too
+                                      # (ML-Agents' default: false)
     behavioral_cloning:
       demo_path: demos/
       strength: 1.0                   # Sec. 4 "Behavioral cloning occurs ... with a strength of 1.0"

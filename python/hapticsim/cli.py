@@ -123,17 +123,19 @@ def _evaluate(args: argparse.Namespace) -> int:
         base = load_config(args.config).hapticsim
     if args.groups and len(args.groups) not in (1, len(args.run)):
         raise ValueError(f"--group: give one group or one per run ({len(args.run)}), got {len(args.groups)}")
-    results, group_of = {}, {}
+    results, group_of, selection = {}, {}, {}
     for k, run in enumerate(args.run):
-        policy = load_policy(run)
+        policy = load_policy(run, deterministic=args.deterministic)
         name = run.stem if run.suffix == ".zip" else run.name
         mode = policy.obs_mode or base.obs_mode  # the model's observation size decides the layout
         config = dataclasses.replace(base, obs_mode=mode, distance_obs=policy.distance_obs or base.distance_obs)
         results[name] = {c: evaluate_policy(policy, config, condition=c, trials=args.trials, seed=args.seed,
                                             num_envs=args.num_envs) for c in args.condition}
+        selection[name] = policy.deterministic
         default_group = {"force": "force", "visual": "visual"}.get(mode, "rl")
         group_of[name] = args.groups[min(k, len(args.groups) - 1)] if args.groups else default_group
     print(format_table(results))
+    print("actions: " + ", ".join(f"{name} {'mean' if p else 'sampled'}" for name, p in selection.items()))
     write_tables(results, group_of, args.out)
     print(f"tables written to {args.out}/ (results.csv, table2-5 .csv/.md)")
     return 0
@@ -165,6 +167,12 @@ def _add_eval_export_parsers(sub: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--config", type=Path, default=None, help="study YAML (its hapticsim: section)")
     evaluate.add_argument("--group", dest="groups", nargs="+", default=None,
                           help="table group per run: force, visual, rl, force-baseline, visual-baseline")
+    pick = evaluate.add_mutually_exclusive_group()
+    pick.add_argument("--deterministic", dest="deterministic", action="store_const", const=True, default=None,
+                      help="take the policy's mean action (default: the run's network_settings.deterministic, "
+                           "false unless set: sample, as ML-Agents' inference)")
+    pick.add_argument("--sample", dest="deterministic", action="store_const", const=False,
+                      help="sample actions from the policy (seeded per trial)")
     evaluate.add_argument("--out", type=Path, default=Path("results/evaluation"))
     evaluate.set_defaults(func=_evaluate)
     export = sub.add_parser("export", help="export a policy's deterministic actor as ONNX and check it")

@@ -1,12 +1,13 @@
 """The whole study as one function (``hapticsim-train reproduce``): the paper's Sec. 5 end to end.
 
 For a preset, ``reproduce`` (1) collects demonstrations for the force and the visual group with the
-simulated expert operators (separate operators per group, as the paper's 20 + 20 human demonstrations),
-(2) trains one agent per demonstration of each group (GAIL + BC + PPO, "trained the agent with each data
-sample respectively") plus the RL baseline (position observations, no demonstrations) and the force and
-visual baselines (same observations, PPO only), on a local process pool, (3) evaluates every run over
-randomised trials in condition 1 and condition 2, and (4) writes ``results/<name>/``: Tables 2-5 (CSV and
-Markdown), Figs. 6-9 (PNG), ``results.csv`` and ``summary.json``. Every step is seeded.
+simulated expert operators (separate operators per group, as the paper's 20 + 20 human demonstrations), (2)
+trains one agent per demonstration of each group (GAIL + BC + PPO, "trained the agent with each data sample
+respectively") plus the RL baseline (position observations, no demonstrations) and the force and visual
+baselines (same observations, PPO only), on a local process pool, (3) evaluates every run over randomised
+trials in condition 1 and condition 2 (actions sampled from the policy, as ML-Agents' inference does, unless
+the configuration's ``network_settings.deterministic`` is set), and (4) writes ``results/<name>/``: Tables
+2-5 (CSV and Markdown), Figs. 6-9 (PNG), ``results.csv`` and ``summary.json``. Every step is seeded.
 
 Presets: ``smoke`` (tiny, for CI: every table and figure, no learning to speak of), ``quick`` (2
 demonstrations per group and 250k steps per run: under half an hour on a 2-core machine, enough to show
@@ -26,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hapticsim.il.config import StudyConfig, dump_config, load_config
+from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config, load_config
 
 DEMO_GROUPS = ("force", "visual")
 BASELINES = {"rl": "rl", "force_baseline": "force-baseline", "visual_baseline": "visual-baseline"}
@@ -54,26 +55,31 @@ PRESETS: dict[str, Preset] = {
 
 
 def _preset_config(config: StudyConfig, preset: Preset, distance_obs: str | None = None) -> StudyConfig:
-    """The study's configuration with the preset's overrides (and ``distance_obs`` unless None) applied
-    (the only behavior is used)."""
-    name = next(iter(config.behaviors)) if len(config.behaviors) == 1 else None
-    settings = config.behavior(name)
-    hyper = settings.hyperparameters
-    hyper = dataclasses.replace(
-        hyper,
-        buffer_size=preset.buffer_size or hyper.buffer_size,
-        batch_size=preset.batch_size or hyper.batch_size,
-        num_epoch=preset.num_epoch or hyper.num_epoch,
-    )
-    total = preset.total_steps or settings.max_steps
-    settings = dataclasses.replace(settings, hyperparameters=hyper, max_steps=total,
+    """The study's configuration with the preset's overrides applied to every behavior (and to
+    ``default_settings``) and ``distance_obs`` unless None; with only ``default_settings``, those become
+    behavior ``PipeInsertion``."""
+
+    def apply(settings: TrainerSettings) -> TrainerSettings:
+        hyper = settings.hyperparameters
+        hyper = dataclasses.replace(
+            hyper,
+            buffer_size=preset.buffer_size or hyper.buffer_size,
+            batch_size=preset.batch_size or hyper.batch_size,
+            num_epoch=preset.num_epoch or hyper.num_epoch,
+        )
+        total = preset.total_steps or settings.max_steps
+        return dataclasses.replace(settings, hyperparameters=hyper, max_steps=total,
                                    checkpoint_interval=max(1, total // max(1, settings.keep_checkpoints)))
+
+    behaviors = {name: apply(s) for name, s in config.behaviors.items()} or {
+        "PipeInsertion": apply(config.behavior())}
+    defaults = None if config.default_settings is None else apply(config.default_settings)
     env = config.hapticsim
     if preset.max_episode_steps is not None:
         env = dataclasses.replace(env, max_episode_steps=preset.max_episode_steps)
     if distance_obs is not None:
         env = dataclasses.replace(env, distance_obs=distance_obs)  # validated by EnvConfig.__post_init__
-    return dataclasses.replace(config, behaviors={name or "PipeInsertion": settings}, hapticsim=env)
+    return dataclasses.replace(config, behaviors=behaviors, default_settings=defaults, hapticsim=env)
 
 
 def _train_job(config_text: str, group: str, demo: str | None, seed: int, out_dir: str, total_steps: int,
@@ -89,16 +95,19 @@ def _train_job(config_text: str, group: str, demo: str | None, seed: int, out_di
     return out_dir
 
 
-def _eval_job(run_dir: str, env_config: dict[str, Any], condition: int, trials: int, seed: int) -> dict[str, Any]:
+def _eval_job(run_dir: str, env_config: dict[str, Any], condition: int, trials: int, seed: int,
+              deterministic: bool | None = None) -> dict[str, Any]:
+    """One evaluation: the EvalResult's fields plus ``deterministic`` (how actions were selected: None
+    follows the run's configuration, see :func:`hapticsim.eval.evaluate.load_policy`)."""
     import torch
 
     from hapticsim.envs.config import EnvConfig
     from hapticsim.eval.evaluate import evaluate_policy, load_policy
 
     torch.set_num_threads(1)
-    policy = load_policy(run_dir)
+    policy = load_policy(run_dir, deterministic=deterministic)
     result = evaluate_policy(policy, EnvConfig(**env_config), condition=condition, trials=trials, seed=seed)
-    return result.to_dict()
+    return {**result.to_dict(), "deterministic": policy.deterministic}
 
 
 def _run(executor: ProcessPoolExecutor | None, fn: Callable[..., Any], jobs: list[tuple[Any, ...]]) -> list[Any]:
@@ -125,7 +134,7 @@ def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results
 
     p = PRESETS[preset]
     config = _preset_config(load_config(Path(config_path)), p, distance_obs)
-    settings = next(iter(config.behaviors.values()))
+    steps = {group: config.group_settings(group).max_steps for group in (*DEMO_GROUPS, *BASELINES.values())}
     out = Path(out_root) / (name or preset)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.yaml").write_text(dump_config(config))
@@ -144,11 +153,12 @@ def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results
         for i, demo in enumerate(demos[group], start=1):
             run = f"{group}_{i}"
             group_of[run] = group
-            jobs.append((text, group, str(demo), seed + i, str(out / "runs" / run), settings.max_steps, p.num_envs))
+            jobs.append((text, group, str(demo), seed + i, str(out / "runs" / run), steps[group], p.num_envs))
     for run, group in BASELINES.items():
         group_of[run] = group
-        jobs.append((text, group, None, seed, str(out / "runs" / run), settings.max_steps, p.num_envs))
-    log(f"[2/4] training {len(jobs)} runs of {settings.max_steps} steps on {workers} worker(s)")
+        jobs.append((text, group, None, seed, str(out / "runs" / run), steps[group], p.num_envs))
+    steps_per_run = steps["force"] if len(set(steps.values())) == 1 else steps
+    log(f"[2/4] training {len(jobs)} runs of {steps_per_run} steps on {workers} worker(s)")
     executor = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
         _run(executor, _train_job, jobs)
@@ -165,7 +175,9 @@ def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results
         if executor is not None:
             executor.shutdown()
     results: dict[str, dict[int, EvalResult]] = {}
+    deterministic: dict[str, bool] = {}
     for (run_dir, _, condition, _, _), r in zip(eval_jobs, raw, strict=True):
+        deterministic[Path(run_dir).name] = r.pop("deterministic")
         results.setdefault(Path(run_dir).name, {})[condition] = EvalResult(**r)
 
     log("[4/4] writing tables and figures")
@@ -173,9 +185,9 @@ def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results
     curves = {run: out / "runs" / run / "episodes.csv" for run in group_of}
     write_figures(curves, results, group_of, out)
     summary = {
-        "preset": preset, "seed": seed, "steps_per_run": settings.max_steps, "trials": p.trials,
+        "preset": preset, "seed": seed, "steps_per_run": steps_per_run, "trials": p.trials,
         "wall_time_s": round(time.perf_counter() - t0, 1),
-        "runs": {run: {"group": group_of[run],
+        "runs": {run: {"group": group_of[run], "deterministic": deterministic[run],
                        **{f"success_c{c}": results[run][c].success_rate for c in (1, 2)},
                        **{f"mean_length_c{c}": results[run][c].mean_length for c in (1, 2)}}
                  for run in group_of},

@@ -64,6 +64,58 @@ def test_scripted_controller_succeeds_and_statistics_are_right():
     assert sorted(r2.lengths_success) == sorted(r.lengths_success)
 
 
+class NoisyScriptedPolicy(ScriptedBatchPolicy):
+    """The scripted controller plus 15 N of the evaluation's noise per axis: a sampling policy."""
+
+    deterministic = False
+
+    def __call__(self, obs: np.ndarray, noise: np.ndarray) -> np.ndarray:  # type: ignore[override]
+        assert noise.shape == (len(obs), 3)
+        self.noise.append(noise)
+        return super().__call__(obs) + 15.0 * noise / self.venv.config.max_action_force_n
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.noise: list[np.ndarray] = []
+
+
+def test_sampling_policy_gets_per_trial_noise():
+    """A sampling policy gets standard-normal noise from one generator per trial: the same result whatever
+    the number of environments, another one than without noise."""
+    cfg = EnvConfig(obs_mode="force", max_episode_steps=600)
+    results = []
+    for num_envs in (3, 5):
+        policy = NoisyScriptedPolicy()
+        results.append(evaluate_policy(policy, cfg, condition=1, trials=5, seed=3, num_envs=num_envs,
+                                       env_hook=policy.attach))
+    assert sorted(results[0].lengths_success) == sorted(results[1].lengths_success)
+    noise = np.concatenate(policy.noise)
+    assert abs(noise.mean()) < 0.1 and abs(noise.std() - 1.0) < 0.1
+    plain = ScriptedBatchPolicy()
+    r = evaluate_policy(plain, cfg, condition=1, trials=5, seed=3, num_envs=5, env_hook=plain.attach)
+    assert sorted(r.lengths_success) != sorted(results[1].lengths_success)
+    with pytest.raises(ValueError, match="seed: a sampling policy needs an integer seed >= 0, got -1"):
+        evaluate_policy(NoisyScriptedPolicy(), cfg, condition=1, trials=1, seed=-1)
+
+
+def test_action_selection_follows_the_run_configuration(tmp_path):
+    """run_deterministic reads network_settings.deterministic of the behavior the run trained with."""
+    import json
+
+    from hapticsim.eval.evaluate import run_deterministic
+
+    yaml_text = ("behaviors:\n  A:\n    network_settings: {deterministic: true}\n"
+                 "  B:\n    network_settings: {deterministic: false}\n")
+    ckpt = tmp_path / "run" / "checkpoints" / "step-000000064"
+    ckpt.mkdir(parents=True)
+    model = tmp_path / "run" / "final_model.zip"
+    assert run_deterministic(model) is None  # no manifest
+    for behavior, group, expected in (("A", "force", True), ("B", "force", False), (None, "visual", True)):
+        (ckpt / "manifest.json").write_text(json.dumps({"config": yaml_text, "group": group, "behavior": behavior}))
+        assert run_deterministic(model) is expected  # (None: the group's behavior, the first listed)
+        assert run_deterministic(ckpt / "model.zip") is expected
+
+
 def test_result_from_lengths():
     r = EvalResult.from_lengths(2, 10, [10, 20, 30])
     assert (r.successes, r.mean_length) == (3, 20.0)

@@ -64,7 +64,7 @@ def test_saved_model_round_trip_and_cli(model_and_rms, tmp_path, capsys):
     rms.save(run / "obs_rms.npz")
     loaded = load_obs_rms(run)
     np.testing.assert_array_equal(loaded.mean, rms.mean)
-    policy = load_policy(run)
+    policy = load_policy(run, deterministic=True)
     obs = sample_observations(8, 50, 3, rms)
     np.testing.assert_array_equal(policy(obs), model.predict(rms.normalize(obs), deterministic=True)[0])
 
@@ -74,6 +74,35 @@ def test_saved_model_round_trip_and_cli(model_and_rms, tmp_path, capsys):
     match = re.search(r"max \|onnxruntime - torch\| over 1000 observations: (\S+)", text)
     assert match and float(match.group(1)) <= 1e-5 and "folded in" in text
     np.testing.assert_allclose(_ort_actions(out, obs), policy(obs), rtol=0, atol=1e-5)
+
+
+def test_loaded_policy_samples_by_default(model_and_rms, tmp_path):
+    """Without a run configuration load_policy samples, as ML-Agents does: mean + std * noise, clipped to
+    the action space; zero noise is the mean action."""
+    model, rms = model_and_rms
+    run = tmp_path / "run"
+    run.mkdir()
+    model.save(run / "final_model.zip", exclude=["gail", "bc"])
+    rms.save(run / "obs_rms.npz")
+    policy = load_policy(run)
+    assert policy.deterministic is False
+    obs = sample_observations(8, 50, 3, rms)
+    with pytest.raises(ValueError, match="needs noise"):
+        policy(obs)
+    with pytest.raises(ValueError, match=r"noise: expected \(50, 3\), got \(50, 2\)"):
+        policy(obs, np.zeros((50, 2)))
+    mean = model.predict(rms.normalize(obs), deterministic=True)[0]
+    np.testing.assert_allclose(policy(obs, np.zeros((50, 3))), mean, rtol=0, atol=1e-6)
+    noise = np.random.default_rng(0).standard_normal((50, 3))
+    with torch.no_grad():
+        x = torch.as_tensor(rms.normalize(obs))
+        raw_mean = model.policy.action_net(model.policy.mlp_extractor.forward_actor(
+            model.policy.extract_features(x, model.policy.pi_features_extractor))).numpy()
+        std = model.policy.log_std.exp().numpy()
+    expected = np.clip(raw_mean + std * noise, -1.0, 1.0)
+    got = policy(obs, noise)
+    np.testing.assert_allclose(got, expected, rtol=1e-5, atol=1e-6)
+    assert np.abs(got - mean).max() > 1e-3
 
 
 def test_train_module_normaliser_file_is_read(tmp_path):

@@ -12,9 +12,11 @@ import pytest
 
 from hapticsim.envs.config import EnvConfig
 from hapticsim.il.config import (
+    GROUP_NAMES,
     BehavioralCloningSettings,
     ConfigError,
     GAILSettings,
+    GroupGuidance,
     GuidanceSettings,
     NetworkSettings,
     PPOHyperparameters,
@@ -203,6 +205,7 @@ def test_paper_yaml_has_table_1_values() -> None:
     assert (gail.strength, gail.gamma, gail.demo_path, gail.use_actions, gail.use_vail) == (
         0.01, 0.99, "demos/", True, False)
     assert (gail.network_settings.hidden_units, gail.network_settings.num_layers) == (256, 2)
+    assert gail.network_settings.normalize is True
     bc = b.behavioral_cloning
     assert bc is not None
     assert (bc.demo_path, bc.strength, bc.steps, bc.samples_per_update) == ("demos/", 1.0, 10000, 0)
@@ -213,15 +216,24 @@ def test_paper_yaml_has_table_1_values() -> None:
     assert (env.obs_mode, env.condition, env.max_episode_steps) == ("force", 1, 10000)
 
 
-def test_guided_yaml_is_the_paper_yaml_with_three_changes() -> None:
+def test_guided_yaml_is_the_paper_yaml_with_four_changes() -> None:
+    """configs/guided.yaml: the lateral layout, DIL pretraining and constant BC for the force group, the
+    paper's settings for the visual group (its header lists exactly these)."""
     paper, guided = load_config(PAPER), load_config(PAPER.parent / "guided.yaml")
     assert paper.guidance == GuidanceSettings(bc_pretrain_updates=0) and paper.hapticsim.distance_obs == "scalar"
-    assert guided.guidance == GuidanceSettings(bc_pretrain_updates=1000)
+    assert guided.guidance == GuidanceSettings(bc_pretrain_updates=1000, groups={
+        "visual": GroupGuidance(behavior="PipeInsertionVisual", bc_pretrain_updates=0),
+        "visual-baseline": GroupGuidance(behavior="PipeInsertionVisual")})
     assert guided.hapticsim == dataclasses.replace(paper.hapticsim, distance_obs="lateral")
     b = paper.behavior()
+    assert guided.default_settings == b
     expected = dataclasses.replace(b, behavioral_cloning=dataclasses.replace(b.behavioral_cloning, steps=0,
                                                                              batch_size=32))
-    assert guided.behavior() == expected
+    assert guided.behaviors == {"PipeInsertion": expected, "PipeInsertionVisual": b}
+    behaviors = {g: guided.group_behavior(g) for g in GROUP_NAMES}
+    assert behaviors == {"force": "PipeInsertion", "rl": "PipeInsertion", "force-baseline": "PipeInsertion",
+                         "visual": "PipeInsertionVisual", "visual-baseline": "PipeInsertionVisual"}
+    assert {g: guided.guidance.pretrain_updates(g) for g in ("force", "visual")} == {"force": 1000, "visual": 0}
 
 
 def test_guidance_section() -> None:
@@ -234,6 +246,40 @@ def test_guidance_section() -> None:
     assert _error(MINIMAL + "guidance:\n  bc_pretrain_updates: many\n") == (
         "guidance.bc_pretrain_updates: expected an integer, got 'many'")
     assert _error(MINIMAL + "guidance:\n  pretrain: 5\n").startswith("guidance.pretrain: unknown key")
+
+
+def test_guidance_groups_pick_a_behavior_and_a_pretraining_count() -> None:
+    two = MINIMAL + "  Visual:\n    trainer_type: ppo\n    max_steps: 7\n"
+    config = load_config(two + "guidance:\n  bc_pretrain_updates: 50\n  groups:\n"
+                         "    visual: {behavior: Visual, bc_pretrain_updates: 0}\n    rl: {bc_pretrain_updates: 3}\n")
+    assert config.group_behavior("visual") == "Visual" and config.group_settings("visual").max_steps == 7
+    assert config.group_behavior("force") == "PipeInsertion"  # unlisted: the first behavior
+    assert config.group_settings("force") is config.behaviors["PipeInsertion"]
+    assert [config.guidance.pretrain_updates(g) for g in ("force", "visual", "rl")] == [50, 0, 3]
+    assert load_config(dump_config(config)) == config
+    with pytest.raises(ValueError, match="group: expected one of"):
+        config.group_behavior("vision")
+    # only default_settings: no behavior name; a group mapped to an unlisted name gets default_settings
+    only_defaults = load_config("default_settings:\n  trainer_type: ppo\n  max_steps: 9\n"
+                                "guidance:\n  groups:\n    force: {behavior: Anything}\n")
+    assert only_defaults.group_behavior("rl") is None and only_defaults.group_settings("rl").max_steps == 9
+    assert only_defaults.group_settings("force").max_steps == 9
+    assert _error(two + "guidance:\n  groups:\n    visul: {behavior: Visual}\n") == (
+        "guidance.groups.visul: unknown group (did you mean visual?)")
+    assert _error(two + "guidance:\n  groups:\n    visual: {behavior: Visaul}\n") == (
+        "guidance.groups.visual.behavior: unknown behavior (did you mean Visual?)")
+    assert _error(two + "guidance:\n  groups:\n    visual: {bc_pretrain_updates: -2}\n") == (
+        "guidance.groups.visual.bc_pretrain_updates: must be non-negative, got -2")
+    assert _error(two + "guidance:\n  groups:\n    visual: {pretrain: 2}\n").startswith(
+        "guidance.groups.visual.pretrain: unknown key")
+    assert _error(two + "guidance:\n  groups: [visual]\n") == (
+        "guidance.groups: expected a mapping, got ['visual']")
+
+
+def test_group_names_are_the_trainers_groups() -> None:
+    from hapticsim.il.train import GROUPS
+
+    assert tuple(GROUPS) == GROUP_NAMES
 
 
 def test_paper_yaml_comments_cite_the_paper() -> None:

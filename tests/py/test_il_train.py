@@ -27,8 +27,9 @@ pytestmark = pytest.mark.filterwarnings("ignore:.*recorded with other dynamics:R
 PYTHON_DIR = Path(hapticsim.__file__).resolve().parents[1]
 
 # 4 envs x 16 steps = 64 steps per rollout; a checkpoint (and fresh episodes) at every rollout boundary;
-# episodes of at most 10 steps so that some finish within a rollout. The guided extensions are on (the
-# lateral distance layout, DIL initialisation), so the resume test covers them.
+# episodes of at most 10 steps so that some finish within a rollout, trajectories of at most 4 steps
+# (time_horizon). The guided extensions are on (the lateral distance layout, DIL initialisation), so the
+# resume test covers them.
 TINY = """
 behaviors:
   PipeInsertion:
@@ -41,6 +42,7 @@ behaviors:
              network_settings: {hidden_units: 16, num_layers: 2}}
     behavioral_cloning: {demo_path: demos/, strength: 1.0, steps: 200, batch_size: 32, samples_per_update: 64}
     max_steps: 256
+    time_horizon: 4
     summary_freq: 128
     keep_checkpoints: 2
     checkpoint_interval: 64

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 import torch
@@ -26,7 +28,7 @@ OBS_DIM, ACT_DIM = 8, 3
 
 def settings(*, gamma_ext: float = 0.99, gamma_gail: float = 0.9, ext_strength: float = 1.0, gail: bool = True,
              bc: bool = True, buffer_size: int = 32, normalize: bool = True,
-             beta_schedule: str | None = None) -> TrainerSettings:
+             beta_schedule: str | None = None, time_horizon: int = 64) -> TrainerSettings:
     signals: dict = {"extrinsic": RewardSignalSettings(gamma=gamma_ext, strength=ext_strength)}
     if gail:
         signals["gail"] = GAILSettings(gamma=gamma_gail, strength=0.5, use_actions=True, demo_path="demo",
@@ -35,7 +37,7 @@ def settings(*, gamma_ext: float = 0.99, gamma_gail: float = 0.9, ext_strength: 
         hyperparameters=PPOHyperparameters(batch_size=16, buffer_size=buffer_size, num_epoch=2,
                                            beta_schedule=beta_schedule),
         network_settings=NetworkSettings(hidden_units=16, num_layers=2, normalize=normalize),
-        reward_signals=signals,
+        reward_signals=signals, time_horizon=time_horizon,
         behavioral_cloning=BehavioralCloningSettings(demo_path="demo", steps=10_000) if bc else None)
 
 
@@ -46,25 +48,38 @@ def demos(n: int = 64, seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
     return obs, rng.uniform(-1.0, 1.0, (n, ACT_DIM)).astype(np.float32)
 
 
-def one_rollout(ts: TrainerSettings, max_episode_steps: int = 200, seed: int = 3) -> GuidedPPO:
+def one_rollout(ts: TrainerSettings, max_episode_steps: int = 200, seed: int = 3, **ppo_kwargs: Any) -> GuidedPPO:
     env = PipeInsertionVecEnv(2, condition=1, max_episode_steps=max_episode_steps)
-    model = make_guided_ppo(env, ts, *demos(), seed=seed)
+    model = make_guided_ppo(env, ts, *demos(), seed=seed, **ppo_kwargs)
     _, callback = model._setup_learn(model.n_steps * model.n_envs, callback=None)
     assert model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
     return model
 
 
 def reference_gae(rewards: np.ndarray, values: np.ndarray, episode_starts: np.ndarray, last_values: np.ndarray,
-                  last_dones: np.ndarray, gamma: float, lam: float) -> np.ndarray:
-    """Independent GAE: per environment, float64, done flags derived from the next step's episode start."""
+                  last_dones: np.ndarray, gamma: float, lam: float, time_horizon: int | None = None,
+                  carried: list[int] | None = None) -> np.ndarray:
+    """Independent GAE: per environment, float64, done flags derived from the next step's episode start.
+    With ``time_horizon``: ML-Agents' trajectories (``carried`` steps before the rollout), split by a
+    forward pass; each trajectory's last step bootstraps with the next value and the sum stops there."""
     t_len, n_envs = rewards.shape
     out = np.zeros((t_len, n_envs))
     for e in range(n_envs):
+        ends = set()
+        if time_horizon is not None:
+            length = carried[e] if carried else 0
+            for t in range(t_len):
+                length = 1 if episode_starts[t, e] else length + 1
+                if length == time_horizon:
+                    ends.add(t)
+                    length = 0
         next_v = float(last_values[e])
         next_done = float(last_dones[e])
         acc = 0.0
         for t in range(t_len - 1, -1, -1):
             mask = 1.0 - next_done
+            if t in ends:
+                acc = 0.0
             acc = rewards[t, e] + gamma * next_v * mask - values[t, e] + gamma * lam * mask * acc
             out[t, e] = acc
             next_v, next_done = float(values[t, e]), float(episode_starts[t, e])
@@ -76,6 +91,57 @@ def reference_advantages(model: GuidedPPO, gammas: list[float]) -> list[np.ndarr
     return [reference_gae(buf.signal_rewards[..., k].astype(np.float64), buf.signal_values[..., k],
                           buf.episode_starts, buf.signal_last_values[:, k], buf.last_dones, g, model.gae_lambda)
             for k, g in enumerate(gammas)]
+
+
+def test_time_horizon_cuts_trajectories_as_ml_agents() -> None:
+    """time_horizon 5 with 7-step episodes and 16-step rollouts: GAE stops at every 5th step of a
+    trajectory (bootstrapped with the next value), trajectories restart at episode starts and carry over
+    into the next rollout; a horizon longer than any trajectory is the plain rollout GAE, bit for bit."""
+    model = one_rollout(settings(time_horizon=5), max_episode_steps=7)
+    assert model.time_horizon == 5
+    buf = model.rollout_buffer
+    assert buf.episode_starts[1:].any()  # episodes end inside the rollout
+    for k, g in enumerate([0.99, 0.9]):
+        ref = reference_gae(buf.signal_rewards[..., k].astype(np.float64), buf.signal_values[..., k],
+                            buf.episode_starts, buf.signal_last_values[:, k], buf.last_dones, g, model.gae_lambda,
+                            time_horizon=5)
+        np.testing.assert_allclose(buf.signal_advantages[..., k], ref, rtol=1e-4, atol=1e-5)
+        plain = reference_gae(buf.signal_rewards[..., k].astype(np.float64), buf.signal_values[..., k],
+                              buf.episode_starts, buf.signal_last_values[:, k], buf.last_dones, g, model.gae_lambda)
+        assert np.abs(ref - plain).max() > 1e-3
+    # the second rollout continues each environment's trajectory count
+    carried = [0, 0]
+    for e in range(2):
+        for t in range(model.n_steps):
+            carried[e] = 1 if buf.episode_starts[t, e] else carried[e] + 1
+            carried[e] %= 5
+    np.testing.assert_array_equal(model._trajectory_steps, carried)
+    _, callback = model._setup_learn(model.n_steps * model.n_envs, callback=None, reset_num_timesteps=False)
+    assert model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
+    buf = model.rollout_buffer
+    ref = reference_gae(buf.signal_rewards[..., 0].astype(np.float64), buf.signal_values[..., 0], buf.episode_starts,
+                        buf.signal_last_values[:, 0], buf.last_dones, 0.99, model.gae_lambda, time_horizon=5,
+                        carried=carried)
+    np.testing.assert_allclose(buf.signal_advantages[..., 0], ref, rtol=1e-4, atol=1e-5)
+
+    long = one_rollout(settings(time_horizon=1000), max_episode_steps=7)
+    plain = one_rollout(settings(), max_episode_steps=7, time_horizon=None)
+    np.testing.assert_array_equal(long.rollout_buffer.advantages, plain.rollout_buffer.advantages)
+    with pytest.raises(ValueError, match="time_horizon: expected an integer >= 1, got 0"):
+        GuidedPPO(MultiHeadActorCriticPolicy, PipeInsertionVecEnv(1), time_horizon=0)
+
+
+def test_gail_network_settings_reach_the_discriminator() -> None:
+    env = PipeInsertionVecEnv(1, condition=1)
+    for normalize in (True, False):
+        ts = settings()
+        gail = ts.reward_signals["gail"]
+        gail.network_settings = NetworkSettings(hidden_units=24, num_layers=3, normalize=normalize)
+        model = make_guided_ppo(env, ts, *demos(), seed=0)
+        assert model.gail is not None
+        assert (model.gail.discriminator.normalizer is not None) is normalize
+        linears = [m for m in model.gail.discriminator.modules() if isinstance(m, torch.nn.Linear)]
+        assert [m.out_features for m in linears] == [24, 24, 24, 1]
 
 
 def test_gail_rewards_are_mixed_not_substituted() -> None:

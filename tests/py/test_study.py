@@ -31,15 +31,18 @@ def test_reproduce_smoke_writes_every_table_and_figure(tmp_path: Path) -> None:
     assert set(summary["runs"]) == {"force_1", "visual_1", "rl", "force_baseline", "visual_baseline"}
     for run in summary["runs"].values():
         assert 0.0 <= run["success_c1"] <= 1.0 and 0.0 <= run["success_c2"] <= 1.0
+        assert run["deterministic"] is False  # paper.yaml: ML-Agents' default, sampled actions
     assert len(list((out / "demos" / "force").glob("*.hsdemo"))) == 1
     assert (out / "runs" / "force_1" / "final_model.zip").exists()
 
 
 def test_reproduce_smoke_with_the_guided_config(tmp_path: Path) -> None:
-    """configs/guided.yaml: every run observes the lateral layout and the demonstration runs are
-    initialised by behavioural cloning; --distance-obs overrides the configuration's layout."""
+    """configs/guided.yaml: every run observes the lateral layout, the force runs are initialised by
+    behavioural cloning, the visual runs use their own behavior without pretraining; the preset reaches
+    every behavior; --distance-obs overrides the configuration's layout."""
     from hapticsim.eval.evaluate import load_policy
     from hapticsim.il.config import load_config
+    from hapticsim.study import PRESETS, _preset_config
 
     assert main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "guided.yaml"),
                  "--out", str(tmp_path), "--workers", "1"]) == 0
@@ -48,9 +51,20 @@ def test_reproduce_smoke_with_the_guided_config(tmp_path: Path) -> None:
     assert config.hapticsim.distance_obs == "lateral" and config.guidance.bc_pretrain_updates == 1000
     dims = {run: load_policy(out / "runs" / run).obs_dim for run in ("force_1", "visual_1", "rl")}
     assert dims == {"force_1": 9, "visual_1": 259, "rl": 3}
-    # --distance-obs reaches the configuration every run is trained and evaluated with.
-    from hapticsim.study import PRESETS, _preset_config
+    from hapticsim.il.train import find_checkpoints
 
+    used = {}
+    for run in ("force_1", "visual_1", "rl", "force_baseline", "visual_baseline"):
+        manifest = json.loads((find_checkpoints(out / "runs" / run)[-1][1] / "manifest.json").read_text())
+        used[run] = (manifest["behavior"], manifest["bc_pretrain_updates"])
+    assert used == {"force_1": ("PipeInsertion", 1000), "visual_1": ("PipeInsertionVisual", 0),
+                    "rl": ("PipeInsertion", 0), "force_baseline": ("PipeInsertion", 0),
+                    "visual_baseline": ("PipeInsertionVisual", 0)}
+    smoke = PRESETS["smoke"]
+    for settings in (*config.behaviors.values(), config.default_settings):
+        assert settings is not None and settings.max_steps == smoke.total_steps
+        assert settings.hyperparameters.buffer_size == smoke.buffer_size
+    # --distance-obs reaches the configuration every run is trained and evaluated with.
     guided = load_config(ROOT / "configs" / "guided.yaml")
     assert _preset_config(guided, PRESETS["smoke"], "scalar").hapticsim.distance_obs == "scalar"
     assert _preset_config(guided, PRESETS["smoke"]).hapticsim.distance_obs == "lateral"

@@ -1,14 +1,23 @@
 """Policy evaluation as in the paper's Tables 2-5: randomized trials per start-state condition.
 
 :func:`evaluate_policy` runs ``trials`` episodes of one condition on the batched
-:class:`~hapticsim.envs.vec_env.PipeInsertionVecEnv` with a deterministic ``policy_fn(obs_batch) -> actions``
-and returns an :class:`EvalResult`: the number of successes, the episode lengths (policy steps) of the
-successful trials, their mean and the standard error of that mean (sample std, ddof=1, / sqrt(n)).
+:class:`~hapticsim.envs.vec_env.PipeInsertionVecEnv` with a ``policy_fn(obs_batch) -> actions`` and returns
+an :class:`EvalResult`: the number of successes, the episode lengths (policy steps) of the successful
+trials, their mean and the standard error of that mean (sample std, ddof=1, / sqrt(n)).
 
 Trial ``k`` (0-based) is the episode that starts from ``reset(seed=seed + k)``, so a result does not
 depend on ``num_envs``: trials run in waves of ``num_envs`` environments, each wave seeded with
 ``seed + first_trial``; an environment that finished its trial keeps stepping (auto-reset) until the wave
-is done, and those extra steps are ignored.
+is done, and those extra steps are ignored. A stochastic policy (``policy_fn.deterministic`` false, as a
+:class:`LoadedPolicy` that samples) is called as ``policy_fn(obs, noise)`` with standard-normal noise
+drawn for trial ``k`` from its own generator ``numpy.random.default_rng((seed, k))``, so a stochastic
+result does not depend on ``num_envs`` either.
+
+Action selection follows ML-Agents: its policies sample their Gaussian unless ``--deterministic`` /
+``network_settings.deterministic`` (the Python side, "``dist.mean`` for continuous action space") or a
+behaviour's ``DeterministicInference`` (Unity's inference) is set, all false by default. :func:`load_policy`
+therefore samples by default and reads ``deterministic`` from the run's configuration (its checkpoint
+manifest) when there is one; ``deterministic=True`` takes the Gaussian's mean.
 
 :func:`load_policy` loads an SB3 ``PPO``/:class:`~hapticsim.il.trainer.GuidedPPO` zip (or a run directory
 holding one) and the observation normaliser statistics saved next to it as ``obs_rms.npz`` (arrays
@@ -74,9 +83,11 @@ class EvalResult:
 def evaluate_policy(policy_fn: PolicyFn, env_config: EnvConfig | None = None, condition: str | int = 1,
                     trials: int = 100, seed: int = 0, num_envs: int = 10, num_threads: int = 1,
                     env_hook: Callable[[Any], None] | None = None) -> EvalResult:
-    """Run ``trials`` episodes of ``condition`` with ``policy_fn`` (deterministic) and count successes.
+    """Run ``trials`` episodes of ``condition`` with ``policy_fn`` and count successes.
 
-    ``policy_fn`` gets the (num_envs, obs_dim) float32 observation batch and returns (num_envs, 3) actions.
+    ``policy_fn`` gets the (num_envs, obs_dim) float32 observation batch and returns (num_envs, 3) actions;
+    when ``policy_fn.deterministic`` is false it also gets a (num_envs, 3) standard-normal noise batch
+    (module docstring: one generator per trial).
     ``env_hook``, if given, is called once with the :class:`PipeInsertionVecEnv` before the first step
     (for policies that need the environment itself, e.g. a privileged scripted controller in tests).
     """
@@ -92,17 +103,27 @@ def evaluate_policy(policy_fn: PolicyFn, env_config: EnvConfig | None = None, co
     venv = PipeInsertionVecEnv(n, config=config, num_threads=num_threads)
     if env_hook is not None:
         env_hook(venv)
+    stochastic = not getattr(policy_fn, "deterministic", True)
+    if stochastic and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise ValueError(f"seed: a sampling policy needs an integer seed >= 0, got {seed!r}")
+    act_dim = int(np.prod(venv.action_space.shape))
     lengths_success: list[int] = []
     try:
         for first in range(0, trials, n):
             active = min(n, trials - first)
             venv.seed(seed + first)
             obs = venv.reset()
+            rngs = [np.random.default_rng((seed, first + i)) for i in range(n)] if stochastic else []
             running = np.zeros(n, dtype=bool)
             running[:active] = True
             steps = np.zeros(n, dtype=np.int64)
             while running.any():
-                actions = np.asarray(policy_fn(obs), dtype=np.float64).reshape(n, -1)
+                if stochastic:
+                    noise = np.stack([g.standard_normal(act_dim) for g in rngs])
+                    raw = policy_fn(obs, noise)  # type: ignore[call-arg]
+                else:
+                    raw = policy_fn(obs)
+                actions = np.asarray(raw, dtype=np.float64).reshape(n, -1)
                 obs, _, dones, infos = venv.step(actions)
                 steps[running] += 1
                 for i in np.flatnonzero(running & dones):
@@ -203,26 +224,65 @@ def load_model(model_path: str | os.PathLike[str], device: str = "cpu") -> Any:
 
 
 class LoadedPolicy:
-    """``policy_fn(obs_batch) -> actions``: normalise with ``obs_rms`` (if any), then SB3's deterministic predict."""
+    """``policy_fn(obs_batch[, noise]) -> actions``: normalise with ``obs_rms`` (if any), then the policy's
+    Gaussian: its mean when ``deterministic``, else ``mean + std * noise`` (``noise``: standard normal, the
+    shape of the actions), clipped to the action space as SB3's ``predict`` clips."""
 
-    def __init__(self, model: Any, obs_rms: ObsRMS | None = None, path: Path | None = None) -> None:
+    def __init__(self, model: Any, obs_rms: ObsRMS | None = None, path: Path | None = None,
+                 deterministic: bool = True) -> None:
         self.model = model
         self.obs_rms = obs_rms
         self.path = path
+        self.deterministic = bool(deterministic)
         self.obs_dim = int(np.prod(model.observation_space.shape))
         self.obs_mode, self.distance_obs = OBS_DIM_TO_LAYOUT.get(self.obs_dim, (None, None))
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
+    def __call__(self, obs: np.ndarray, noise: np.ndarray | None = None) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)
         if self.obs_rms is not None:
             x = self.obs_rms.normalize(x)
-        actions, _ = self.model.predict(x, deterministic=True)
-        return np.asarray(actions)
+        if self.deterministic:
+            actions, _ = self.model.predict(x, deterministic=True)
+            return np.asarray(actions)
+        import torch
+
+        if noise is None:
+            raise ValueError("a sampling policy needs noise: standard normal, one row per observation")
+        with torch.no_grad():
+            dist = self.model.policy.get_distribution(self.model.policy.obs_to_tensor(x)[0]).distribution
+            mean, std = dist.mean.cpu().numpy(), dist.stddev.cpu().numpy()
+        noise = np.asarray(noise, dtype=np.float64)
+        if noise.shape != mean.shape:
+            raise ValueError(f"noise: expected {mean.shape}, got {noise.shape}")
+        space = self.model.action_space
+        return np.clip(mean + std * noise, space.low, space.high)
 
 
-def load_policy(run_dir_or_model_path: str | os.PathLike[str], device: str = "cpu") -> LoadedPolicy:
-    """A deterministic policy_fn from a model zip or run directory, with ``obs_rms.npz`` next to the zip
-    (or in the run directory) applied; no file = no normalisation."""
+def run_deterministic(model_path: Path) -> bool | None:
+    """``network_settings.deterministic`` of the run that wrote ``model_path`` (from the checkpoint manifest
+    next to it, or the newest one in its run directory); None when there is no manifest."""
+    import json
+
+    from hapticsim.il.config import load_config
+
+    manifests = [model_path.parent / "manifest.json"]
+    checkpoints = sorted((model_path.parent / "checkpoints").glob("step-*/manifest.json"))
+    manifests += checkpoints[-1:]
+    for path in manifests:
+        if path.is_file():
+            manifest = json.loads(path.read_text())
+            config = load_config(manifest["config"])
+            name = manifest.get("behavior")
+            settings = config.behavior(name) if name is not None else config.group_settings(manifest["group"])
+            return bool(settings.network_settings.deterministic)
+    return None
+
+
+def load_policy(run_dir_or_model_path: str | os.PathLike[str], device: str = "cpu",
+                deterministic: bool | None = None) -> LoadedPolicy:
+    """A policy_fn from a model zip or run directory, with ``obs_rms.npz`` next to the zip (or in the run
+    directory) applied; no file = no normalisation. ``deterministic``: None (the default) follows the
+    run's ``network_settings.deterministic`` (ML-Agents' default false: sample), True takes the mean."""
     model_path = find_model(run_dir_or_model_path)
     model = load_model(model_path, device=device)
     model.policy.set_training_mode(False)
@@ -232,4 +292,6 @@ def load_policy(run_dir_or_model_path: str | os.PathLike[str], device: str = "cp
     if rms is not None and rms.mean.shape != model.observation_space.shape:
         raise ValueError(f"obs_rms mean has shape {rms.mean.shape}, the model expects "
                          f"{model.observation_space.shape}")
-    return LoadedPolicy(model, rms, model_path)
+    if deterministic is None:
+        deterministic = bool(run_deterministic(model_path))
+    return LoadedPolicy(model, rms, model_path, deterministic=deterministic)

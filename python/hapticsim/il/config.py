@@ -69,6 +69,9 @@ __all__ = [
     "BehavioralCloningSettings",
     "ConfigError",
     "GAILSettings",
+    "GROUP_NAMES",
+    "GroupGuidance",
+    "GuidanceSettings",
     "MemorySettings",
     "NetworkSettings",
     "PPOHyperparameters",
@@ -204,7 +207,9 @@ class NetworkSettings:
     vis_encode_type: str = "simple"  # settings.py EncoderType.SIMPLE; docs: "(default = simple)"
     memory: MemorySettings | None = None  # settings.py
     goal_conditioning_type: str = "hyper"  # settings.py ConditioningType.HYPER
-    deterministic: bool = False  # settings.py: parser default of --deterministic (False)
+    # settings.py: parser default of --deterministic (False). Evaluation takes the policy's mean action when
+    # true and samples otherwise (hapticsim.eval.load_policy); training always samples (PPO explores).
+    deterministic: bool = False
 
     def __post_init__(self) -> None:
         _coerce(self)
@@ -220,8 +225,6 @@ class NetworkSettings:
         if self.goal_conditioning_type != "hyper":
             _unsupported("goal_conditioning_type", "accepted but not supported by hapticsim (no goal "
                          "observations; ignored)")
-        if self.deterministic:
-            _unsupported("deterministic", "accepted but not supported by hapticsim (ignored)")
 
 
 @dataclass
@@ -384,6 +387,28 @@ def _check_trainer_type(value: Any) -> None:
         raise _error("trainer_type", f"only 'ppo' is implemented by hapticsim, got {value!r} ({kind})")
 
 
+GROUP_NAMES = ("force", "visual", "rl", "force-baseline", "visual-baseline")
+"""The study's variants (``hapticsim.il.train.GROUPS``), the keys of ``guidance.groups``."""
+
+
+@dataclass
+class GroupGuidance:
+    """``guidance.groups.<group>``: one group's overrides of the ``guidance:`` defaults.
+
+    ``behavior``: the ``behaviors:`` entry whose settings the group's runs use (as an ML-Agents agent
+    type has its own behavior name); None (the default) is the first behavior listed.
+    ``bc_pretrain_updates``: None (the default) keeps ``guidance.bc_pretrain_updates``.
+    """
+
+    behavior: str | None = None
+    bc_pretrain_updates: int | None = None
+
+    def __post_init__(self) -> None:
+        _coerce(self)
+        if self.bc_pretrain_updates is not None:
+            _non_negative(self, "bc_pretrain_updates")
+
+
 @dataclass
 class GuidanceSettings:
     """``guidance:``, hapticsim's extension of the ML-Agents learner (not an ML-Agents section).
@@ -394,13 +419,26 @@ class GuidanceSettings:
     statistics. This is the paper's "first initialized using deep imitation learning (DIL) and then further
     refined with deep reinforcement learning" (Sec. 5.1) as a separate phase; 0 (the default) is
     ML-Agents' behaviour, where BC only runs inline after each PPO update.
+
+    ``groups``: per-group overrides (:class:`GroupGuidance`), keyed by the group names of
+    :data:`GROUP_NAMES`; a group not listed uses the first behavior and ``bc_pretrain_updates``.
     """
 
     bc_pretrain_updates: int = 0
+    groups: dict[str, GroupGuidance] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         _coerce(self)
         _non_negative(self, "bc_pretrain_updates")
+        for group in self.groups:
+            if group not in GROUP_NAMES:
+                raise _error(f"groups.{group}", _did_you_mean(group, GROUP_NAMES).replace("unknown key",
+                                                                                          "unknown group"))
+
+    def pretrain_updates(self, group: str) -> int:
+        """The DIL pretraining updates of ``group``'s runs."""
+        override = self.groups.get(group, GroupGuidance()).bc_pretrain_updates
+        return self.bc_pretrain_updates if override is None else override
 
 
 @dataclass
@@ -413,6 +451,20 @@ class StudyConfig:
     guidance: GuidanceSettings = field(default_factory=GuidanceSettings)
     source: Path | None = field(default=None, compare=False)  # the file it was read from, if any
     default_settings: TrainerSettings | None = None  # ML-Agents' default_settings (already merged into behaviors)
+
+    def group_behavior(self, group: str) -> str | None:
+        """The behavior name ``group``'s runs use: ``guidance.groups.<group>.behavior`` if given, else the
+        first behavior listed (None when only ``default_settings`` are given)."""
+        if group not in GROUP_NAMES:
+            raise ValueError(f"group: expected one of {', '.join(GROUP_NAMES)}, got {group!r}")
+        name = self.guidance.groups.get(group, GroupGuidance()).behavior
+        if name is None and self.behaviors:
+            name = next(iter(self.behaviors))
+        return name
+
+    def group_settings(self, group: str) -> TrainerSettings:
+        """The trainer settings of ``group``'s runs (:meth:`group_behavior`)."""
+        return self.behavior(self.group_behavior(group))
 
     def behavior(self, name: str | None = None) -> TrainerSettings:
         """The settings of behavior ``name``; with ``name=None`` the only behavior.
@@ -475,6 +527,11 @@ def _convert(tp: Any, value: Any, key: str) -> Any:
         _, value_type = typing.get_args(tp)
         if value_type is RewardSignalSettings:
             return _reward_signals(value, key)
+        if dataclasses.is_dataclass(value_type):  # guidance.groups: {name: GroupGuidance}
+            if not isinstance(value, Mapping):
+                raise _error(key, f"expected a mapping, got {value!r}")
+            with _at(key):
+                return {str(k): _convert(value_type, v, str(k)) for k, v in value.items()}
         if value_type is Any:
             if not isinstance(value, Mapping):
                 raise _error(key, f"expected a mapping, got {value!r}")
@@ -694,6 +751,12 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     raw_guidance = data.get("guidance")
     with _at("guidance"):
         guidance = _build(GuidanceSettings, raw_guidance if raw_guidance is not None else {})
+    if default_settings is None:  # with default_settings, ML-Agents gives an unlisted behavior those
+        for group, override in guidance.groups.items():
+            if override.behavior is not None and override.behavior not in behaviors:
+                raise ConfigError(f"guidance.groups.{group}.behavior",
+                                  _did_you_mean(override.behavior, behaviors).replace("unknown key",
+                                                                                      "unknown behavior"))
     return StudyConfig(behaviors=behaviors, hapticsim=env, guidance=guidance, source=source,
                        default_settings=default_settings)
 

@@ -77,7 +77,7 @@ class Group:
     demos: bool
 
 
-GROUPS: dict[str, Group] = {
+GROUPS: dict[str, Group] = {  # keys: hapticsim.il.config.GROUP_NAMES
     "force": Group("force", True),
     "visual": Group("visual", True),
     "rl": Group("position", False),
@@ -150,7 +150,7 @@ def _write_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, out_dir: Path
     tmp = root / f"step-{step:09d}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    model.save(tmp / "model.zip", exclude=["gail", "bc"])
+    model.save(tmp / "model.zip", exclude=["gail", "bc", "_trajectory_steps"])  # trajectories restart at boundaries
     vn = _vec_normalize(model)
     if vn is not None:
         _save_vecnorm(vn, tmp / "vecnormalize.npz")
@@ -325,6 +325,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
               device: str = "cpu", behavior: str | None = None) -> RunResult:
     """Train one agent of ``group`` (see :data:`GROUPS`) for ``total_steps`` environment steps (default
     the behavior's ``max_steps``), writing TensorBoard logs, ``episodes.csv`` and checkpoints to ``out_dir``.
+    ``behavior`` names the ``behaviors:`` entry to use; None is the group's (``StudyConfig.group_behavior``).
 
     ``resume=True`` continues from the newest complete checkpoint in ``out_dir`` (a fresh start when there
     is none); without it a folder that already has checkpoints is refused. The resumed run ends where the
@@ -333,6 +334,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     if group not in GROUPS:
         raise ValueError(f"group: expected one of {', '.join(GROUPS)}, got {group!r}")
     spec = GROUPS[group]
+    behavior = config.group_behavior(group) if behavior is None else behavior
     settings: TrainerSettings = config.behavior(behavior)
     total = int(settings.max_steps if total_steps is None else total_steps)
     if total <= 0:
@@ -358,7 +360,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
         raise ValueError(f"{out_dir} already holds checkpoints (newest: step {existing[-1][0]}); use --resume to "
                          "continue that run, or another output folder")
     manifest = {"format": CHECKPOINT_FORMAT, "seed": int(seed), "group": group, "num_envs": int(num_envs),
-                "total_steps": total, "device": device, "config": dump_config(config),
+                "total_steps": total, "device": device, "behavior": behavior, "config": dump_config(config),
                 "env_config": env_config.to_dict(),
                 "demos": None if demo_paths is None else [str(p) for p in (
                     [demo_paths] if isinstance(demo_paths, (str, os.PathLike)) else demo_paths)]}
@@ -372,6 +374,8 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     venv = PipeInsertionVecEnv(num_envs, config=env_config)
     model = make_guided_ppo(venv, settings, demo_obs, demo_actions, seed, use_gail=spec.demos, use_bc=spec.demos,
                             device=device)
+    pretrain = config.guidance.pretrain_updates(group) if model.bc is not None else 0
+    manifest["bc_pretrain_updates"] = pretrain
     start = 0
     out_dir.mkdir(parents=True, exist_ok=True)
     episodes_path = out_dir / "episodes.csv"
@@ -390,7 +394,6 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     bar = _Progress(total, start, settings.summary_freq, progress)
     callback = _RunCallback(venv, out_dir, start, settings.checkpoint_interval, settings.keep_checkpoints,
                             manifest, bar)
-    pretrain = config.guidance.bc_pretrain_updates if model.bc is not None else 0
     if start == 0 and pretrain > 0:
         stats = model.pretrain_bc(pretrain)
         bar.write(f"DIL initialisation: {pretrain} behavioural-cloning updates, final loss {stats['loss']:.4f}")

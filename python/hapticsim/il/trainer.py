@@ -15,7 +15,10 @@
   the current policy (the policy does not change during collection, so these are the values collection
   saw), the bootstrap values of the last observations, and per-signal GAE with SB3's episode-start
   handling. Truncated episodes (``TimeLimit.truncated``) are bootstrapped as SB3 does, per signal:
-  ``r_k += gamma_k * V_k(terminal_obs)``.
+  ``r_k += gamma_k * V_k(terminal_obs)``. ML-Agents' ``time_horizon``: each environment's experience is
+  cut into trajectories of at most ``time_horizon`` steps (counted from the episode's start, across
+  rollouts, as ML-Agents' ``AgentProcessor`` does) and GAE does not look past a trajectory's end, which is
+  bootstrapped with the value of the next observation (:func:`trajectory_cuts`, ``gae(cuts=...)``).
 * :meth:`GuidedPPO.train` is its own loop over ``rollout_buffer.get(batch_size)``: clipped surrogate on the
   summed advantages normalised per minibatch, entropy bonus (ML-Agents ``beta``, decayed as ML-Agents'
   ``beta_schedule``), value loss summed over the signals (clipping optional via ``clip_range_vf``), and
@@ -31,8 +34,9 @@ clamps to +-5); BC gets ``VecNormalize.normalize_obs`` as ``obs_transform`` (dem
 the GAIL discriminator sees *raw* observations (taken from ``VecNormalize.get_original_obs`` during
 collection) since it has its own normaliser, as in ML-Agents.
 
-Differences from ML-Agents: ``time_horizon`` is not used (SB3 collects ``n_steps`` per environment and
-bootstraps only at the rollout's end and at truncations); GAIL's ``ignore_done`` is not supported (False,
+Differences from ML-Agents: a rollout's end (``n_steps`` per environment) also ends every trajectory,
+bootstrapped, as in SB3; ML-Agents carries a trajectory over into the next buffer. The count carries over
+here too, so the other cuts fall where ML-Agents' do. GAIL's ``ignore_done`` is not supported (False,
 ML-Agents' current default); gradients are not clipped unless ``max_grad_norm`` is given (ML-Agents does
 not clip); learning rate, epsilon and beta decay linearly over the ``learn`` call's ``total_timesteps``
 (SB3 progress; pass ``max_steps`` to match ML-Agents) to 0, 0.1 and 1e-5 (ML-Agents' ``DecayedValue``
@@ -177,9 +181,32 @@ class MultiSignalRolloutBuffer(RolloutBuffer):
             signal_returns=self.to_torch(self.signal_returns[batch_inds]))
 
 
+def trajectory_cuts(episode_starts: np.ndarray, steps: np.ndarray, time_horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """ML-Agents' ``time_horizon`` trajectories: ``cuts[t, e] = 1`` where environment ``e``'s trajectory ends
+    after step ``t`` because it holds ``time_horizon`` steps (``AgentProcessor``: emitted at
+    ``time_horizon`` steps or at the episode's end). ``steps`` (E,) is each environment's trajectory length
+    before the rollout; returns ``(cuts (T, E) float32, steps after the rollout)``. An episode start
+    (``episode_starts[t, e]``) begins a new trajectory."""
+    if isinstance(time_horizon, bool) or not isinstance(time_horizon, int) or time_horizon < 1:
+        raise ValueError(f"time_horizon: expected an integer >= 1, got {time_horizon!r}")
+    count = np.asarray(steps, dtype=np.int64).copy()
+    cuts = np.zeros(episode_starts.shape, dtype=np.float32)
+    for t in range(episode_starts.shape[0]):
+        count[episode_starts[t] > 0] = 0
+        count += 1
+        full = count >= time_horizon
+        cuts[t] = full
+        count[full] = 0
+    return cuts, count
+
+
 def gae(rewards: np.ndarray, values: np.ndarray, episode_starts: np.ndarray, last_values: np.ndarray,
-        last_dones: np.ndarray, gamma: float, gae_lambda: float) -> np.ndarray:
-    """GAE(lambda) advantages of one reward signal, SB3's convention (shapes (T, E); last_* (E,))."""
+        last_dones: np.ndarray, gamma: float, gae_lambda: float, cuts: np.ndarray | None = None) -> np.ndarray:
+    """GAE(lambda) advantages of one reward signal, SB3's convention (shapes (T, E); last_* (E,)).
+
+    ``cuts`` (T, E): 1 where a trajectory ends after step t without the episode ending
+    (:func:`trajectory_cuts`): that step's advantage is its TD error bootstrapped with the next value, and
+    the recursion does not reach back across the cut."""
     t_len = rewards.shape[0]
     adv = np.zeros_like(rewards, dtype=np.float32)
     last = np.zeros(rewards.shape[1], dtype=np.float32)
@@ -191,7 +218,8 @@ def gae(rewards: np.ndarray, values: np.ndarray, episode_starts: np.ndarray, las
             non_terminal = 1.0 - episode_starts[t + 1]
             next_values = values[t + 1]
         delta = rewards[t] + gamma * next_values * non_terminal - values[t]
-        last = delta + gamma * gae_lambda * non_terminal * last
+        keep = non_terminal if cuts is None else non_terminal * (1.0 - cuts[t])
+        last = delta + gamma * gae_lambda * keep * last
         adv[t] = last
     return adv
 
@@ -235,13 +263,19 @@ class GuidedPPO(PPO):
         bc_kwargs: further :class:`BehavioralCloning` arguments (strength, steps, samples_per_update,
             num_epoch, batch_size, seed).
         ent_coef_final: beta at the end of training (linear decay; None: constant ``ent_coef``).
+        time_horizon: ML-Agents' ``time_horizon`` (trajectory length for GAE; None: the whole rollout).
     """
 
     def __init__(self, policy: Any = MultiHeadActorCriticPolicy, env: Any = None, *,
                  extrinsic_strength: float = 1.0, gail: GAILRewardSignal | None = None,
                  bc_demos: tuple[np.ndarray, np.ndarray] | None = None, bc_kwargs: dict[str, Any] | None = None,
                  ent_coef_final: float | None = None, max_grad_norm: float | None = None,
-                 policy_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
+                 time_horizon: int | None = None, policy_kwargs: dict[str, Any] | None = None,
+                 **kwargs: Any) -> None:
+        if time_horizon is not None:
+            trajectory_cuts(np.zeros((0, 1)), np.zeros(1), time_horizon)  # validates it
+        self.time_horizon = time_horizon
+        self._trajectory_steps: np.ndarray | None = None  # per environment, across rollouts
         self.extrinsic_strength = float(extrinsic_strength)
         self.gail = gail
         n_signals = 1 + (gail is not None)
@@ -341,9 +375,16 @@ class GuidedPPO(PPO):
         assert self._last_obs is not None and self._last_episode_starts is not None
         buf.signal_last_values[...] = self._values(np.asarray(self._last_obs))
         buf.last_dones[...] = np.asarray(self._last_episode_starts, dtype=np.float32)
+        cuts = None
+        if self.time_horizon is not None:
+            steps = self._trajectory_steps
+            if steps is None or steps.shape != (buf.n_envs,):
+                steps = np.zeros(buf.n_envs, dtype=np.int64)
+            cuts, self._trajectory_steps = trajectory_cuts(buf.episode_starts, steps, self.time_horizon)
         for k, gamma in enumerate(self.gammas):
             buf.signal_advantages[..., k] = gae(rewards[..., k], values[..., k], buf.episode_starts,
-                                                buf.signal_last_values[:, k], buf.last_dones, gamma, self.gae_lambda)
+                                                buf.signal_last_values[:, k], buf.last_dones, gamma, self.gae_lambda,
+                                                cuts)
         buf.signal_returns[...] = buf.signal_advantages + values
         buf.advantages[...] = buf.signal_advantages.sum(-1)
         buf.returns[...] = buf.signal_returns.sum(-1)
@@ -450,9 +491,10 @@ def make_guided_ppo(env: VecEnv, trainer_settings: TrainerSettings, demo_obs: np
     hidden_units x num_layers -> separate actor and critic MLPs with Swish (SiLU) activations;
     ``normalize`` -> ``VecNormalize(norm_obs=True, norm_reward=False, clip_obs=5)`` around ``env`` (unless
     it already has one); ``reward_signals.extrinsic`` gamma/strength (absent: strength 0);
-    ``reward_signals.gail`` (when ``use_gail``) -> :class:`GAILRewardSignal`; ``behavioral_cloning`` (when
-    ``use_bc``) -> :class:`BehavioralCloning`. With both off (the baselines) this is plain PPO with one
-    value head. ``ppo_kwargs`` override the resulting PPO arguments.
+    ``reward_signals.gail`` (when ``use_gail``) -> :class:`GAILRewardSignal` (its ``network_settings``:
+    hidden_units, num_layers, normalize); ``behavioral_cloning`` (when ``use_bc``) ->
+    :class:`BehavioralCloning`; ``time_horizon`` -> ``time_horizon``. With both off (the baselines) this is
+    plain PPO with one value head. ``ppo_kwargs`` override the resulting PPO arguments.
     """
     hp = trainer_settings.hyperparameters
     net = trainer_settings.network_settings
@@ -481,6 +523,7 @@ def make_guided_ppo(env: VecEnv, trainer_settings: TrainerSettings, demo_obs: np
                                 else np.asarray(demo_actions), use_actions=gail_settings.use_actions,
                                 hidden_units=gail_settings.network_settings.hidden_units,
                                 num_layers=gail_settings.network_settings.num_layers,
+                                normalize=gail_settings.network_settings.normalize,
                                 learning_rate=gail_settings.learning_rate, strength=gail_settings.strength,
                                 gamma=gail_settings.gamma, seed=seed, device=device)
     bc_demos = None
@@ -501,7 +544,7 @@ def make_guided_ppo(env: VecEnv, trainer_settings: TrainerSettings, demo_obs: np
         "clip_range": schedule(hp.epsilon, 0.1, hp.epsilon_schedule), "gae_lambda": hp.lambd,
         "ent_coef": hp.beta, "ent_coef_final": 1e-5 if beta_linear else None, "gamma": gamma, "vf_coef": 0.5,
         "policy_kwargs": {"net_arch": {"pi": arch, "vf": arch}, "activation_fn": nn.SiLU},
-        "seed": seed, "device": device, "verbose": 0,
+        "seed": seed, "device": device, "verbose": 0, "time_horizon": trainer_settings.time_horizon,
     }
     kwargs.update(ppo_kwargs)
     return GuidedPPO(MultiHeadActorCriticPolicy, env, extrinsic_strength=strength, gail=gail, bc_demos=bc_demos,
