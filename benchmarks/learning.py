@@ -17,9 +17,9 @@ and the force group above the paper's best means (81.2 % condition 1, 74.1 % con
 
 ``--config configs/paper.yaml`` (the default) is the paper's ML-Agents setup; ``--config
 configs/guided.yaml`` is hapticsim's guided setup (lateral distance layout; DIL initialisation and
-constant BC for the force group); ``--distance-obs`` overrides the layout of either. Runtime on 2 cores:
-about 4 min per 500k-step force or RL run and twice that for a visual run, two runs at a time, plus the
-evaluation.
+constant BC for the force group); ``--distance-obs`` overrides the layout of either. Runtime on 2 cores,
+500k steps, 3 seeds, two runs at a time: ``guided.yaml`` with all five groups about 19 min of training
+and 7 min of evaluation (a visual run takes about twice as long as a force run).
 """
 
 from __future__ import annotations

@@ -220,6 +220,10 @@ def test_cli_evaluate_writes_tables(tmp_path, capsys):
                  "table5_visual_condition2"):
         assert (out / f"{name}.csv").is_file() and (out / f"{name}.md").is_file()
     assert list(csv.reader((out / "table2_force_condition1.csv").open()))[1] == ["Run", "rl_run"]
+    assert "actions: rl_run sampled" in text  # no run configuration: ML-Agents' default
+    assert main(["evaluate", str(run), "--condition", "1", "--trials", "2", "--num-envs", "2", "--config", str(cfg),
+                 "--deterministic", "--out", str(out)]) == 0
+    assert "actions: rl_run mean" in capsys.readouterr().out
 
 
 def test_observation_length_names_the_layout():
