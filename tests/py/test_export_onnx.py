@@ -56,12 +56,18 @@ def test_onnx_equals_torch_with_normalisation_and_clipping(model_and_rms, tmp_pa
     assert check_onnx(model, plain, n=1000, seed=0) <= 1e-5
 
 
-def test_saved_model_round_trip_and_cli(model_and_rms, tmp_path, capsys):
-    model, rms = model_and_rms
+def _saved_run(tmp_path, model, rms):
+    """A run directory as hapticsim-train leaves one, without a configuration: model and normaliser."""
     run = tmp_path / "run"
     run.mkdir()
     model.save(run / "final_model.zip", exclude=["gail", "bc"])
     rms.save(run / "obs_rms.npz")
+    return run
+
+
+def test_saved_model_round_trip_and_cli(model_and_rms, tmp_path, capsys):
+    model, rms = model_and_rms
+    run = _saved_run(tmp_path, model, rms)
     loaded = load_obs_rms(run)
     np.testing.assert_array_equal(loaded.mean, rms.mean)
     policy = load_policy(run, deterministic=True)
@@ -80,10 +86,7 @@ def test_loaded_policy_samples_by_default(model_and_rms, tmp_path):
     """Without a run configuration load_policy samples, as ML-Agents does: mean + std * noise, clipped to
     the action space; zero noise is the mean action."""
     model, rms = model_and_rms
-    run = tmp_path / "run"
-    run.mkdir()
-    model.save(run / "final_model.zip", exclude=["gail", "bc"])
-    rms.save(run / "obs_rms.npz")
+    run = _saved_run(tmp_path, model, rms)
     policy = load_policy(run)
     assert policy.deterministic is False
     obs = sample_observations(8, 50, 3, rms)

@@ -29,6 +29,7 @@ no file means no normalisation.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 from collections.abc import Callable
@@ -261,8 +262,6 @@ class LoadedPolicy:
 def run_deterministic(model_path: Path) -> bool | None:
     """``network_settings.deterministic`` of the run that wrote ``model_path`` (from the checkpoint manifest
     next to it, or the newest one in its run directory); None when there is no manifest."""
-    import json
-
     from hapticsim.il.config import load_config
 
     manifests = [model_path.parent / "manifest.json"]

@@ -181,14 +181,18 @@ class MultiSignalRolloutBuffer(RolloutBuffer):
             signal_returns=self.to_torch(self.signal_returns[batch_inds]))
 
 
+def _check_time_horizon(time_horizon: Any) -> None:
+    if isinstance(time_horizon, bool) or not isinstance(time_horizon, int) or time_horizon < 1:
+        raise ValueError(f"time_horizon: expected an integer >= 1, got {time_horizon!r}")
+
+
 def trajectory_cuts(episode_starts: np.ndarray, steps: np.ndarray, time_horizon: int) -> tuple[np.ndarray, np.ndarray]:
     """ML-Agents' ``time_horizon`` trajectories: ``cuts[t, e] = 1`` where environment ``e``'s trajectory ends
     after step ``t`` because it holds ``time_horizon`` steps (``AgentProcessor``: emitted at
     ``time_horizon`` steps or at the episode's end). ``steps`` (E,) is each environment's trajectory length
     before the rollout; returns ``(cuts (T, E) float32, steps after the rollout)``. An episode start
     (``episode_starts[t, e]``) begins a new trajectory."""
-    if isinstance(time_horizon, bool) or not isinstance(time_horizon, int) or time_horizon < 1:
-        raise ValueError(f"time_horizon: expected an integer >= 1, got {time_horizon!r}")
+    _check_time_horizon(time_horizon)
     count = np.asarray(steps, dtype=np.int64).copy()
     cuts = np.zeros(episode_starts.shape, dtype=np.float32)
     for t in range(episode_starts.shape[0]):
@@ -273,7 +277,7 @@ class GuidedPPO(PPO):
                  time_horizon: int | None = None, policy_kwargs: dict[str, Any] | None = None,
                  **kwargs: Any) -> None:
         if time_horizon is not None:
-            trajectory_cuts(np.zeros((0, 1)), np.zeros(1), time_horizon)  # validates it
+            _check_time_horizon(time_horizon)
         self.time_horizon = time_horizon
         self._trajectory_steps: np.ndarray | None = None  # per environment, across rollouts
         self.extrinsic_strength = float(extrinsic_strength)
