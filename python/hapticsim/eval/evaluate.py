@@ -19,10 +19,11 @@ behaviour's ``DeterministicInference`` (Unity's inference) is set, all false by 
 therefore samples by default and reads ``deterministic`` from the run's configuration (its checkpoint
 manifest) when there is one; ``deterministic=True`` takes the Gaussian's mean.
 
-:func:`load_policy` loads an SB3 ``PPO``/:class:`~hapticsim.il.trainer.GuidedPPO` zip (or a run directory
-holding one) and the observation normaliser statistics saved next to it as ``obs_rms.npz`` (arrays
-``mean``, ``var``, ``count``, and optionally ``clip_obs``, ``epsilon``) or, as :mod:`hapticsim.il.train`
-writes them, ``final_vecnormalize.npz``/``vecnormalize.npz`` (``obs_mean``, ``obs_var``, ``obs_count``);
+:func:`load_policy` loads the policy of an SB3 ``PPO``/:class:`~hapticsim.il.trainer.GuidedPPO` zip (or a run
+directory holding one) without unpickling anything (:func:`hapticsim.il.artifacts.load_model`), and the
+observation normaliser statistics saved next to it as ``obs_rms.npz`` (arrays ``mean``, ``var``, ``count``,
+and optionally ``clip_obs``, ``epsilon``) or, as :mod:`hapticsim.il.train` writes them,
+``final_vecnormalize.npz``/``vecnormalize.npz`` (``obs_mean``, ``obs_var``, ``obs_count``);
 no file means no normalisation.
 """
 
@@ -42,6 +43,7 @@ import numpy as np
 from hapticsim import _core
 from hapticsim.envs.config import DISTANCE_OBS, OBS_MODES, EnvConfig
 from hapticsim.envs.start_states import normalize_condition
+from hapticsim.il.artifacts import load_model
 
 PolicyFn = Callable[[np.ndarray], np.ndarray]
 OBS_RMS_FILE = "obs_rms.npz"
@@ -209,19 +211,6 @@ def find_model(run_dir_or_model_path: str | os.PathLike[str]) -> Path:
     if not zips:
         raise ValueError(f"{p}: no model .zip in the run directory")
     return zips[-1]
-
-
-def load_model(model_path: str | os.PathLike[str], device: str = "cpu") -> Any:
-    """Load a GuidedPPO zip (falling back to plain SB3 PPO) for inference only."""
-    from stable_baselines3 import PPO
-
-    from hapticsim.il.trainer import GuidedPPO
-
-    custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.2}
-    try:
-        return GuidedPPO.load(model_path, device=device, custom_objects=custom)
-    except Exception:  # noqa: BLE001 - a plain PPO zip or one GuidedPPO cannot rebuild: try SB3's PPO
-        return PPO.load(model_path, device=device, custom_objects=custom)
 
 
 class LoadedPolicy:
