@@ -175,3 +175,90 @@ def test_the_policy_is_rebuilt_from_shapes_and_plain_json(model, tmp_path):
     assert any(isinstance(m, torch.nn.SiLU) for m in loaded.policy.mlp_extractor.policy_net)
     for key, value in model.policy.state_dict().items():
         assert torch.equal(loaded.policy.state_dict()[key], value), key
+
+
+# ------------------------------------------------------------------------------------- normaliser files
+def test_one_normaliser_schema_records_clip_and_epsilon(tmp_path):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from hapticsim.il.artifacts import NORMALISER_FORMAT, ObsRMS, load_obs_rms, load_vec_normalize, save_vec_normalize
+
+    rms = ObsRMS(mean=np.arange(3.0), var=np.full(3, 4.0), count=9.0, clip_obs=2.5, epsilon=1e-4)
+    path = rms.save(tmp_path / "obs_rms.npz")
+    with np.load(path, allow_pickle=False) as z:
+        assert sorted(z.files) == ["clip_obs", "epsilon", "format", "obs_count", "obs_mean", "obs_var"]
+        assert int(z["format"]) == NORMALISER_FORMAT
+    back = load_obs_rms(tmp_path)
+    assert (back.count, back.clip_obs, back.epsilon) == (9.0, 2.5, 1e-4)
+    np.testing.assert_array_equal(back.mean, rms.mean)
+
+    venv = VecNormalize(PipeInsertionVecEnv(2, obs_mode="position"), norm_reward=False, clip_obs=3.0, epsilon=1e-6)
+    venv.obs_rms.mean = np.array([1.0, 2.0])
+    venv.obs_rms.var = np.array([3.0, 4.0])
+    venv.obs_rms.count = 17.0
+    venv.returns = np.array([0.5, -0.5])
+    saved = save_vec_normalize(venv, tmp_path / "vecnormalize.npz")
+    rms2 = load_obs_rms(saved)  # the same schema: evaluation reads training's file
+    assert (rms2.clip_obs, rms2.epsilon, rms2.count) == (3.0, 1e-6, 17.0)
+    other = VecNormalize(PipeInsertionVecEnv(2, obs_mode="position"), norm_reward=False)
+    load_vec_normalize(other, saved)
+    assert (other.clip_obs, other.epsilon, other.obs_rms.count) == (3.0, 1e-6, 17.0)
+    np.testing.assert_array_equal(other.returns, [0.5, -0.5])
+    np.testing.assert_array_equal(other.obs_rms.var, [3.0, 4.0])
+    wrong = VecNormalize(PipeInsertionVecEnv(2, obs_mode="force"), norm_reward=False)
+    with pytest.raises(ArtifactError, match=r"vecnormalize\.npz: statistics of 2 observation values"):
+        load_vec_normalize(wrong, saved)
+    with pytest.raises(ArtifactError, match="a training normaliser file needs"):
+        load_vec_normalize(other, path)
+
+
+def test_normaliser_files_written_before_the_schema_still_load(tmp_path):
+    from hapticsim.il.artifacts import load_obs_rms
+
+    np.savez(tmp_path / "obs_rms.npz", mean=np.zeros(2), var=np.ones(2), count=np.float64(3))
+    old = load_obs_rms(tmp_path / "obs_rms.npz")
+    assert (old.count, old.clip_obs, old.epsilon) == (3.0, 5.0, 1e-8)
+    np.savez(tmp_path / "vecnormalize.npz", obs_mean=np.zeros(2), obs_var=np.ones(2), obs_count=np.float64(4),
+             ret_mean=np.float64(0), ret_var=np.float64(1), ret_count=np.float64(1), returns=np.zeros(2))
+    old = load_obs_rms(tmp_path / "vecnormalize.npz")
+    assert (old.count, old.clip_obs, old.epsilon) == (4.0, 5.0, 1e-8)
+
+
+@pytest.mark.parametrize("arrays, message", [
+    ({"obs_mean": np.zeros(2)}, r"lacks \['obs_var'\]"),
+    ({"mean": np.zeros(2), "var": np.ones(3)}, "differ in shape"),
+    ({"mean": np.zeros(2), "var": -np.ones(2)}, "variance >= 0"),
+    ({"mean": np.array(["a", "b"]), "var": np.ones(2)}, "expected a 1-D array of numbers"),
+    ({"mean": np.zeros(2), "var": np.ones(2), "clip_obs": np.float64(np.inf)}, "clip_obs must be finite"),
+    ({"mean": np.zeros(2), "var": np.ones(2), "format": np.int64(99)}, "normaliser format 99"),
+])
+def test_bad_normaliser_files_are_refused_naming_the_file(tmp_path, arrays, message):
+    from hapticsim.il.artifacts import load_obs_rms
+
+    np.savez(tmp_path / "obs_rms.npz", **arrays)
+    with pytest.raises(ArtifactError, match=rf"obs_rms\.npz: .*{message}"):
+        load_obs_rms(tmp_path)
+    (tmp_path / "obs_rms.npz").write_bytes(b"garbage")
+    with pytest.raises(ArtifactError, match=r"obs_rms\.npz: not a normaliser file"):
+        load_obs_rms(tmp_path)
+
+
+def test_object_arrays_are_not_unpickled(tmp_path):
+    from hapticsim.il.artifacts import load_obs_rms
+
+    marker = tmp_path / "pwned"
+    np.savez(tmp_path / "obs_rms.npz", mean=np.array([_CreatesFile(marker)], dtype=object), var=np.ones(1))
+    with pytest.raises(ArtifactError, match="not a normaliser file"):
+        load_obs_rms(tmp_path)
+    assert not marker.exists()
+
+
+def test_il_does_not_import_eval():
+    """Artefacts sit below training, export and evaluation: importing il (all of it) loads no eval module."""
+    import subprocess
+    import sys
+
+    code = ("import sys, hapticsim.il.artifacts, hapticsim.il.export, hapticsim.il.train, hapticsim.il.trainer, "
+            "hapticsim.il.config; print(sorted(m for m in sys.modules if m.startswith('hapticsim.eval')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -21,16 +21,14 @@ manifest) when there is one; ``deterministic=True`` takes the Gaussian's mean.
 
 :func:`load_policy` loads the policy of an SB3 ``PPO``/:class:`~hapticsim.il.trainer.GuidedPPO` zip (or a run
 directory holding one) without unpickling anything (:func:`hapticsim.il.artifacts.load_model`), and the
-observation normaliser statistics saved next to it as ``obs_rms.npz`` (arrays ``mean``, ``var``, ``count``,
-and optionally ``clip_obs``, ``epsilon``) or, as :mod:`hapticsim.il.train` writes them,
-``final_vecnormalize.npz``/``vecnormalize.npz`` (``obs_mean``, ``obs_var``, ``obs_count``);
+observation normaliser statistics saved next to it (:class:`~hapticsim.il.artifacts.ObsRMS`: ``obs_rms.npz``,
+or training's ``final_vecnormalize.npz``/``vecnormalize.npz``);
 no file means no normalisation.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from collections.abc import Callable
@@ -43,12 +41,20 @@ import numpy as np
 from hapticsim import _core
 from hapticsim.envs.config import DISTANCE_OBS, OBS_MODES, EnvConfig
 from hapticsim.envs.start_states import normalize_condition
-from hapticsim.il.artifacts import load_model
+from hapticsim.il.artifacts import (
+    OBS_RMS_FILE,
+    OBS_RMS_FILES,
+    ObsRMS,
+    find_model,
+    load_model,
+    load_obs_rms,
+    run_deterministic,
+)
+
+__all__ = ["OBS_DIM_TO_LAYOUT", "OBS_RMS_FILE", "OBS_RMS_FILES", "EvalResult", "LoadedPolicy", "ObsRMS", "PolicyFn",
+           "evaluate_policy", "find_model", "load_model", "load_obs_rms", "load_policy", "run_deterministic"]
 
 PolicyFn = Callable[[np.ndarray], np.ndarray]
-OBS_RMS_FILE = "obs_rms.npz"
-# looked up in this order in the model's directory (the last two are written by hapticsim.il.train)
-OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
 # observation length -> (obs_mode, distance_obs), from the core (the six lengths are distinct: tested)
 OBS_DIM_TO_LAYOUT = {int(_core.observation_dim(OBS_MODES[m], DISTANCE_OBS[d])): (m, d)
                      for m in OBS_MODES for d in DISTANCE_OBS}
@@ -138,81 +144,7 @@ def evaluate_policy(policy_fn: PolicyFn, env_config: EnvConfig | None = None, co
     return EvalResult.from_lengths(config.condition, trials, lengths_success)
 
 
-# ------------------------------------------------------------------------------------------ normaliser
-@dataclass
-class ObsRMS:
-    """Observation normaliser statistics (SB3 ``VecNormalize`` semantics)."""
-
-    mean: np.ndarray
-    var: np.ndarray
-    count: float = 1.0
-    clip_obs: float = 5.0
-    epsilon: float = 1e-8
-
-    def normalize(self, obs: np.ndarray) -> np.ndarray:
-        x = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
-        return np.clip(x, -self.clip_obs, self.clip_obs).astype(np.float32)
-
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        path = Path(path)
-        np.savez(path, mean=self.mean, var=self.var, count=np.float64(self.count),
-                 clip_obs=np.float64(self.clip_obs), epsilon=np.float64(self.epsilon))
-        return path
-
-    @staticmethod
-    def load(path: str | os.PathLike[str]) -> ObsRMS:
-        with np.load(path, allow_pickle=False) as data:
-            # obs_rms.npz: mean/var/count; the train module's (final_)vecnormalize.npz: obs_mean/obs_var/obs_count
-            prefix = "" if "mean" in data else "obs_"
-            missing = [prefix + k for k in ("mean", "var") if prefix + k not in data]
-            if missing:
-                raise ValueError(f"{path}: normaliser file lacks {missing}")
-
-            def get(key: str, default: float) -> float:
-                return float(data[key]) if key in data else default
-
-            return ObsRMS(mean=np.asarray(data[prefix + "mean"], dtype=np.float64),
-                          var=np.asarray(data[prefix + "var"], dtype=np.float64), count=get(prefix + "count", 1.0),
-                          clip_obs=get("clip_obs", 5.0), epsilon=get("epsilon", 1e-8))
-
-
-def load_obs_rms(path: str | os.PathLike[str] | None) -> ObsRMS | None:
-    """The statistics in ``path`` (a file, or a directory holding one of OBS_RMS_FILES); None where there are none.
-
-    The clip (default 5, ML-Agents' and make_guided_ppo's) and epsilon (default 1e-8, SB3's) are read from the
-    file where it has ``clip_obs``/``epsilon``."""
-    if path is None:
-        return None
-    p = Path(path)
-    if p.is_dir():
-        candidates = [p / name for name in OBS_RMS_FILES if (p / name).is_file()]
-        if not candidates:
-            return None
-        p = candidates[0]
-    return ObsRMS.load(p) if p.is_file() else None
-
-
 # --------------------------------------------------------------------------------------------- loading
-def find_model(run_dir_or_model_path: str | os.PathLike[str]) -> Path:
-    """The model zip: the path itself, or in a run directory ``final_model.zip``/``model.zip``/the newest zip."""
-    p = Path(run_dir_or_model_path)
-    if p.is_file():
-        return p
-    if not p.is_dir():
-        if p.with_suffix(".zip").is_file():
-            return p.with_suffix(".zip")
-        raise ValueError(f"{p}: no such model file or run directory")
-    for name in ("final_model.zip", "model.zip", "policy.zip"):
-        if (p / name).is_file():
-            return p / name
-    zips = sorted(p.glob("*.zip"), key=lambda z: z.stat().st_mtime)
-    if not zips:
-        zips = sorted(p.rglob("*.zip"), key=lambda z: z.stat().st_mtime)
-    if not zips:
-        raise ValueError(f"{p}: no model .zip in the run directory")
-    return zips[-1]
-
-
 class LoadedPolicy:
     """``policy_fn(obs_batch[, noise]) -> actions``: normalise with ``obs_rms`` (if any), then the policy's
     Gaussian: its mean when ``deterministic``, else ``mean + std * noise`` (``noise``: standard normal, the
@@ -246,24 +178,6 @@ class LoadedPolicy:
             raise ValueError(f"noise: expected {mean.shape}, got {noise.shape}")
         space = self.model.action_space
         return np.clip(mean + std * noise, space.low, space.high)
-
-
-def run_deterministic(model_path: Path) -> bool | None:
-    """``network_settings.deterministic`` of the run that wrote ``model_path`` (from the checkpoint manifest
-    next to it, or the newest one in its run directory); None when there is no manifest."""
-    from hapticsim.il.config import load_config
-
-    manifests = [model_path.parent / "manifest.json"]
-    checkpoints = sorted((model_path.parent / "checkpoints").glob("step-*/manifest.json"))
-    manifests += checkpoints[-1:]
-    for path in manifests:
-        if path.is_file():
-            manifest = json.loads(path.read_text())
-            config = load_config(manifest["config"])
-            name = manifest.get("behavior")
-            settings = config.behavior(name) if name is not None else config.group_settings(manifest["group"])
-            return bool(settings.network_settings.deterministic)
-    return None
 
 
 def load_policy(run_dir_or_model_path: str | os.PathLike[str], device: str = "cpu",

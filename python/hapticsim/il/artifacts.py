@@ -10,13 +10,31 @@ dict). SB3's ``load`` unpickles the ``":serialized:"`` entries, so a crafted zip
 takes the network's layer sizes from the tensors' shapes, reads only the plain-JSON parts of ``data``
 (never a ``":serialized:"`` entry), checks all of it against the run's manifest when there is one (the
 layers of ``network_settings``, the observation length of ``env_config``), and rebuilds the policy
-(:class:`~hapticsim.il.policy.MultiHeadActorCriticPolicy`) from that description.
+(:class:`~hapticsim.il.trainer.MultiHeadActorCriticPolicy`) from that description.
+
+**Normaliser statistics** (SB3 ``VecNormalize`` semantics: ``clip((obs - mean) / sqrt(var + epsilon),
+-clip_obs, clip_obs)``): one ``.npz`` schema (``np.load(allow_pickle=False)``), written by
+:meth:`ObsRMS.save` (``obs_rms.npz``) and by training (``checkpoints/*/vecnormalize.npz``,
+``final_vecnormalize.npz``)::
+
+    format      int, NORMALISER_FORMAT (1)
+    obs_mean    (obs_dim,) float64        obs_var (obs_dim,) float64        obs_count float64
+    clip_obs    float64                   epsilon float64
+    ret_mean, ret_var, ret_count, returns  the return statistics (training's files only; needed to resume)
+
+Files written before this schema still load: ``obs_rms.npz`` with ``mean``/``var``/``count`` (and optional
+``clip_obs``/``epsilon``), and training's files without ``clip_obs``/``epsilon``, which then take the values
+training always used, 5 (ML-Agents' clamp, :func:`~hapticsim.il.trainer.make_guided_ppo`) and 1e-8 (SB3's).
+
+**Checkpoints**: :func:`find_checkpoints` lists a run folder's complete checkpoints
+(``checkpoints/step-NNNNNNNNN/`` with a ``manifest.json``; :mod:`hapticsim.il.train` writes them).
 """
 
 from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import pickle  # only for its exception type: torch.load(weights_only=True) raises UnpicklingError
 import zipfile
@@ -28,6 +46,7 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 
 from hapticsim.envs.config import EnvConfig
@@ -36,9 +55,32 @@ from hapticsim.errors import ArtifactError
 from hapticsim.il.config import load_config
 from hapticsim.il.trainer import MultiHeadActorCriticPolicy
 
-__all__ = ["InferenceModel", "PolicySpec", "find_manifest", "load_model", "policy_spec", "read_manifest"]
+__all__ = [
+    "NORMALISER_FORMAT",
+    "OBS_RMS_FILE",
+    "OBS_RMS_FILES",
+    "InferenceModel",
+    "ObsRMS",
+    "PolicySpec",
+    "find_checkpoints",
+    "find_manifest",
+    "find_model",
+    "load_model",
+    "load_obs_rms",
+    "load_vec_normalize",
+    "policy_spec",
+    "read_manifest",
+    "run_deterministic",
+    "save_vec_normalize",
+]
 
 MANIFEST_FILE = "manifest.json"
+NORMALISER_FORMAT = 1
+OBS_RMS_FILE = "obs_rms.npz"
+# looked up in this order in the model's directory (the last two are written by hapticsim.il.train)
+OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
+# what files without clip_obs/epsilon were written with (make_guided_ppo's VecNormalize; SB3's epsilon)
+LEGACY_CLIP_OBS, LEGACY_EPSILON = 5.0, 1e-8
 # Bound on what one member of a model zip may expand to (a policy of 1e8 float32 parameters is 0.4 GB).
 MAX_MEMBER_BYTES = 1 << 30
 # Activation classes a model's ``data`` may name (as SB3 writes them: str(class)); nothing else is built.
@@ -80,6 +122,49 @@ def find_manifest(model_path: str | os.PathLike[str]) -> Path | None:
     found = sorted((parent / "checkpoints").glob(f"step-*/{MANIFEST_FILE}"))
     found = [p for p in found if not p.parent.name.endswith(".tmp")]
     return found[-1] if found else None
+
+
+def find_checkpoints(out_dir: str | os.PathLike[str]) -> list[tuple[int, Path]]:
+    """Complete checkpoints of a run folder, (step, folder), oldest first: the ``checkpoints/step-N`` folders
+    holding a ``manifest.json`` (written last, in a ``.tmp`` folder renamed when complete). The step is the
+    folder's name; the files inside are read (and checked) only when the checkpoint is loaded."""
+    root = Path(out_dir) / "checkpoints"
+    found = []
+    if root.is_dir():
+        for d in root.iterdir():
+            step = d.name[len("step-"):]
+            if d.name.startswith("step-") and step.isdigit() and d.is_dir() and (d / MANIFEST_FILE).is_file():
+                found.append((int(step), d))
+    return sorted(found)
+
+
+def run_deterministic(model_path: str | os.PathLike[str]) -> bool | None:
+    """``network_settings.deterministic`` of the run that wrote ``model_path`` (its manifest,
+    :func:`find_manifest`); None when there is no manifest."""
+    path = find_manifest(model_path)
+    if path is None:
+        return None
+    return bool(_manifest_settings(read_manifest(path), path).network_settings.deterministic)
+
+
+def _manifest_settings(manifest: Mapping[str, Any], path: Path) -> Any:
+    """The trainer settings the run of ``manifest`` trained with (its ``config`` and ``behavior``/``group``)."""
+    text = manifest.get("config")
+    if not isinstance(text, str):
+        raise ArtifactError(f"{path}: config: expected the configuration's YAML text")
+    try:
+        config = load_config(text)
+        name = manifest.get("behavior")
+        if name is not None:
+            return config.behavior(name)
+        group = manifest.get("group")
+        if not isinstance(group, str):
+            raise ArtifactError(f"{path}: group: expected a group name, got {str(group)[:80]!r}")
+        return config.group_settings(group)
+    except ArtifactError:
+        raise
+    except ValueError as exc:
+        raise ArtifactError(f"{path}: config: {_short(exc)}") from None
 
 
 def _short(exc: BaseException, limit: int = 200) -> str:
@@ -218,14 +303,7 @@ def _check_against_manifest(spec: PolicySpec, manifest_path: Path) -> spaces.Box
     except (TypeError, ValueError) as exc:
         raise ArtifactError(f"{manifest_path}: env_config: {_short(exc)}") from None
     if "config" in manifest:
-        if not isinstance(manifest["config"], str):
-            raise ArtifactError(f"{manifest_path}: config: expected the configuration's YAML text")
-        try:
-            config = load_config(manifest["config"])
-            name = manifest.get("behavior")
-            settings = config.behavior(name) if name is not None else config.group_settings(manifest["group"])
-        except (KeyError, ValueError) as exc:
-            raise ArtifactError(f"{manifest_path}: config: {_short(exc)}") from None
+        settings = _manifest_settings(manifest, manifest_path)
         net = settings.network_settings
         expected = (net.hidden_units,) * net.num_layers
         if spec.pi != expected or spec.vf != expected:
@@ -300,3 +378,152 @@ def load_model(model_path: str | os.PathLike[str], device: str = "cpu") -> Infer
     policy.set_training_mode(False)
     return InferenceModel(policy, path)
 
+
+
+def find_model(run_dir_or_model_path: str | os.PathLike[str]) -> Path:
+    """The model zip: the path itself, or in a run directory ``final_model.zip``/``model.zip``/``policy.zip``,
+    else the newest zip in it, else the newest below it (a run without a final model: its newest
+    checkpoint's)."""
+    p = Path(run_dir_or_model_path)
+    if p.is_file():
+        return p
+    if not p.is_dir():
+        if p.with_suffix(".zip").is_file():
+            return p.with_suffix(".zip")
+        raise ArtifactError(f"{p}: no such model file or run directory")
+    for name in ("final_model.zip", "model.zip", "policy.zip"):
+        if (p / name).is_file():
+            return p / name
+    zips = sorted(p.glob("*.zip"), key=lambda z: z.stat().st_mtime)
+    if not zips:
+        zips = sorted(p.rglob("*.zip"), key=lambda z: z.stat().st_mtime)
+    if not zips:
+        raise ArtifactError(f"{p}: no model .zip in the run directory")
+    return zips[-1]
+
+
+# --------------------------------------------------------------------------------------------- normaliser
+@dataclass
+class ObsRMS:
+    """Observation normaliser statistics (SB3 ``VecNormalize`` semantics; the file schema: module docstring)."""
+
+    mean: np.ndarray
+    var: np.ndarray
+    count: float = 1.0
+    clip_obs: float = LEGACY_CLIP_OBS
+    epsilon: float = LEGACY_EPSILON
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        x = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(x, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The schema's observation entries."""
+        return {"format": np.int64(NORMALISER_FORMAT), "obs_mean": np.asarray(self.mean, dtype=np.float64),
+                "obs_var": np.asarray(self.var, dtype=np.float64), "obs_count": np.float64(self.count),
+                "clip_obs": np.float64(self.clip_obs), "epsilon": np.float64(self.epsilon)}
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the statistics to ``path`` (an ``.npz``; the name is kept as given)."""
+        path = Path(path)
+        with open(path, "wb") as fh:  # a file object: np.savez would append .npz to another suffix
+            np.savez(fh, **self.arrays())  # type: ignore[arg-type]
+        return path
+
+    @staticmethod
+    def load(path: str | os.PathLike[str]) -> ObsRMS:
+        """The statistics of a normaliser file (the schema or an older one); :class:`ArtifactError` naming the
+        file when it is damaged or its values cannot be statistics."""
+        return _read_normaliser(Path(path))[0]
+
+
+def _read_normaliser(path: Path) -> tuple[ObsRMS, dict[str, np.ndarray]]:
+    """The observation statistics and every array of a normaliser file (the return statistics, if any)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {key: np.asarray(z[key]) for key in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise ArtifactError(f"{path}: not a normaliser file ({_short(exc)})") from None
+    version = arrays.get("format")
+    if version is not None and (version.shape != () or int(version) != NORMALISER_FORMAT):
+        raise ArtifactError(f"{path}: normaliser format {version.tolist()!r}, this hapticsim reads "
+                            f"{NORMALISER_FORMAT}")
+    prefix = "obs_" if "obs_mean" in arrays else ""  # "": obs_rms.npz as written before the schema
+    missing = [prefix + k for k in ("mean", "var") if prefix + k not in arrays]
+    if missing:
+        raise ArtifactError(f"{path}: normaliser file lacks {missing}")
+
+    def scalar(key: str, default: float) -> float:
+        value = arrays.get(key)
+        if value is None:
+            return default
+        if value.shape != () or value.dtype.kind not in "fiu":
+            raise ArtifactError(f"{path}: {key}: expected a number, got an array of shape {value.shape}")
+        return float(value)
+
+    mean, var = arrays[prefix + "mean"], arrays[prefix + "var"]
+    for key, value in ((prefix + "mean", mean), (prefix + "var", var)):
+        if value.dtype.kind not in "fiu" or value.ndim != 1:
+            raise ArtifactError(f"{path}: {key}: expected a 1-D array of numbers, got {value.dtype} {value.shape}")
+    if mean.shape != var.shape:
+        raise ArtifactError(f"{path}: mean {mean.shape} and variance {var.shape} differ in shape")
+    rms = ObsRMS(mean=mean.astype(np.float64), var=var.astype(np.float64), count=scalar(prefix + "count", 1.0),
+                 clip_obs=scalar("clip_obs", LEGACY_CLIP_OBS), epsilon=scalar("epsilon", LEGACY_EPSILON))
+    if not (np.all(np.isfinite(rms.mean)) and np.all(np.isfinite(rms.var)) and np.all(rms.var >= 0.0)):
+        raise ArtifactError(f"{path}: the mean and variance must be finite and the variance >= 0")
+    if not (math.isfinite(rms.count) and rms.count > 0 and math.isfinite(rms.clip_obs) and rms.clip_obs > 0
+            and math.isfinite(rms.epsilon) and rms.epsilon >= 0):
+        raise ArtifactError(f"{path}: count and clip_obs must be finite and > 0, epsilon finite and >= 0 (got "
+                            f"{rms.count!r}, {rms.clip_obs!r}, {rms.epsilon!r})")
+    return rms, arrays
+
+
+def load_obs_rms(path: str | os.PathLike[str] | None) -> ObsRMS | None:
+    """The statistics in ``path`` (a file, or a directory holding one of OBS_RMS_FILES); None where there are
+    none."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        candidates = [p / name for name in OBS_RMS_FILES if (p / name).is_file()]
+        if not candidates:
+            return None
+        p = candidates[0]
+    return ObsRMS.load(p) if p.is_file() else None
+
+
+def save_vec_normalize(vn: VecNormalize, path: str | os.PathLike[str]) -> Path:
+    """A ``VecNormalize``'s statistics (observations and returns) in the normaliser schema."""
+    rms = ObsRMS(mean=vn.obs_rms.mean, var=vn.obs_rms.var, count=float(vn.obs_rms.count),
+                 clip_obs=float(vn.clip_obs), epsilon=float(vn.epsilon))
+    path = Path(path)
+    with open(path, "wb") as fh:
+        np.savez(fh, **rms.arrays(), ret_mean=np.asarray(vn.ret_rms.mean, dtype=np.float64),  # type: ignore[arg-type]
+                 ret_var=np.asarray(vn.ret_rms.var, dtype=np.float64), ret_count=np.float64(vn.ret_rms.count),
+                 returns=np.asarray(vn.returns, dtype=np.float64))
+    return path
+
+
+def load_vec_normalize(vn: VecNormalize, path: str | os.PathLike[str]) -> None:
+    """Restore a ``VecNormalize``'s statistics (clip and epsilon included) from a training normaliser file;
+    :class:`ArtifactError` naming the file when it does not fit ``vn``."""
+    path = Path(path)
+    rms, arrays = _read_normaliser(path)
+    missing = [k for k in ("ret_mean", "ret_var", "ret_count", "returns") if k not in arrays]
+    if missing:
+        raise ArtifactError(f"{path}: a training normaliser file needs {missing}")
+    if rms.mean.shape != np.shape(vn.obs_rms.mean):
+        raise ArtifactError(f"{path}: statistics of {rms.mean.shape[0]} observation values, the environment has "
+                            f"{np.shape(vn.obs_rms.mean)}")
+    returns = arrays["returns"]
+    if returns.shape != np.shape(vn.returns):
+        raise ArtifactError(f"{path}: returns of shape {returns.shape}, the environment has {np.shape(vn.returns)}")
+    vn.obs_rms.mean = rms.mean.copy()
+    vn.obs_rms.var = rms.var.copy()
+    vn.obs_rms.count = rms.count
+    vn.ret_rms.mean = arrays["ret_mean"].astype(np.float64)
+    vn.ret_rms.var = arrays["ret_var"].astype(np.float64)
+    vn.ret_rms.count = float(arrays["ret_count"])
+    vn.returns = returns.astype(np.float64)
+    vn.clip_obs = rms.clip_obs
+    vn.epsilon = rms.epsilon

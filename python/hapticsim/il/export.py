@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from hapticsim.eval.evaluate import ObsRMS, find_model, load_model, load_obs_rms
+from hapticsim.il.artifacts import ObsRMS, find_model, load_model, load_obs_rms
 
 OPSET = 17
 

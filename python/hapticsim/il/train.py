@@ -10,11 +10,13 @@ Output folder (``out_dir``)::
     episodes.csv                 one row per finished episode: step, reward, length, success (Fig. 6)
     checkpoints/step-000000128/  one complete checkpoint (see below); only the last keep_checkpoints are kept
     final_model.zip              the trained model (SB3's own zip format, ``model.save``)
-    final_vecnormalize.npz       its input-normalisation statistics (absent without normalize)
+    final_vecnormalize.npz       its input-normalisation statistics (absent without normalize; schema:
+                                 hapticsim.il.artifacts)
 
 A checkpoint holds: ``model.zip`` (SB3's own zip format written by ``model.save``; resume reads only its
 ``policy.pth`` and ``policy.optimizer.pth`` members, plain ``torch.save`` state dicts, with
-``torch.load(weights_only=True)``: nothing is unpickled), ``vecnormalize.npz`` (running mean/var/count),
+``torch.load(weights_only=True)``: nothing is unpickled), ``vecnormalize.npz`` (the normaliser's statistics,
+clip and epsilon: :mod:`hapticsim.il.artifacts`' schema),
 ``gail.pt`` / ``bc.pt`` (the signals' ``state_dict``: tensors, numbers and plain dicts, read with
 ``weights_only=True``), ``rng.pt`` (torch's global generator state), ``state.json`` (step counters, numpy's
 and Python's global RNG states, each environment's generator state) and ``manifest.json`` (step, seed,
@@ -60,6 +62,7 @@ from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import VecNormalize
 
 from hapticsim.envs.vec_env import PipeInsertionVecEnv
+from hapticsim.il.artifacts import find_checkpoints, load_vec_normalize, save_vec_normalize
 from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config
 from hapticsim.il.trainer import GuidedPPO, make_guided_ppo
 
@@ -95,37 +98,8 @@ class RunResult:
 
 
 # --------------------------------------------------------------------------------------------- checkpoints
-def find_checkpoints(out_dir: str | os.PathLike[str]) -> list[tuple[int, Path]]:
-    """Complete checkpoints of a run folder, (step, folder), oldest first."""
-    root = Path(out_dir) / "checkpoints"
-    found = []
-    if root.is_dir():
-        for d in root.iterdir():
-            manifest = d / "manifest.json"
-            if d.is_dir() and d.name.startswith("step-") and not d.name.endswith(".tmp") and manifest.is_file():
-                found.append((int(json.loads(manifest.read_text())["step"]), d))
-    return sorted(found)
-
-
 def _vec_normalize(model: GuidedPPO) -> VecNormalize | None:
-    return model._vec_normalize_env
-
-
-def _save_vecnorm(vn: VecNormalize, path: Path) -> None:
-    np.savez(path, obs_mean=vn.obs_rms.mean, obs_var=vn.obs_rms.var, obs_count=np.float64(vn.obs_rms.count),
-             ret_mean=vn.ret_rms.mean, ret_var=vn.ret_rms.var, ret_count=np.float64(vn.ret_rms.count),
-             returns=vn.returns)
-
-
-def _load_vecnorm(vn: VecNormalize, path: Path) -> None:
-    with np.load(path, allow_pickle=False) as z:
-        vn.obs_rms.mean = z["obs_mean"].copy()
-        vn.obs_rms.var = z["obs_var"].copy()
-        vn.obs_rms.count = float(z["obs_count"])
-        vn.ret_rms.mean = z["ret_mean"].copy()
-        vn.ret_rms.var = z["ret_var"].copy()
-        vn.ret_rms.count = float(z["ret_count"])
-        vn.returns = z["returns"].copy()
+    return model.get_vec_normalize_env()
 
 
 def _global_rng_state() -> dict[str, Any]:
@@ -153,7 +127,7 @@ def _write_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, out_dir: Path
     model.save(tmp / "model.zip", exclude=["gail", "bc", "_trajectory_steps"])  # trajectories restart at boundaries
     vn = _vec_normalize(model)
     if vn is not None:
-        _save_vecnorm(vn, tmp / "vecnormalize.npz")
+        save_vec_normalize(vn, tmp / "vecnormalize.npz")
     if model.gail is not None:
         torch.save(model.gail.state_dict(), tmp / "gail.pt")
     if model.bc is not None:
@@ -178,7 +152,7 @@ def _load_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, ckpt: Path) ->
     model.policy.optimizer.load_state_dict(optim)
     vn = _vec_normalize(model)
     if vn is not None:
-        _load_vecnorm(vn, ckpt / "vecnormalize.npz")
+        load_vec_normalize(vn, ckpt / "vecnormalize.npz")
     if model.gail is not None:
         model.gail.load_state_dict(torch.load(ckpt / "gail.pt", weights_only=True))
     if model.bc is not None:
@@ -265,8 +239,9 @@ class _RunCallback(BaseCallback):
             # exactly what SB3's _setup_learn does when the resumed run starts.
             model._last_obs = model.env.reset()
             model._last_episode_starts = np.ones((model.env.num_envs,), dtype=bool)
-            if model._vec_normalize_env is not None:
-                model._last_original_obs = model._vec_normalize_env.get_original_obs()
+            vn = model.get_vec_normalize_env()
+            if vn is not None:
+                model._last_original_obs = vn.get_original_obs()
             self.ep_reward[:] = 0.0
             self.ep_length[:] = 0
 
