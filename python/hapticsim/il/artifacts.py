@@ -10,7 +10,7 @@ dict). SB3's ``load`` unpickles the ``":serialized:"`` entries, so a crafted zip
 takes the network's layer sizes from the tensors' shapes, reads only the plain-JSON parts of ``data``
 (never a ``":serialized:"`` entry), checks all of it against the run's manifest when there is one (the
 layers of ``network_settings``, the observation length of ``env_config``), and rebuilds the policy
-(:class:`~hapticsim.il.trainer.MultiHeadActorCriticPolicy`) from that description.
+(:class:`~hapticsim.il.policy.MultiHeadActorCriticPolicy`) from that description.
 
 **Normaliser statistics** (SB3 ``VecNormalize`` semantics: ``clip((obs - mean) / sqrt(var + epsilon),
 -clip_obs, clip_obs)``): one ``.npz`` schema (``np.load(allow_pickle=False)``), written by
@@ -53,7 +53,7 @@ from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion import observation_space
 from hapticsim.errors import ArtifactError
 from hapticsim.il.config import load_config
-from hapticsim.il.trainer import MultiHeadActorCriticPolicy
+from hapticsim.il.policy import MultiHeadActorCriticPolicy
 
 __all__ = [
     "NORMALISER_FORMAT",

@@ -64,7 +64,8 @@ from stable_baselines3.common.vec_env import VecNormalize
 from hapticsim.envs.vec_env import PipeInsertionVecEnv
 from hapticsim.il.artifacts import find_checkpoints, load_vec_normalize, save_vec_normalize
 from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config
-from hapticsim.il.trainer import GuidedPPO, make_guided_ppo
+from hapticsim.il.factory import make_guided_ppo
+from hapticsim.il.guided_ppo import GuidedPPO
 
 __all__ = ["GROUPS", "Group", "RunResult", "find_checkpoints", "train_run"]
 

@@ -1,0 +1,263 @@
+"""The algorithm: :class:`GuidedPPO`, PPO + GAIL + BC with ML-Agents semantics on stable-baselines3.
+
+Part of :mod:`hapticsim.il.trainer` (its module docstring describes the whole trainer).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
+
+from hapticsim.il.bc import BehavioralCloning
+from hapticsim.il.gail import GAILRewardSignal
+from hapticsim.il.policy import MultiHeadActorCriticPolicy
+from hapticsim.il.rollout import MultiSignalRolloutBuffer, RolloutRecorder, check_time_horizon, gae, trajectory_cuts
+
+__all__ = ["GuidedPPO", "LinearDecay"]
+
+
+class LinearDecay:
+    """SB3 schedule ``end + (start - end) * progress_remaining`` (picklable); constant when ``start == end``."""
+
+    def __init__(self, start: float, end: float) -> None:
+        self.start, self.end = float(start), float(end)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.end + (self.start - self.end) * float(progress_remaining)
+
+    def __repr__(self) -> str:
+        return f"LinearDecay({self.start}, {self.end})"
+
+
+class GuidedPPO(PPO):
+    """PPO + GAIL + BC with ML-Agents semantics (see the module docstring).
+
+    Args (besides :class:`stable_baselines3.PPO`'s; ``policy`` defaults to
+    :class:`MultiHeadActorCriticPolicy`, ``max_grad_norm`` to None = no clipping):
+        extrinsic_strength: the extrinsic signal's ``strength`` (its gamma is ``gamma``).
+        gail: a :class:`GAILRewardSignal` (its ``gamma`` and ``strength`` are used), or None.
+        bc_demos: (observations, actions) for behavioural cloning (raw when the env has a VecNormalize),
+            or None for no BC.
+        bc_kwargs: further :class:`BehavioralCloning` arguments (strength, steps, samples_per_update,
+            num_epoch, batch_size, seed).
+        ent_coef_final: beta at the end of training (linear decay; None: constant ``ent_coef``).
+        time_horizon: ML-Agents' ``time_horizon`` (trajectory length for GAE; None: the whole rollout).
+    """
+
+    def __init__(self, policy: Any = MultiHeadActorCriticPolicy, env: Any = None, *,
+                 extrinsic_strength: float = 1.0, gail: GAILRewardSignal | None = None,
+                 bc_demos: tuple[np.ndarray, np.ndarray] | None = None, bc_kwargs: dict[str, Any] | None = None,
+                 ent_coef_final: float | None = None, max_grad_norm: float | None = None,
+                 time_horizon: int | None = None, policy_kwargs: dict[str, Any] | None = None,
+                 **kwargs: Any) -> None:
+        if time_horizon is not None:
+            check_time_horizon(time_horizon)
+        self.time_horizon = time_horizon
+        self._trajectory_steps: np.ndarray | None = None  # per environment, across rollouts
+        self.extrinsic_strength = float(extrinsic_strength)
+        self.gail = gail
+        n_signals = 1 + (gail is not None)
+        self.signal_names = ["extrinsic"] + (["gail"] if gail is not None else [])
+        policy_kwargs = dict(policy_kwargs or {})
+        if isinstance(policy, type) and issubclass(policy, MultiHeadActorCriticPolicy):
+            policy_kwargs["n_value_heads"] = n_signals
+        elif n_signals > 1:
+            raise TypeError("GAIL needs a MultiHeadActorCriticPolicy (one value head per reward signal)")
+        if "rollout_buffer_class" in kwargs:
+            raise TypeError("GuidedPPO uses its own MultiSignalRolloutBuffer")
+        self._ent_coef_final = ent_coef_final
+        super().__init__(policy, env, policy_kwargs=policy_kwargs,
+                         max_grad_norm=np.inf if max_grad_norm is None else max_grad_norm,
+                         rollout_buffer_class=MultiSignalRolloutBuffer,
+                         rollout_buffer_kwargs={"n_signals": n_signals}, **kwargs)
+        start = float(self.ent_coef)
+        self.ent_coef_schedule = LinearDecay(start, start if ent_coef_final is None else ent_coef_final)
+        self.bc: BehavioralCloning | None = None
+        if bc_demos is not None:
+            vec_norm = unwrap_vec_normalize(self.env) if self.env is not None else None
+            self.bc = BehavioralCloning(
+                self.policy, bc_demos[0], bc_demos[1], ppo_learning_rate=float(self.lr_schedule(1.0)),
+                ppo_num_epoch=self.n_epochs, ppo_batch_size=self.batch_size,
+                obs_transform=vec_norm.normalize_obs if vec_norm is not None else None, **(bc_kwargs or {}))
+
+    def pretrain_bc(self, updates: int) -> dict[str, float]:
+        """DIL initialisation before the first rollout: seed the observation normaliser (when the env has a
+        VecNormalize) with the demonstrations' statistics, then run ``updates`` BC updates at BC's initial
+        learning rate. Returns the last update's statistics (``loss`` ...) plus ``updates``.
+
+        The normaliser is seeded first because BC trains on normalised demonstrations: against the
+        normaliser's blank start (mean 0, variance 1) the cloned policy would see other inputs as soon as
+        the first rollout updates the statistics. Columns constant in the demonstrations keep variance 1.
+        """
+        if self.bc is None:
+            raise ValueError("pretrain_bc: this model has no behavioural cloning (no demonstrations)")
+        if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
+            raise ValueError(f"updates: expected an integer >= 0, got {updates!r}")
+        if self.num_timesteps != 0:
+            raise ValueError(f"pretrain_bc: only before training (the model has {self.num_timesteps} steps)")
+        vec_norm = unwrap_vec_normalize(self.env) if self.env is not None else None
+        if vec_norm is not None and vec_norm.norm_obs and updates > 0:
+            demo = self.bc.demo_obs.astype(np.float64)
+            var = demo.var(axis=0)
+            vec_norm.obs_rms.mean = demo.mean(axis=0)
+            vec_norm.obs_rms.var = np.where(var > 0.0, var, 1.0)
+            vec_norm.obs_rms.count = float(demo.shape[0])
+        stats: dict[str, float] = {"loss": float("nan")}
+        for _ in range(updates):
+            stats = self.bc.update(0)  # at environment step 0: BC's initial rate
+        return {**stats, "updates": float(updates)}
+
+    @property
+    def gammas(self) -> list[float]:
+        """Discount per reward signal, in ``signal_names`` order."""
+        return [float(self.gamma)] + ([self.gail.gamma] if self.gail is not None else [])
+
+    # ------------------------------------------------------------------------------------- rollouts
+    def _values(self, obs: np.ndarray) -> np.ndarray:
+        flat = obs.reshape(-1, *self.observation_space.shape)
+        with torch.no_grad():
+            obs_t = self.policy.obs_to_tensor(flat)[0]
+            if isinstance(self.policy, MultiHeadActorCriticPolicy):
+                v = self.policy.all_values(obs_t)
+            else:
+                v = self.policy.predict_values(obs_t)
+        return v.cpu().numpy().astype(np.float32).reshape(*obs.shape[:-len(self.observation_space.shape)], -1)
+
+    def collect_rollouts(self, env: VecEnv, callback: BaseCallback, rollout_buffer: RolloutBuffer,
+                         n_rollout_steps: int) -> bool:
+        recorder = RolloutRecorder(env)
+        if not super().collect_rollouts(recorder, callback, rollout_buffer, n_rollout_steps):  # type: ignore[arg-type]
+            return False
+        assert isinstance(rollout_buffer, MultiSignalRolloutBuffer)
+        self._recompute_advantages(rollout_buffer, recorder)
+        return True
+
+    def _recompute_advantages(self, buf: MultiSignalRolloutBuffer, rec: RolloutRecorder) -> None:
+        t_len = buf.buffer_size
+        assert len(rec.rewards) == t_len, "the rollout buffer and the recorded steps disagree"
+        buf.raw_observations[...] = np.stack(rec.raw_obs) if rec.raw_obs else buf.observations
+        raw = np.zeros((t_len, buf.n_envs, buf.n_signals), dtype=np.float32)
+        raw[..., 0] = self.extrinsic_strength * np.stack(rec.rewards)
+        if self.gail is not None:
+            acts = buf.actions if self.gail.use_actions else None
+            raw[..., 1] = self.gail.reward(buf.raw_observations, acts)
+        buf.signal_raw_rewards[...] = raw
+        values = self._values(buf.observations)
+        gammas = np.asarray(self.gammas, dtype=np.float32)
+        rewards = raw.copy()
+        for t, i, term in rec.truncations:
+            rewards[t, i] += gammas * self._values(term[None])[0]
+        buf.truncations = rec.truncations
+        buf.signal_rewards[...] = rewards
+        buf.signal_values[...] = values
+        assert self._last_obs is not None and self._last_episode_starts is not None
+        buf.signal_last_values[...] = self._values(np.asarray(self._last_obs))
+        buf.last_dones[...] = np.asarray(self._last_episode_starts, dtype=np.float32)
+        cuts = None
+        if self.time_horizon is not None:
+            steps = self._trajectory_steps
+            if steps is None or steps.shape != (buf.n_envs,):
+                steps = np.zeros(buf.n_envs, dtype=np.int64)
+            cuts, self._trajectory_steps = trajectory_cuts(buf.episode_starts, steps, self.time_horizon)
+        for k, gamma in enumerate(self.gammas):
+            buf.signal_advantages[..., k] = gae(rewards[..., k], values[..., k], buf.episode_starts,
+                                                buf.signal_last_values[:, k], buf.last_dones, gamma, self.gae_lambda,
+                                                cuts)
+        buf.signal_returns[...] = buf.signal_advantages + values
+        buf.advantages[...] = buf.signal_advantages.sum(-1)
+        buf.returns[...] = buf.signal_returns.sum(-1)
+        buf.values[...] = values.sum(-1)
+        buf.rewards[...] = rewards.sum(-1)
+        for k, name in enumerate(self.signal_names):
+            self.logger.record(f"rewards/{name}_mean", float(raw[..., k].mean()))
+            self.logger.record(f"rewards/{name}_value_estimate", float(values[..., k].mean()))
+
+    # ------------------------------------------------------------------------------------- update
+    def train(self) -> None:
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        progress = self._current_progress_remaining
+        clip_range = float(self.clip_range(progress))  # type: ignore[operator]
+        clip_range_vf = None if self.clip_range_vf is None else float(self.clip_range_vf(progress))  # type: ignore[operator]
+        ent_coef = float(self.ent_coef_schedule(progress))
+        multi = isinstance(self.policy, MultiHeadActorCriticPolicy)
+        stats: dict[str, list[float]] = {}
+
+        def add(name: str, value: float) -> None:
+            stats.setdefault(name, []).append(float(value))
+
+        stop = False
+        for _ in range(self.n_epochs):
+            for batch in self.rollout_buffer.get(self.batch_size):
+                actions = batch.actions
+                if isinstance(self.action_space, spaces.Discrete):
+                    actions = actions.long().flatten()
+                if multi:
+                    values, log_prob, entropy = self.policy.evaluate_actions_all(batch.observations, actions)
+                    old_values, returns = batch.old_signal_values, batch.signal_returns
+                else:
+                    values, log_prob, entropy = self.policy.evaluate_actions(batch.observations, actions)
+                    old_values, returns = batch.old_values[:, None], batch.returns[:, None]
+                adv = batch.advantages
+                if self.normalize_advantage and adv.numel() > 1:
+                    adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+                log_ratio = log_prob - batch.old_log_prob
+                ratio = torch.exp(log_ratio)
+                surrogate = torch.min(adv * ratio, adv * torch.clamp(ratio, 1.0 - clip_range, 1.0 + clip_range))
+                policy_loss = -surrogate.mean()
+                if clip_range_vf is not None:
+                    values = old_values + torch.clamp(values - old_values, -clip_range_vf, clip_range_vf)
+                per_signal = ((returns - values) ** 2).mean(dim=0)  # (K,)
+                value_loss = per_signal.sum()
+                entropy_loss = -torch.mean(-log_prob) if entropy is None else -torch.mean(entropy)
+                loss = policy_loss + ent_coef * entropy_loss + self.vf_coef * value_loss
+                with torch.no_grad():
+                    approx_kl = float(torch.mean(ratio - 1.0 - log_ratio).item())
+                add("policy_gradient_loss", policy_loss.item())
+                add("value_loss", value_loss.item())
+                for k, name in enumerate(self.signal_names):
+                    add(f"value_loss_{name}", per_signal[k].item())
+                add("entropy_loss", entropy_loss.item())
+                add("clip_fraction", torch.mean((torch.abs(ratio - 1.0) > clip_range).float()).item())
+                add("approx_kl", approx_kl)
+                if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
+                    stop = True
+                    break
+                self.policy.optimizer.zero_grad()
+                loss.backward()
+                if np.isfinite(self.max_grad_norm):
+                    torch.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+                add("loss", loss.item())
+                if self.gail is not None:
+                    acts = batch.actions.cpu().numpy() if self.gail.use_actions else None
+                    for key, value in self.gail.update_from_policy_batch(batch.raw_observations, acts).items():
+                        add(f"gail/{key}", value)
+            self._n_updates += 1
+            if stop:
+                break
+
+        if self.bc is not None:
+            bc_stats = self.bc.update(self.num_timesteps)
+            for key in ("loss", "learning_rate"):
+                self.logger.record(f"bc/{key}", bc_stats[key])
+
+        buf = self.rollout_buffer
+        var = np.var(buf.returns)
+        explained = float("nan") if var == 0 else float(1.0 - np.var(buf.returns - buf.values) / var)
+        for name, values_ in stats.items():
+            prefix = "" if name.startswith("gail/") else "train/"
+            self.logger.record(prefix + name, float(np.mean(values_)))
+        self.logger.record("train/explained_variance", explained)
+        self.logger.record("train/clip_range", clip_range)
+        self.logger.record("train/ent_coef", ent_coef)
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", torch.exp(self.policy.log_std).mean().item())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
