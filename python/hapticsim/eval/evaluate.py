@@ -34,7 +34,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol, cast
 
 import numpy as np
 
@@ -52,9 +52,26 @@ from hapticsim.il.artifacts import (
 )
 
 __all__ = ["OBS_DIM_TO_LAYOUT", "OBS_RMS_FILE", "OBS_RMS_FILES", "EvalResult", "LoadedPolicy", "ObsRMS", "PolicyFn",
-           "evaluate_policy", "find_model", "load_model", "load_obs_rms", "load_policy", "run_deterministic"]
+           "SamplingPolicyFn", "evaluate_policy", "find_model", "load_model", "load_obs_rms", "load_policy",
+           "run_deterministic"]
 
-PolicyFn = Callable[[np.ndarray], np.ndarray]
+
+class PolicyFn(Protocol):
+    """A deterministic policy: ``policy_fn(obs)`` maps a (num_envs, obs_dim) observation batch to (num_envs, 3)
+    actions. A plain function is one; so is an object whose ``deterministic`` attribute is true."""
+
+    def __call__(self, obs: np.ndarray, /) -> np.ndarray: ...
+
+
+class SamplingPolicyFn(Protocol):
+    """A policy that samples: ``deterministic`` is false and ``policy_fn(obs, noise)`` also gets a
+    (num_envs, 3) standard-normal noise batch, drawn by the caller (one generator per trial), that it turns
+    into its sample (:class:`LoadedPolicy`: ``mean + std * noise``)."""
+
+    deterministic: bool
+
+    def __call__(self, obs: np.ndarray, noise: np.ndarray, /) -> np.ndarray: ...
+
 # observation length -> (obs_mode, distance_obs), from the core (the six lengths are distinct: tested)
 OBS_DIM_TO_LAYOUT = {int(_core.observation_dim(OBS_MODES[m], DISTANCE_OBS[d])): (m, d)
                      for m in OBS_MODES for d in DISTANCE_OBS}
@@ -89,9 +106,9 @@ class EvalResult:
 
 
 # ------------------------------------------------------------------------------------------ evaluation
-def evaluate_policy(policy_fn: PolicyFn, env_config: EnvConfig | None = None, condition: str | int = 1,
-                    trials: int = 100, seed: int = 0, num_envs: int = 10, num_threads: int = 1,
-                    env_hook: Callable[[Any], None] | None = None) -> EvalResult:
+def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfig | None = None,
+                    condition: str | int = 1, trials: int = 100, seed: int = 0, num_envs: int = 10,
+                    num_threads: int = 1, env_hook: Callable[[Any], None] | None = None) -> EvalResult:
     """Run ``trials`` episodes of ``condition`` with ``policy_fn`` and count successes.
 
     ``policy_fn`` gets the (num_envs, obs_dim) float32 observation batch and returns (num_envs, 3) actions;
@@ -129,9 +146,9 @@ def evaluate_policy(policy_fn: PolicyFn, env_config: EnvConfig | None = None, co
             while running.any():
                 if stochastic:
                     noise = np.stack([g.standard_normal(act_dim) for g in rngs])
-                    raw = policy_fn(obs, noise)  # type: ignore[call-arg]
+                    raw = cast(SamplingPolicyFn, policy_fn)(obs, noise)
                 else:
-                    raw = policy_fn(obs)
+                    raw = cast(PolicyFn, policy_fn)(obs)
                 actions = np.asarray(raw, dtype=np.float64).reshape(n, -1)
                 obs, _, dones, infos = venv.step(actions)
                 steps[running] += 1
