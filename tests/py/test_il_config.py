@@ -547,3 +547,79 @@ def test_hapticsim_section_bad_values() -> None:
         "hapticsim.max_episode_steps: expected an integer, got 'ten'")
     assert _error(MINIMAL + "hapticsim:\n  dt_s: .inf\n").startswith("hapticsim.dt_s: must be finite")
     assert _error(MINIMAL + "hapticsim: [force]\n") == "hapticsim: expected a mapping, got ['force']"
+
+
+# ------------------------------------------------------------------------------- hostile files (issue 11)
+BILLION_LAUGHS = """\
+a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]
+b: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a]
+c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b]
+d: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c]
+e: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d]
+f: &f [*e,*e,*e,*e,*e,*e,*e,*e,*e]
+g: &g [*f,*f,*f,*f,*f,*f,*f,*f,*f]
+h: &h [*g,*g,*g,*g,*g,*g,*g,*g,*g]
+i: &i [*h,*h,*h,*h,*h,*h,*h,*h,*h]
+behaviors: *i
+"""
+
+
+def test_alias_bomb_is_refused_before_it_expands(tmp_path: Path) -> None:
+    path = tmp_path / "laughs.yaml"
+    path.write_text(BILLION_LAUGHS)
+    assert len(BILLION_LAUGHS) < 400
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path.resolve()}: YAML refused: more than 100000 values once its aliases are expanded")
+    assert len(msg) < 400
+    many = "x: &x [1]\nbehaviors: {P: {}}\nlist: [" + ", ".join(["*x"] * 1001) + "]\n"
+    assert "YAML refused: more than 1000 aliases" in _error(many)
+    assert "YAML refused: an alias refers to the node that contains it" in _error("behaviors: &b {P: *b}\n")
+
+
+def test_aliases_within_the_bounds_still_work() -> None:
+    text = ("default_settings: &d\n  hyperparameters: &h {batch_size: 32, buffer_size: 64}\n"
+            "behaviors:\n  A: {hyperparameters: *h}\n  B:\n    <<: *d\n    max_steps: 10\n")
+    c = _load_quiet(text)
+    assert c.behaviors["A"].hyperparameters.batch_size == 32 and c.behaviors["B"].max_steps == 10
+
+
+def test_values_in_messages_are_shortened() -> None:
+    msg = _error("behaviors: [" + ", ".join(str(k) for k in range(50_000)) + "]\n")
+    assert msg.startswith("behaviors: expected a mapping of behavior names, got [0, 1, 2, 3, 4, 5, ...]")
+    msg = _error(_with("learning_rate: " + "f" * 100_000, under="behaviors.PipeInsertion.hyperparameters"))
+    assert msg.startswith("behaviors.PipeInsertion.hyperparameters.learning_rate: expected a number, got 'ffff")
+    assert len(msg) < 200 and "..." in msg
+    deep = "behaviors:\n  P:\n    max_steps: " + "[" * 40 + "]" * 40 + "\n"
+    assert len(_error(deep)) < 200
+    msg = _error(_with("k" * 1000 + ": 1"))
+    assert len(msg) < 400 and msg.startswith("behaviors.PipeInsertion.kkkk")
+    msg = _error("behaviors:\n  P: {\n")
+    assert msg.startswith("invalid YAML: ") and "\n" not in msg and "(line 3, column 1)" in msg
+
+
+@pytest.mark.parametrize("depth", [60, 100_000])
+def test_deep_nesting_is_the_loaders_own_error(tmp_path: Path, depth: int) -> None:
+    path = tmp_path / "deep.yaml"
+    path.write_text("behaviors: " + "[" * depth + "]" * depth + "\n")
+    with pytest.raises(ConfigError, match=rf"^{re.escape(str(path.resolve()))}: YAML refused: nested deeper than 50 "):
+        load_config(path)
+    block = "behaviors:\n" + "".join("  " * k + f"k{k}:\n" for k in range(1, 80)) + "  " * 80 + "v: 1\n"
+    with pytest.raises(ConfigError, match="nested deeper than 50 levels"):
+        load_config(block)
+
+
+def test_oversized_and_binary_files_are_refused(tmp_path: Path) -> None:
+    big = tmp_path / "big.yaml"
+    big.write_bytes(b"#" * (2 << 20))
+    with pytest.raises(ConfigError, match=r"big\.yaml: larger than 1048576 bytes"):
+        load_config(big)
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"behaviors: \xff\xfe\n")
+    with pytest.raises(ConfigError, match=r"binary\.yaml: not UTF-8 text"):
+        load_config(binary)
+    folder = tmp_path / "dir.yaml"
+    folder.mkdir()
+    with pytest.raises(IsADirectoryError):  # an OSError naming the file
+        load_config(folder)

@@ -42,6 +42,10 @@ implemented. Keys that ML-Agents accepts but hapticsim does not implement (``mem
 ``env_settings`` / ``engine_settings`` / ``checkpoint_settings`` / ``torch_settings`` /
 ``environment_parameters`` / ``debug``, ...) are accepted and named in an :class:`UnsupportedConfigWarning`.
 
+Hostile files: the YAML is read with a SafeLoader (no Python tags) that bounds the file's size, its nesting
+depth, its aliases and its size with aliases expanded (``MAX_*``), so a "billion laughs" file is refused
+before it expands; values in messages are shortened (:func:`~hapticsim.il.structure.short_repr`).
+
 Modules: :mod:`hapticsim.il.settings` (the schema), :mod:`hapticsim.il.structure` (the converter and
 :class:`ConfigError`); this one reads the YAML. Their public names are re-exported here.
 """
@@ -88,6 +92,7 @@ from hapticsim.il.structure import (
     build,
     config_error,
     did_you_mean,
+    short_repr,
     warn_unsupported,
 )
 
@@ -121,18 +126,104 @@ __all__ = [
 # YAML
 
 
+# Bounds on what a configuration may expand to. ML-Agents' own files have a few hundred nodes, no aliases
+# and a nesting depth under 10; "billion laughs" (nested aliases) expands exponentially without them.
+MAX_CONFIG_BYTES = 1 << 20
+MAX_DEPTH = 50
+MAX_ALIASES = 1000
+MAX_NODES = 100_000  # nodes of the document with every alias expanded
+
+
+class ConfigLimitError(yaml.MarkedYAMLError):
+    """The YAML is refused before it is built: too deep, too many aliases, or too large once expanded."""
+
+
 class _Loader(yaml.SafeLoader):
-    """SafeLoader reading YAML 1.2 floats without a dot (``3e-4``, ``5e6``) as floats; duplicate keys refused."""
+    """SafeLoader reading YAML 1.2 floats without a dot (``3e-4``, ``5e6``) as floats; duplicate keys refused;
+    nesting depth, alias uses and the alias-expanded size bounded (``MAX_*``) while the document is composed,
+    before any value is built."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._aliases = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        if self.check_event(yaml.AliasEvent):
+            self._aliases += 1
+            if self._aliases > MAX_ALIASES:
+                raise ConfigLimitError(problem=f"more than {MAX_ALIASES} aliases (*name)",
+                                       problem_mark=self.peek_event().start_mark)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise ConfigLimitError(problem=f"nested deeper than {MAX_DEPTH} levels",
+                                       problem_mark=self.peek_event().start_mark)
+            return super().compose_node(parent, index)  # type: ignore[no-any-return]
+        finally:
+            self._depth -= 1
+
+    def compose_document(self) -> yaml.Node:
+        node = super().compose_document()
+        _check_expanded_size(node)
+        return node  # type: ignore[no-any-return]
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: set[Any] = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # "<<: *anchor": its keys may be overridden here
+                continue
             key = self.construct_object(key_node, deep=deep)
             if key in seen:
                 mark = key_node.start_mark
-                raise ConfigError("", f"duplicate key {key!r} (line {mark.line + 1}, column {mark.column + 1})")
+                raise ConfigError("", f"duplicate key {short_repr(key)} (line {mark.line + 1}, column "
+                                  f"{mark.column + 1})")
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+
+def _one_line(exc: yaml.YAMLError) -> str:
+    """A YAML error as one line: what is wrong and where (PyYAML's own text quotes the line below it)."""
+    if isinstance(exc, yaml.MarkedYAMLError):
+        what = "; ".join(str(p) for p in (exc.context, exc.problem) if p)
+        mark = exc.problem_mark or exc.context_mark
+        if mark is not None:
+            what += f" (line {mark.line + 1}, column {mark.column + 1})"
+        return what
+    return " ".join(str(exc).split())[:300]
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _check_expanded_size(root: yaml.Node) -> None:
+    """Refuse a document whose alias-expanded node count exceeds MAX_NODES, or that refers to itself (an
+    alias inside its own anchor). Each distinct node is visited once: linear in the composed document."""
+    size: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    open_nodes: set[int] = set()
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            open_nodes.discard(key)
+            size[key] = 1 + sum(size[id(c)] for c in _children(node))
+            if size[key] > MAX_NODES:
+                raise ConfigLimitError(problem=f"more than {MAX_NODES} values once its aliases are expanded",
+                                       problem_mark=node.start_mark)
+            continue
+        if key in size:
+            continue
+        if key in open_nodes:
+            raise ConfigLimitError(problem="an alias refers to the node that contains it", problem_mark=node.start_mark)
+        open_nodes.add(key)
+        stack.append((node, True))
+        stack.extend((c, False) for c in _children(node) if id(c) not in size)
 
 
 _Loader.add_implicit_resolver(
@@ -168,8 +259,18 @@ def _read(path_or_text: str | os.PathLike[str]) -> tuple[str, Path | None]:
     elif "\n" not in path_or_text and (path_or_text.endswith((".yaml", ".yml")) or _is_file(path_or_text)):
         path = Path(path_or_text)
     else:
+        if len(path_or_text) > MAX_CONFIG_BYTES:
+            raise ConfigError("", f"the configuration text is longer than {MAX_CONFIG_BYTES} characters")
         return path_or_text, None
-    return path.read_text(encoding="utf-8"), path.resolve()
+    with open(path, "rb") as fh:  # a missing file or a directory: OSError naming it
+        raw = fh.read(MAX_CONFIG_BYTES + 1)
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError("", f"{path}: larger than {MAX_CONFIG_BYTES} bytes, not a configuration file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError("", f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    return text, path.resolve()
 
 
 def _drop_framework(raw: Any, name: str) -> Any:
@@ -188,15 +289,21 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     :class:`UnsupportedConfigWarning` for keys accepted but not supported.
     """
     text, source = _read(path_or_text)
+    where = f"{source}: " if source else ""
     try:
         data = yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+    except ConfigLimitError as exc:
+        raise ConfigError("", f"{where}YAML refused: {_one_line(exc)}") from None
     except yaml.YAMLError as exc:
-        where = f"{source}: " if source else ""
-        raise ConfigError("", f"{where}invalid YAML: {exc}") from None
+        raise ConfigError("", f"{where}invalid YAML: {_one_line(exc)}") from None
+    except ConfigError as exc:  # a duplicate key
+        raise ConfigError(exc.path, f"{where}{exc.message}") from None
+    except RecursionError:  # the depth bound stops nesting first; this is the backstop
+        raise ConfigError("", f"{where}YAML refused: nested too deeply") from None
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
-        raise ConfigError("", f"the configuration must be a mapping of sections, got {data!r}")
+        raise ConfigError("", f"the configuration must be a mapping of sections, got {short_repr(data)}")
     allowed = ("behaviors", "default_settings", "hapticsim", "guidance", *RUN_SECTIONS_UNSUPPORTED)
     for key in data:
         if key not in allowed:
@@ -220,7 +327,7 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     if raw_behaviors is None:
         raw_behaviors = {}
     if not isinstance(raw_behaviors, Mapping):
-        raise ConfigError("behaviors", f"expected a mapping of behavior names, got {raw_behaviors!r}")
+        raise ConfigError("behaviors", f"expected a mapping of behavior names, got {short_repr(raw_behaviors)}")
     if not raw_behaviors and default_settings is None:
         raise ConfigError("behaviors", "no behavior is configured (give behaviors: <name>: ... or default_settings:)")
     behaviors: dict[str, TrainerSettings] = {}
@@ -229,7 +336,7 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
             if not isinstance(name, str):
                 raise config_error(str(name), "behavior names must be strings")
             if not isinstance(raw, Mapping):
-                raise config_error(name, f"expected a mapping, got {raw!r}")
+                raise config_error(name, f"expected a mapping, got {short_repr(raw)}")
             raw = _drop_framework(raw, name)
             if default_settings is not None:  # settings.py TrainerSettings.structure: defaults under the behavior
                 merged = _settings_dict(default_settings)

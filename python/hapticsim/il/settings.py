@@ -26,6 +26,7 @@ from hapticsim.il.structure import (
     coerce_fields,
     config_error,
     did_you_mean,
+    short_repr,
     warn_unsupported,
 )
 
@@ -100,8 +101,8 @@ class NetworkSettings:
         check_choice(self, "vis_encode_type", ENCODER_TYPES)
         check_choice(self, "goal_conditioning_type", CONDITIONING_TYPES)
         if self.vis_encode_type != "simple":
-            warn_unsupported("vis_encode_type", f"{self.vis_encode_type!r} is accepted but not supported by "
-                             "hapticsim (observations are vectors; no visual encoder is built)")
+            warn_unsupported("vis_encode_type", f"{short_repr(self.vis_encode_type)} is accepted but not "
+                             "supported by hapticsim (observations are vectors; no visual encoder is built)")
         if self.memory is not None:
             warn_unsupported("memory", "accepted but not supported by hapticsim (no recurrent policy; ignored)")
         if self.goal_conditioning_type != "hyper":
@@ -228,7 +229,7 @@ REWARD_SIGNALS_UNSUPPORTED: tuple[str, ...] = ("curiosity", "rnd")  # ML-Agents 
 def _reward_signals(value: Any, key: str) -> dict[str, RewardSignalSettings]:
     with at_key(key):
         if not isinstance(value, Mapping):
-            raise config_error("", f"expected a mapping, got {value!r}")
+            raise config_error("", f"expected a mapping, got {short_repr(value)}")
         signals: dict[str, RewardSignalSettings] = {}
         for name, raw in value.items():
             if isinstance(raw, RewardSignalSettings):
@@ -297,10 +298,11 @@ class TrainerSettings:
 
 def _check_trainer_type(value: Any) -> None:
     if not isinstance(value, str):
-        raise config_error("trainer_type", f"expected a string, got {value!r}")
+        raise config_error("trainer_type", f"expected a string, got {short_repr(value)}")
     if value != "ppo":
         kind = "an ML-Agents trainer hapticsim does not implement" if value in TRAINER_TYPES_ML_AGENTS else "unknown"
-        raise config_error("trainer_type", f"only 'ppo' is implemented by hapticsim, got {value!r} ({kind})")
+        raise config_error("trainer_type", f"only 'ppo' is implemented by hapticsim, got {short_repr(value)} "
+                           f"({kind})")
 
 
 GROUP_NAMES = ("force", "visual", "rl", "force-baseline", "visual-baseline")
@@ -372,7 +374,7 @@ class StudyConfig:
         """The behavior name ``group``'s runs use: ``guidance.groups.<group>.behavior`` if given, else the
         first behavior listed (None when only ``default_settings`` are given)."""
         if group not in GROUP_NAMES:
-            raise ValueError(f"group: expected one of {', '.join(GROUP_NAMES)}, got {group!r}")
+            raise ValueError(f"group: expected one of {', '.join(GROUP_NAMES)}, got {short_repr(group)}")
         name = self.guidance.groups.get(group, GroupGuidance()).behavior
         if name is None and self.behaviors:
             name = next(iter(self.behaviors))

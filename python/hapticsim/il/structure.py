@@ -20,6 +20,7 @@ import contextlib
 import dataclasses
 import difflib
 import math
+import reprlib
 import types
 import typing
 import warnings
@@ -44,6 +45,7 @@ __all__ = [
     "convert",
     "did_you_mean",
     "key_path",
+    "short_repr",
     "warn_unsupported",
 ]
 
@@ -52,6 +54,8 @@ class ConfigError(HapticsimError, ValueError):
     """A configuration value is refused; ``path`` is the key's dotted path (``behaviors.X.max_steps``)."""
 
     def __init__(self, path: str, message: str) -> None:
+        if len(message) > MAX_MESSAGE_CHARS:  # values are shortened where they are printed; this is the backstop
+            message = message[:MAX_MESSAGE_CHARS] + "... (shortened)"
         self.path = path
         self.message = message
         super().__init__(f"{path}: {message}" if path else message)
@@ -59,6 +63,20 @@ class ConfigError(HapticsimError, ValueError):
 
 class UnsupportedConfigWarning(UserWarning):
     """A key ML-Agents accepts but hapticsim does not implement (it is accepted and has no effect)."""
+
+
+MAX_MESSAGE_CHARS = 1000
+_REPR = reprlib.Repr()  # Python 3.10/3.11 Repr takes no arguments
+_REPR.maxstring = _REPR.maxother = 80
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = _REPR.maxfrozenset = 6
+_REPR.maxlevel = 3
+_REPR.maxlong = 40
+
+
+def short_repr(value: Any) -> str:
+    """``repr(value)`` shortened for a message (long strings, big or deeply nested containers elided): a
+    hostile configuration cannot make an error message large."""
+    return _REPR.repr(value)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -70,7 +88,11 @@ _PATH: ContextVar[tuple[str, ...]] = ContextVar("hapticsim_il_config_path", defa
 
 def key_path(key: str = "") -> str:
     parts = _PATH.get()
-    return ".".join((*parts, key) if key else parts)
+    return ".".join(_short_key(k) for k in ((*parts, key) if key else parts))
+
+
+def _short_key(key: str) -> str:
+    return key if len(key) <= 80 else key[:77] + "..."
 
 
 @contextlib.contextmanager
@@ -105,32 +127,32 @@ def did_you_mean(key: str, allowed: typing.Iterable[str]) -> str:
 def check_positive(obj: object, name: str) -> None:
     value = getattr(obj, name)
     if value <= 0:
-        raise config_error(name, f"must be positive, got {value!r}")
+        raise config_error(name, f"must be positive, got {short_repr(value)}")
 
 
 def check_non_negative(obj: object, name: str) -> None:
     value = getattr(obj, name)
     if value < 0:
-        raise config_error(name, f"must be non-negative, got {value!r}")
+        raise config_error(name, f"must be non-negative, got {short_repr(value)}")
 
 
 def check_unit_interval(obj: object, name: str) -> None:
     """(0, 1]: discount factors, GAE lambda, PPO clip epsilon."""
     value = getattr(obj, name)
     if not 0.0 < value <= 1.0:
-        raise config_error(name, f"must be in (0, 1], got {value!r}")
+        raise config_error(name, f"must be in (0, 1], got {short_repr(value)}")
 
 
 def check_finite(obj: object, name: str) -> None:
     value = getattr(obj, name)
     if isinstance(value, float) and not math.isfinite(value):
-        raise config_error(name, f"must be finite, got {value!r}")
+        raise config_error(name, f"must be finite, got {short_repr(value)}")
 
 
 def check_choice(obj: object, name: str, choices: tuple[str, ...], note: str = "") -> None:
     value = getattr(obj, name)
     if value not in choices:
-        raise config_error(name, f"expected one of {', '.join(choices)}{note}, got {value!r}")
+        raise config_error(name, f"expected one of {', '.join(choices)}{note}, got {short_repr(value)}")
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -167,17 +189,17 @@ def convert(tp: Any, value: Any, key: str) -> Any:
         for option in options:  # several scalar options (EnvConfig.condition: str | int): first exact match
             if isinstance(value, option) and not (option is int and isinstance(value, bool)):
                 return value
-        raise config_error(key, f"expected {' or '.join(_type_name(o) for o in options)}, got {value!r}")
+        raise config_error(key, f"expected {' or '.join(_type_name(o) for o in options)}, got {short_repr(value)}")
     if origin is dict:
         _, value_type = typing.get_args(tp)
         if dataclasses.is_dataclass(value_type):  # guidance.groups: {name: GroupGuidance}
             if not isinstance(value, Mapping):
-                raise config_error(key, f"expected a mapping, got {value!r}")
+                raise config_error(key, f"expected a mapping, got {short_repr(value)}")
             with at_key(key):
                 return {str(k): convert(value_type, v, str(k)) for k, v in value.items()}
         if value_type is Any:
             if not isinstance(value, Mapping):
-                raise config_error(key, f"expected a mapping, got {value!r}")
+                raise config_error(key, f"expected a mapping, got {short_repr(value)}")
             return dict(value)
         raise TypeError(f"unsupported annotation {tp!r}")  # pragma: no cover (schema error)
     if tp is Any:
@@ -203,7 +225,7 @@ def convert(tp: Any, value: Any, key: str) -> Any:
             return value
     else:  # pragma: no cover (schema error)
         raise TypeError(f"unsupported annotation {tp!r}")
-    raise config_error(key, f"expected {_type_name(tp)}, got {value!r}")
+    raise config_error(key, f"expected {_type_name(tp)}, got {short_repr(value)}")
 
 
 def _convert_field(f: dataclasses.Field[Any], tp: Any, value: Any) -> Any:
@@ -223,7 +245,7 @@ def coerce_fields(obj: Any) -> None:
 def build(cls: type, data: Any) -> Any:
     """Instance of dataclass ``cls`` from mapping ``data`` (the path context names ``data``'s key)."""
     if not isinstance(data, Mapping):
-        raise config_error("", f"expected a mapping, got {data!r}")
+        raise config_error("", f"expected a mapping, got {short_repr(data)}")
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     for key in data:
         if not isinstance(key, str):
