@@ -59,13 +59,13 @@ def _collect(args: argparse.Namespace) -> int:
 def _demos_show(args: argparse.Namespace) -> int:
     import json
 
-    from hapticsim.demos import FORMAT_VERSION, read_demonstration
+    from hapticsim.demos import FORMAT_VERSION, printable, read_demonstration
 
     demo = read_demonstration(args.file)
     s = demo.summary()
     meta = demo.meta
-    print(f"{demo.path}: hapticsim demonstration, format version {FORMAT_VERSION}")
-    print(f"  seed {meta.get('seed')}, condition {meta.get('condition')}, {s['length']} steps "
+    print(f"{printable(demo.path)}: hapticsim demonstration, format version {FORMAT_VERSION}")
+    print(f"  seed {printable(meta.get('seed'))}, condition {printable(meta.get('condition'))}, {s['length']} steps "
           f"({s['duration_s']:.2f} s), {'success' if s['success'] else 'no success'}")
     print(f"  peak |F_normal| {s['peak_normal_force_n']:.2f} N, peak |F_friction| {s['peak_friction_force_n']:.2f} N, "
           f"peak feedback {s['peak_feedback_n']:.2f} N")
@@ -74,7 +74,7 @@ def _demos_show(args: argparse.Namespace) -> int:
     for key in sorted(meta):
         if key in ("env_config", "operator_style", "seed", "condition", "success", "length"):
             continue
-        print(f"  {key}: {json.dumps(meta[key], sort_keys=True)}")
+        print(f"  {printable(key)}: {json.dumps(meta[key], sort_keys=True)}")
     print(f"  env config: {json.dumps(demo.env_config, sort_keys=True)}")
     if args.plot is not None:
         from hapticsim.demos.plot import plot_forces

@@ -56,6 +56,19 @@ def test_demos_show_reports_a_damaged_file(tmp_path: Path, capsys: pytest.Captur
     assert str(path) in err and "truncated" in err
 
 
+def test_demos_show_escapes_what_the_file_says(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Strings from a received file (its name, meta keys and values) cannot drive the terminal."""
+    arrays, meta = synthetic_demonstration(n=3)
+    meta = {**meta, "condition": "\x1b[2J\x1b]0;owned\x07", "seed": "\x1b[31m", "\x1b[1mkey": "\x1b[5mvalue\u202e"}
+    path = write_demonstration(tmp_path / "\x1b[8mdemo", arrays, meta)
+    assert main(["demos", "show", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "\x1b" not in text and "\x07" not in text and "\u202e" not in text
+    for words in ("\\x1b[8mdemo.hsdemo: hapticsim demonstration",
+                  "seed \\x1b[31m, condition \\x1b[2J\\x1b]0;owned\\x07", "\\x1b[1mkey: \"\\u001b[5mvalue\\u202e\""):
+        assert words in text, words
+
+
 def test_demos_export_minari(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                              capsys: pytest.CaptureFixture[str]) -> None:
     minari = pytest.importorskip("minari", reason="minari[hdf5] is not installed")
@@ -70,7 +83,6 @@ def test_demos_export_minari(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
 
 
 def test_collect_rejects_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("hapticsim.dci.loop", reason="hapticsim.dci.loop (issue 4, sections 2-3) is not there yet")
     assert main(["collect", "--demos", "3", "--poor", "4", "--out", str(tmp_path)]) == 2
     assert "poor" in capsys.readouterr().err
     assert main(["collect", "--demos", "0", "--out", str(tmp_path)]) == 2
@@ -78,7 +90,6 @@ def test_collect_rejects_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def test_collect_two_demos_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("hapticsim.dci.loop", reason="hapticsim.dci.loop (issue 4, sections 2-3) is not there yet")
     out = tmp_path / "demos"
     assert main(["collect", "--demos", "2", "--condition", "1", "--seed", "3", "--out", str(out),
                  "--poor", "2", "--no-progress"]) == 0
@@ -111,7 +122,6 @@ def test_collect_two_demos_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixt
 
 def test_collect_progress_without_tqdm(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                        capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("hapticsim.dci.loop", reason="hapticsim.dci.loop (issue 4, sections 2-3) is not there yet")
     import sys
 
     from hapticsim.dci.collect import collect
@@ -120,3 +130,4 @@ def test_collect_progress_without_tqdm(tmp_path: Path, monkeypatch: pytest.Monke
     paths = collect(tmp_path, demos=1, seed=0, progress=True)
     assert [p.name for p in paths] == ["demo_000.hsdemo"]
     assert "[1/1] demo 1:" in capsys.readouterr().err
+

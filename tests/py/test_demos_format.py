@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import signal
 import struct
@@ -77,9 +79,6 @@ def test_same_seed_rollout_gives_byte_identical_files(tmp_path: Path) -> None:
 
 def test_layout_on_disk(tmp_path: Path) -> None:
     """The documented layout: magic, version, header length, sorted JSON header, 64-byte aligned arrays, SHA-256."""
-    import hashlib
-    import json
-
     arrays, meta = synthetic_demonstration(n=5)
     data = write_demonstration(tmp_path / "d", arrays, meta).read_bytes()
     magic, version, header_len = struct.unpack_from("<10sIQ", data, 0)
@@ -209,6 +208,258 @@ def test_missing_file_and_directory(tmp_path: Path) -> None:
     _expect_error(tmp_path / "nothing.hsdemo", "no such file")
     with pytest.raises(ValueError, match="not a directory"):
         load_directory(tmp_path / "nope")
+
+
+# ------------------------------------------------------------------------------ hostile files
+CORPUS = TESTS_DIR.parent / "fuzz" / "corpus" / "hsdemo"
+
+
+def _split(data: bytes) -> tuple[dict, bytes]:
+    """(header, data section) of a file."""
+    header_len = struct.unpack_from("<Q", data, 14)[0]
+    end = 22 + header_len
+    return json.loads(data[22:end]), data[end + (-end) % 64:-32]
+
+
+def _forge(header: dict | bytes, body: bytes, version: int = 1, header_len: int | None = None) -> bytes:
+    """A file of this header (a dict, or raw bytes) and data section, with a correct checksum."""
+    raw = header if isinstance(header, bytes) else json.dumps(header, sort_keys=True, separators=(",", ":")).encode()
+    head = struct.pack("<10sIQ", b"HSDEMO\r\n\x1a\n", version, len(raw) if header_len is None else header_len) + raw
+    data = head + b"\0" * ((-len(head)) % 64) + body
+    return data + hashlib.sha256(data).digest()
+
+
+def _entry(header: dict, name: str) -> dict:
+    return next(e for e in header["arrays"] if e["name"] == name)
+
+
+def _set(array: str, **fields):  # type: ignore[no-untyped-def]
+    def change(h: dict) -> None:
+        _entry(h, array).update(fields)
+    return change
+
+
+def _next_offset(name: str, delta: int):  # type: ignore[no-untyped-def]
+    def change(h: dict) -> None:
+        _entry(h, name)["offset"] += delta
+    return change
+
+
+def _duplicate_offset(h: dict) -> None:
+    h["arrays"][1]["offset"] = h["arrays"][0]["offset"]
+
+
+def _f4_action(h: dict) -> None:
+    _entry(h, "action").update(dtype="<f4", nbytes=_entry(h, "action")["nbytes"] // 2)
+
+
+def _listed_twice(h: dict) -> None:
+    h["arrays"].append(dict(h["arrays"][-1]))
+
+
+@pytest.mark.parametrize("change, words", [
+    (_set("action", offset=-64), "offset -64 is not a non-negative multiple of 64"),
+    (_set("action", offset=-10**6), "offset -1000000 is not a non-negative"),
+    (_next_offset("delta_coll", -64), "offset 128 overlaps array 'action', which ends at 192"),
+    (_duplicate_offset, "overlaps array"),
+    (_next_offset("action", 8), "not a non-negative multiple of 64"),
+    (_next_offset("action", 64), "leaves a gap"),
+    (_set("action", offset=64.0), "offset 64.0 is not an integer"),
+    (_set("action", offset=float("inf")), "offset inf is not an integer"),
+    (_set("action", offset=True), "offset True is not an integer"),
+    (_set("action", shape=[float("inf"), 3]), "shape [inf, 3] is not a list"),
+    (_set("action", shape=[9.0, 3]), "is not a list of at most 8 non-negative integers"),
+    (_set("action", shape=[-9, 3]), "is not a list of at most 8 non-negative integers"),
+    (_set("action", shape=[10**40, 3]), "non-negative integers"),
+    (_set("action", shape=[9, 4]), "'action' has shape (9, 4), expected (8, 3)"),
+    (_f4_action, "'action' has dtype '<f4', the format stores it as '<f8'"),
+    (_set("action", dtype=">f8"), "dtype '>f8' is not one of"),
+    (_set("action", dtype="|O"), "dtype '|O' is not one of"),
+    (_set("action", dtype="(100000000000,)f8"), "is not one of"),
+    (_set("action", dtype=["<f8"]), "is not one of"),
+    (_set("action", nbytes=8), "nbytes 8 does not fit <f8 (8, 3)"),
+    (_set("action", nbytes=float("nan")), "nbytes nan does not fit"),
+    (_set("action", name=""), "is not a string of 1 to 128 characters"),
+    (_set("time_s", name="action"), "'action' is listed twice"),
+    (_listed_twice, "listed twice"),
+    (lambda h: _entry(h, "action").pop("offset"), "exactly the keys"),
+    (lambda h: _entry(h, "action").update(extra=1), "exactly the keys"),
+    (lambda h: h["arrays"].remove(_entry(h, "visual")), "missing arrays ['visual']"),
+    (lambda h: h.update(arrays={"a": 1}), "'arrays' must be a list"),
+    (lambda h: h.update(arrays=h["arrays"] * 200), "at most 256 entries"),
+    (lambda h: h.update(length=float("inf")), "header length inf is not a positive integer"),
+    (lambda h: h.update(length=8.0), "header length 8.0 is not a positive integer"),
+    (lambda h: h.update(length=7), "expected (7, 3)"),
+    (lambda h: h.update(length=0), "header length 0"),
+    (lambda h: h.update(length=10**30), "header length"),
+    (lambda h: h.update(version=1.0), "header version 1.0 differs"),
+    (lambda h: h.update(format="other"), "header format is 'other'"),
+    (lambda h: h.update(extra=None), "unknown ['extra']"),
+    (lambda h: h.pop("meta"), "missing ['meta']"),
+    (lambda h: h.update(meta=[1]), "meta must be a JSON object"),
+    (lambda h: h["meta"].update(length=7), "meta['length'] is 7 but the arrays hold 8 steps"),
+    (lambda h: h["meta"].update(length="x" * 10**5), "meta['length'] is 'xxxxxx"),
+    (lambda h: h["meta"].update(success=1), "meta['success'] must be a bool"),
+    (lambda h: h["meta"]["start"].update(T_world_outer=[[10**400] * 4] * 4), "meta['start'] is not numeric"),
+    (lambda h: h["meta"]["start"].update(T_world_outer=[[float("inf")] * 4] * 4), "finite 4x4"),
+    (lambda h: h["meta"]["start"].update(T_world_outer=[[1], [2, 3]]), "meta['start'] is not numeric"),
+    (lambda h: h["meta"].update(start="x"), "meta['start'] must hold"),
+    (lambda h: h["meta"].pop("env_config"), "no environment config"),
+])
+def test_checksummed_but_malformed_header_is_refused(good_file: Path, change, words: str) -> None:  # type: ignore[no-untyped-def]
+    """A correct checksum proves integrity, not origin: every header field is checked against the schema."""
+    header, body = _split(good_file.read_bytes())
+    change(header)
+    good_file.write_bytes(_forge(header, body))
+    _expect_error(good_file, words)
+    assert len(str(pytest.raises(DemoFormatError, read_demonstration, good_file).value)) < 600
+
+
+def test_forged_file_without_changes_reads(good_file: Path) -> None:
+    """The forging helper of the tests above changes nothing by itself (so each refusal is the change's)."""
+    data = good_file.read_bytes()
+    assert _forge(*_split(data)) == data
+
+
+@pytest.mark.parametrize("raw, words", [
+    (b"[" * 100_000 + b"]" * 100_000, "nests 100000 levels deep"),
+    (b'{"meta":' * 40 + b"1" + b"}" * 40, "nests 40 levels deep"),
+    (b"[1,2", "not valid JSON"),  # unbalanced
+    (b'{"a":1,"a":2}', "duplicate key 'a'"),
+    (b'{"arrays":[]}\xff', "not UTF-8"),
+    (b"\xef\xbb\xbf{}", "not valid JSON"),
+    (b"nul", "not valid JSON"),
+    (b'"x"', "a JSON str, not an object"),
+    (b"1" * 5000, "not valid JSON"),  # more digits than Python converts
+])
+def test_header_json_is_bounded(good_file: Path, raw: bytes, words: str) -> None:
+    _, body = _split(good_file.read_bytes())
+    good_file.write_bytes(_forge(raw, body))
+    _expect_error(good_file, words)
+
+
+def test_deep_meta_is_refused_not_a_recursion_error(good_file: Path) -> None:
+    header, body = _split(good_file.read_bytes())
+    raw = json.dumps(header, sort_keys=True, separators=(",", ":")).encode()
+    deep = raw.replace(b'"meta":{', b'"meta":{"deep":' + b"[" * 100_000 + b"]" * 100_000 + b",", 1)
+    good_file.write_bytes(_forge(deep, body))
+    _expect_error(good_file, "malformed header", "levels deep")
+    arrays, meta = synthetic_demonstration(n=2)
+
+    def nested(levels: int) -> list:
+        value: list = []
+        for _ in range(levels - 1):
+            value = [value]
+        return value
+
+    # meta is level 2 of the header, its values level 3: 30 nested lists reach the bound of 32
+    read_demonstration(write_demonstration(good_file.parent / "ok", arrays, {**meta, "nested": nested(30)}))
+    with pytest.raises(DemoFormatError, match="nested deeper than the 32 levels"):
+        write_demonstration(good_file.parent / "deep", arrays, {**meta, "nested": nested(31)})
+    with pytest.raises(DemoFormatError, match="nested deeper"):
+        write_demonstration(good_file.parent / "deep", arrays, {**meta, "nested": nested(100_000)})
+
+
+def test_huge_header_length_is_refused_unread(good_file: Path) -> None:
+    header, body = _split(good_file.read_bytes())
+    raw = json.dumps(header, sort_keys=True, separators=(",", ":")).encode()
+    for header_len, words in ((2**63, "exceeds the format's bound"), (fmt.MAX_HEADER_BYTES + 1, "exceeds"),
+                              (len(raw) + len(body) + 1000, "truncated"), (len(raw) - 1, "malformed header")):
+        good_file.write_bytes(_forge(raw, body, header_len=header_len))
+        _expect_error(good_file, words)
+    with pytest.raises(DemoFormatError, match="header would be"):
+        write_demonstration(good_file.parent / "big", synthetic_demonstration(n=2)[0],
+                            {**synthetic_demonstration(n=2)[1], "blob": "x" * fmt.MAX_HEADER_BYTES})
+
+
+def test_checksum_mismatch_is_named_before_header_problems(good_file: Path) -> None:
+    header, body = _split(good_file.read_bytes())
+    _entry(header, "action")["offset"] = -64
+    data = bytearray(_forge(header, body))
+    data[-1] ^= 1
+    good_file.write_bytes(bytes(data))
+    _expect_error(good_file, "corrupted: checksum mismatch", "offset -64")
+
+
+def test_magic_is_checked_before_the_file_is_read(tmp_path: Path) -> None:
+    """A large file that is not a demonstration costs the 22 bytes of the preamble, not its size."""
+    import tracemalloc
+
+    big = tmp_path / "big.hsdemo"
+    with open(big, "wb") as fh:
+        fh.write(b"PK\x03\x04" + b"\0" * 18)
+        fh.truncate(1 << 30)  # sparse: 1 GiB without using the disk
+    huge = tmp_path / "huge.hsdemo"
+    with open(huge, "wb") as fh:
+        fh.write(struct.pack("<10sIQ", b"HSDEMO\r\n\x1a\n", 1, 100))
+        fh.truncate(fmt.MAX_FILE_BYTES + 1)
+    tracemalloc.start()
+    try:
+        _expect_error(big, "bad magic")
+        _expect_error(huge, f"more than the {fmt.MAX_FILE_BYTES} a demonstration file may have")
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 1 << 20, peak
+
+
+def test_reading_costs_about_the_file_size(tmp_path: Path) -> None:
+    import tracemalloc
+
+    path = write_demonstration(tmp_path / "d", *synthetic_demonstration(n=1000))
+    size = path.stat().st_size
+    assert size > 2_000_000
+    tracemalloc.start()
+    try:
+        demo = read_demonstration(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert demo.length == 1000
+    assert peak < 1.2 * size, (peak, size)  # the arrays themselves, read straight into their buffers
+
+
+def test_only_regular_files_are_read(tmp_path: Path) -> None:
+    _expect_error(Path("/dev/zero"), "not a regular file")
+    fifo = tmp_path / "pipe.hsdemo"
+    os.mkfifo(fifo)
+    _expect_error(fifo, "not a regular file")  # refused without waiting for a writer
+    (tmp_path / "dir.hsdemo").mkdir()
+    _expect_error(tmp_path / "dir.hsdemo", "is a directory")
+    link = tmp_path / "link.hsdemo"
+    link.symlink_to(write_demonstration(tmp_path / "real", *synthetic_demonstration(n=2)))
+    assert read_demonstration(link).length == 2
+    if os.geteuid() != 0:
+        locked = write_demonstration(tmp_path / "locked", *synthetic_demonstration(n=2))
+        locked.chmod(0)
+        _expect_error(locked, "cannot read")
+
+
+def test_version_1_files_of_the_first_writer_still_load() -> None:
+    """Files written by hapticsim 0.1.0 (before the reader was hardened) load unchanged."""
+    minimal = read_demonstration(CORPUS / "v1_minimal.hsdemo")
+    arrays, meta = synthetic_demonstration(n=1, seed=0)
+    assert minimal.length == 1 and set(minimal.arrays) == set(arrays)
+    for name, value in arrays.items():
+        assert minimal.arrays[name].tobytes() == value.tobytes(), name
+    assert {k: v for k, v in minimal.meta.items() if k != "env_config"} == \
+        {k: v for k, v in meta.items() if k != "env_config"}
+    extras = read_demonstration(CORPUS / "v1_lateral_extras.hsdemo")
+    assert extras.arrays["extra_counts"].dtype == np.uint16 and extras.arrays["extra_empty"].shape == (0, 3)
+    assert extras.observations("force", distance_obs="lateral").shape == (2, 9)
+    # and the current writer still writes exactly those bytes
+    assert fmt.encode_demonstration(minimal.arrays, minimal.meta) == (CORPUS / "v1_minimal.hsdemo").read_bytes()
+
+
+def test_file_names_and_meta_are_printable(tmp_path: Path) -> None:
+    assert fmt.printable("demo_000.hsdemo") == "demo_000.hsdemo"
+    assert fmt.printable("\x1b[31mred\x1b[0m\n") == "\\x1b[31mred\\x1b[0m\\n"
+    assert fmt.printable("a\u202eb\ud800é") == "a\\u202eb\\ud800é"
+    path = tmp_path / "\x1b[2Jdemo.hsdemo"
+    path.write_bytes(b"junk")
+    with pytest.raises(DemoFormatError) as err:
+        read_demonstration(path)
+    assert "\x1b" not in str(err.value) and "\\x1b[2Jdemo.hsdemo: bad magic" in str(err.value)
 
 
 # ------------------------------------------------------------------------------ crash safety

@@ -10,12 +10,13 @@ from hapticsim.demos.format import (
     Demonstration,
     load_directory,
     load_pairs,
+    printable,
     read_demonstration,
     write_demonstration,
 )
 
 __all__ = ["FORMAT_VERSION", "SUFFIX", "DemoFormatError", "Demonstration", "export_minari", "load_directory",
-           "load_pairs", "read_demonstration", "write_demonstration"]
+           "load_pairs", "printable", "read_demonstration", "write_demonstration"]
 
 
 def export_minari(*args, **kwargs):  # type: ignore[no-untyped-def]

@@ -39,8 +39,17 @@ accepted too); ``operator_style`` and ``tick_stats`` are recorded by the collect
 
 Crash safety: a file is written as ``<name>.hsdemo.partial``, flushed and fsync'ed, renamed atomically to
 ``<name>.hsdemo`` and the directory fsync'ed; a ``.partial`` left by a killed writer is skipped with a
-warning by :func:`load_directory`. Reading validates everything and raises :class:`DemoFormatError`
-(a ValueError) naming the file and the problem.
+warning by :func:`load_directory`.
+
+Reading trusts no field because the checksum matches (it proves integrity, not origin): regular files
+only, the magic and version before anything else, bounded sizes (``MAX_FILE_BYTES``,
+``MAX_HEADER_BYTES``, ``MAX_JSON_DEPTH``), every header field checked against the schema (JSON integers,
+dtypes from ``STORABLE_DTYPES``, shapes against N, ``nbytes``, offsets 64-byte aligned back to back)
+before anything is allocated, then exactly the described bytes read into the arrays. Every problem is a
+:class:`DemoFormatError` (a ValueError) naming the file. The arrays are not carried in safetensors: the
+version-1 reader must stay (old files load, files stay byte-identical for a seed), so it would add a
+second parser and a version bump rather than replace this one, and checks only a subset of the above
+(no schema, checksum or 64-byte alignment); this codec is fuzzed in CI instead (tests/fuzz/).
 
 Observations by mode (rows 0..N-1, the observation each action was chosen on; float64):
 ``force`` (8) = normal_force_n, friction_force_n, depth_m, distance_m; ``visual`` (258) = visual
@@ -52,15 +61,19 @@ They are the C++ task's observations of that layout (the Gymnasium env returns t
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
 import os
+import re
+import reprlib
+import stat
 import struct
 import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -73,6 +86,20 @@ ALIGN = 64
 DIGEST_BYTES = 32
 _PREAMBLE = struct.Struct("<10sIQ")  # magic, version, header length
 VISUAL_RAYS = 64
+
+# Bounds a reader enforces before it allocates anything a file asks for (and the writer, so that every
+# file it writes can be read back). A paper episode is ~2.5 MB (1000 decision steps, 2.5 kB each) and its
+# header ~3 kB: the bounds leave two orders of magnitude of headroom.
+MAX_FILE_BYTES = 256 * 2**20
+MAX_HEADER_BYTES = 2**20
+MAX_JSON_DEPTH = 32  # nesting of the header (the header object is level 1, meta level 2)
+MAX_ARRAYS = 256
+MAX_NDIM = 8
+MAX_NAME_CHARS = 128
+# Every dtype the writer can store: the schema's and those it keeps for extra arrays.
+STORABLE_DTYPES = ("|u1", "|i1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f2", "<f4", "<f8")
+_HEADER_KEYS = frozenset({"arrays", "format", "length", "meta", "version"})
+_ENTRY_KEYS = frozenset({"dtype", "name", "nbytes", "offset", "shape"})
 
 # name -> (dtype, shape after the row dimension, rows: "obs" = N + 1, "step" = N)
 ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...], str]] = {
@@ -114,21 +141,58 @@ class DemoFormatError(ValueError):
 
 
 # ---------------------------------------------------------------------------------------- helpers
-def _jsonable(value: Any, where: str) -> Any:
-    """`value` as plain JSON types (dict with str keys, list, str, int, float, bool, None)."""
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = _SHORT.maxlong = 60
+_SHORT.maxlist = _SHORT.maxdict = _SHORT.maxtuple = 6
+_SHORT.maxlevel = 3
+
+
+def _short(value: Any) -> str:
+    """repr(value) cut to a few dozen characters: a hostile file's values never make a huge message."""
+    return _SHORT.repr(value)
+
+
+def printable(text: Any) -> str:
+    """``str(text)`` safe to print on a terminal: each non-printable character (control characters such as
+    ESC and newline, bidirectional overrides, unpaired surrogates) as its Python escape (``\\x1b``,
+    ``\\u202e``); printable text unchanged. Strings from a file (its name, its meta) go through this."""
+    s = str(text)
+    if s.isprintable():
+        return s
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in s)
+
+
+_JSON_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
+
+
+def _json_depth(text: str) -> int:
+    """How deeply the arrays and objects of JSON `text` nest (0 for a scalar), counted without parsing
+    (strings removed, then brackets counted), so that a deep document is refused before the recursive
+    parser sees it. Unbalanced or invalid text can only count too deep, which refuses it."""
+    skeleton = np.frombuffer(_JSON_STRING.sub("", text).encode("utf-8"), dtype=np.uint8)
+    opens = (skeleton == ord("[")) | (skeleton == ord("{"))
+    closes = (skeleton == ord("]")) | (skeleton == ord("}"))
+    return int(np.cumsum(opens.astype(np.int64) - closes).max(initial=0))
+
+
+def _jsonable(value: Any, where: str, depth: int = 1) -> Any:
+    """`value` as plain JSON types (dict with str keys, list, str, int, float, bool, None); `depth` is the
+    nesting level of `value` in the header (meta is level 2)."""
+    if isinstance(value, (Mapping, list, tuple, np.ndarray)) and depth > MAX_JSON_DEPTH:
+        raise DemoFormatError(f"{where}: nested deeper than the {MAX_JSON_DEPTH} levels the header may have")
     if isinstance(value, Mapping):
         out = {}
         for k, v in value.items():
             if not isinstance(k, str):
-                raise DemoFormatError(f"{where}: keys must be strings, got {k!r}")
-            out[k] = _jsonable(v, f"{where}[{k!r}]")
+                raise DemoFormatError(f"{where}: keys must be strings, got {_short(k)}")
+            out[k] = _jsonable(v, f"{where}[{k!r}]", depth + 1)
         return out
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v, f"{where}[{i}]") for i, v in enumerate(value)]
+        return [_jsonable(v, f"{where}[{i}]", depth + 1) for i, v in enumerate(value)]
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist(), where)
+        return _jsonable(value.tolist(), where, depth)
     if isinstance(value, np.generic):
-        return _jsonable(value.item(), where)
+        return _jsonable(value.item(), where, depth)
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
     raise DemoFormatError(f"{where}: cannot store a {type(value).__name__} in the JSON header")
@@ -143,6 +207,12 @@ def _env_config_of(meta: Mapping[str, Any]) -> dict[str, Any] | None:
 
 def _check_arrays(arrays: Mapping[str, np.ndarray], where: str) -> tuple[dict[str, np.ndarray], int]:
     """Validated little-endian C-contiguous copies of `arrays` (schema dtypes, exact casts) and N."""
+    bad_names = [k for k in arrays if not isinstance(k, str) or not 1 <= len(k) <= MAX_NAME_CHARS]
+    if bad_names:
+        raise DemoFormatError(f"{where}: array names must be strings of 1 to {MAX_NAME_CHARS} characters, "
+                              f"got {_short(bad_names[0])}")
+    if len(arrays) > MAX_ARRAYS:
+        raise DemoFormatError(f"{where}: {len(arrays)} arrays, more than the {MAX_ARRAYS} a file may hold")
     missing = [k for k in ARRAY_SCHEMA if k not in arrays]
     if missing:
         raise DemoFormatError(f"{where}: missing arrays {missing}")
@@ -175,6 +245,9 @@ def _check_arrays(arrays: Mapping[str, np.ndarray], where: str) -> tuple[dict[st
         else:
             if raw.dtype.kind not in "biuf" or raw.dtype.itemsize > 8:
                 raise DemoFormatError(f"{where}: extra array {name!r} has unsupported dtype {raw.dtype}")
+            if raw.ndim > MAX_NDIM:
+                raise DemoFormatError(f"{where}: extra array {name!r} has {raw.ndim} dimensions, more than "
+                                      f"the {MAX_NDIM} the format stores")
             if raw.dtype.kind == "b":
                 raw = raw.astype(np.uint8)
         out[name] = np.ascontiguousarray(raw.astype(raw.dtype.newbyteorder("<"), copy=False))
@@ -190,17 +263,17 @@ def _check_meta(meta: Mapping[str, Any], n: int, where: str) -> None:
                               "a dict from EnvConfig.to_dict())")
     length = meta["length"]
     if isinstance(length, bool) or not isinstance(length, int) or length != n:
-        raise DemoFormatError(f"{where}: meta['length'] is {length!r} but the arrays hold {n} steps")
+        raise DemoFormatError(f"{where}: meta['length'] is {_short(length)} but the arrays hold {n} steps")
     if not isinstance(meta["success"], bool):
-        raise DemoFormatError(f"{where}: meta['success'] must be a bool, got {meta['success']!r}")
+        raise DemoFormatError(f"{where}: meta['success'] must be a bool, got {_short(meta['success'])}")
     start = meta["start"]
     if not isinstance(start, Mapping) or "T_world_outer" not in start or "inner_tip_position_m" not in start:
         raise DemoFormatError(f"{where}: meta['start'] must hold T_world_outer and inner_tip_position_m")
     try:
         T = np.asarray(start["T_world_outer"], dtype=np.float64)
         tip = np.asarray(start["inner_tip_position_m"], dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise DemoFormatError(f"{where}: meta['start'] is not numeric: {err}") from None
+    except (TypeError, ValueError, OverflowError) as err:
+        raise DemoFormatError(f"{where}: meta['start'] is not numeric: {_short(str(err))}") from None
     if T.shape != (4, 4) or tip.shape != (3,) or not (np.all(np.isfinite(T)) and np.all(np.isfinite(tip))):
         raise DemoFormatError(f"{where}: meta['start'] must be a finite 4x4 T_world_outer and a finite 3-vector "
                               f"inner_tip_position_m, got shapes {T.shape} and {tip.shape}")
@@ -213,7 +286,7 @@ def _pad(size: int) -> int:
 def _encode(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], where: str) -> list[bytes]:
     """The file's bytes as chunks (the last one is the digest)."""
     checked, n = _check_arrays(arrays, where)
-    meta_json = _jsonable(meta, "meta")
+    meta_json = _jsonable(meta, "meta", depth=2)
     _check_meta(meta_json, n, where)
     entries, blobs, offset = [], [], 0
     for name, arr in checked.items():
@@ -225,6 +298,13 @@ def _encode(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], where: st
     header = {"arrays": entries, "format": FORMAT_NAME, "length": n, "meta": meta_json, "version": FORMAT_VERSION}
     header_bytes = json.dumps(header, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
                               allow_nan=True).encode("utf-8")
+    if len(header_bytes) > MAX_HEADER_BYTES:
+        raise DemoFormatError(f"{where}: the header would be {len(header_bytes)} bytes, more than the "
+                              f"{MAX_HEADER_BYTES} a reader accepts (meta too large)")
+    size = _PREAMBLE.size + len(header_bytes) + _pad(_PREAMBLE.size + len(header_bytes)) + offset + DIGEST_BYTES
+    if size > MAX_FILE_BYTES:
+        raise DemoFormatError(f"{where}: the file would be {size} bytes, more than the {MAX_FILE_BYTES} a "
+                              "reader accepts (split the recording)")
     head = _PREAMBLE.pack(MAGIC, FORMAT_VERSION, len(header_bytes)) + header_bytes
     chunks = [head + b"\0" * _pad(len(head))]
     position = 0
@@ -290,80 +370,223 @@ def write_demonstration(path: str | os.PathLike[str], arrays: Mapping[str, np.nd
 
 
 def _fail(path: Path, problem: str) -> DemoFormatError:
-    return DemoFormatError(f"{path}: {problem}")
+    return DemoFormatError(f"{printable(path)}: {problem}")
 
 
-def decode_demonstration(data: bytes, path: str | os.PathLike[str] = "<bytes>") -> tuple[dict[str, np.ndarray],
-                                                                                       dict[str, Any]]:
-    """Validate `data` (a whole file) and return (arrays, meta); DemoFormatError naming `path` otherwise."""
-    path = Path(path)
-    size = len(data)
-    if size < _PREAMBLE.size:
-        if not MAGIC.startswith(data[: len(MAGIC)]):
+class _Malformed(Exception):
+    """A header problem found while reading (turned into a DemoFormatError naming the file)."""
+
+
+@dataclass(frozen=True)
+class _Entry:
+    name: str
+    dtype: np.dtype[Any]
+    shape: tuple[int, ...]
+    offset: int
+    nbytes: int
+
+
+def _is_count(value: Any) -> bool:
+    """A JSON integer (not a bool, not a float such as 1e3 or Infinity) in [0, MAX_FILE_BYTES]."""
+    return type(value) is int and 0 <= value <= MAX_FILE_BYTES
+
+
+def _unique_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {_short(key)}")
+        out[key] = value
+    return out
+
+
+def _parse_header(raw: bytes) -> dict[str, Any]:
+    """The header's JSON object: UTF-8, nested at most MAX_JSON_DEPTH deep, no duplicate keys."""
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise _Malformed(f"the header is not UTF-8 ({err.reason} at byte {err.start})") from None
+    depth = _json_depth(text)
+    if depth > MAX_JSON_DEPTH:
+        raise _Malformed(f"the header nests {depth} levels deep, more than the {MAX_JSON_DEPTH} the format allows")
+    try:
+        header = json.loads(text, object_pairs_hook=_unique_object)
+    except (ValueError, RecursionError) as err:
+        raise _Malformed(f"the header is not valid JSON ({_short(str(err))})") from None
+    if not isinstance(header, dict):
+        raise _Malformed(f"the header is a JSON {type(header).__name__}, not an object")
+    return header
+
+
+def _check_header(header: dict[str, Any], version: int) -> tuple[list[_Entry], int, dict[str, Any]]:
+    """The array entries (in file order), N and meta of a parsed header, every field checked against the
+    schema before anything is allocated: types, signs and bounds, dtypes and shapes of the known arrays
+    against N, nbytes against shape and dtype, and the layout (each array 64-byte aligned right after the
+    previous one: no negative offset, overlap, duplicate or gap). _Malformed otherwise."""
+    if set(header) != _HEADER_KEYS:
+        missing, extra = sorted(_HEADER_KEYS - set(header)), sorted(set(header) - _HEADER_KEYS)
+        raise _Malformed(f"header keys: missing {missing}, unknown {_short(extra)}")
+    if header["format"] != FORMAT_NAME:
+        raise _Malformed(f"header format is {_short(header['format'])}, expected {FORMAT_NAME!r}")
+    if type(header["version"]) is not int or header["version"] != version:
+        raise _Malformed(f"header version {_short(header['version'])} differs from the preamble's {version}")
+    n = header["length"]
+    if not _is_count(n) or n < 1:
+        raise _Malformed(f"header length {_short(n)} is not a positive integer number of steps")
+    if not isinstance(header["meta"], dict):
+        raise _Malformed("meta must be a JSON object")
+    entries = header["arrays"]
+    if not isinstance(entries, list) or len(entries) > MAX_ARRAYS:
+        raise _Malformed(f"'arrays' must be a list of at most {MAX_ARRAYS} entries")
+    out: list[_Entry] = []
+    seen: set[str] = set()
+    position, previous = 0, None
+    for i, e in enumerate(entries):
+        if not isinstance(e, dict) or set(e) != _ENTRY_KEYS:
+            raise _Malformed(f"arrays[{i}] must be an object with exactly the keys {sorted(_ENTRY_KEYS)}")
+        name = e["name"]
+        if not isinstance(name, str) or not 1 <= len(name) <= MAX_NAME_CHARS:
+            raise _Malformed(f"arrays[{i}]: name {_short(name)} is not a string of 1 to {MAX_NAME_CHARS} characters")
+        if name in seen:
+            raise _Malformed(f"array {name!r} is listed twice")
+        seen.add(name)
+        dtype_str = e["dtype"]
+        if not isinstance(dtype_str, str) or dtype_str not in STORABLE_DTYPES:
+            raise _Malformed(f"array {name!r}: dtype {_short(dtype_str)} is not one of {list(STORABLE_DTYPES)}")
+        shape = e["shape"]
+        if not isinstance(shape, list) or len(shape) > MAX_NDIM or not all(_is_count(d) for d in shape):
+            raise _Malformed(f"array {name!r}: shape {_short(shape)} is not a list of at most {MAX_NDIM} "
+                             "non-negative integers")
+        schema = ARRAY_SCHEMA.get(name) or OPTIONAL_ARRAY_SCHEMA.get(name)
+        if schema is not None:
+            expected = ((n + 1) if schema[2] == "obs" else n, *schema[1])
+            if dtype_str != schema[0]:
+                raise _Malformed(f"array {name!r} has dtype {dtype_str!r}, the format stores it as {schema[0]!r}")
+            if tuple(shape) != expected:
+                raise _Malformed(f"array {name!r} has shape {tuple(shape)}, expected {expected} "
+                                 f"(N = {n} steps from the header's length)")
+        dtype = np.dtype(dtype_str)
+        nbytes, offset = e["nbytes"], e["offset"]
+        if not _is_count(nbytes) or nbytes != math.prod(shape) * dtype.itemsize:
+            raise _Malformed(f"array {name!r}: nbytes {_short(nbytes)} does not fit {dtype_str} {tuple(shape)}")
+        if type(offset) is not int:
+            raise _Malformed(f"array {name!r}: offset {_short(offset)} is not an integer")
+        if offset < 0 or offset % ALIGN:
+            raise _Malformed(f"array {name!r}: offset {offset} is not a non-negative multiple of {ALIGN}")
+        expected_offset = position + _pad(position)
+        if offset < expected_offset:
+            raise _Malformed(f"array {name!r}: offset {offset} overlaps array {previous!r}, which ends at {position}")
+        if offset > expected_offset:
+            raise _Malformed(f"array {name!r}: offset {offset} leaves a gap after "
+                             f"{'the header' if previous is None else repr(previous)} (expected {expected_offset}: "
+                             "arrays are stored back to back, 64-byte aligned)")
+        position, previous = offset + nbytes, name
+        if position > MAX_FILE_BYTES:
+            raise _Malformed(f"the arrays up to {name!r} need {position} bytes, more than a file may have")
+        out.append(_Entry(name, dtype, tuple(shape), offset, nbytes))
+    missing = [k for k in ARRAY_SCHEMA if k not in seen]
+    if missing:
+        raise _Malformed(f"missing arrays {missing}")
+    return out, n, header["meta"]
+
+
+def _read_exact(fh: BinaryIO, size: int) -> bytes:
+    return fh.read(size)
+
+
+def _read_into(fh: BinaryIO, view: memoryview) -> int:
+    filled = 0
+    while filled < len(view):
+        got = fh.readinto(view[filled:])  # type: ignore[attr-defined]
+        if not got:
+            break
+        filled += got
+    return filled
+
+
+def _checksum_ok(fh: BinaryIO, size: int) -> bool:
+    """Whether the file's last 32 bytes are the SHA-256 of the rest (streamed in 1 MiB chunks)."""
+    if size < DIGEST_BYTES:
+        return False
+    fh.seek(0)
+    digest, left = hashlib.sha256(), size - DIGEST_BYTES
+    while left > 0:
+        chunk = fh.read(min(left, 2**20))
+        if not chunk:
+            return False
+        digest.update(chunk)
+        left -= len(chunk)
+    return digest.digest() == fh.read(DIGEST_BYTES)
+
+
+def _decode(fh: BinaryIO, size: int, path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Validate and decode a file of `size` bytes read from `fh` (at its start). Reads the preamble, then
+    the header (bounded), checks every header field, then reads exactly the arrays the header describes
+    into their own buffers while hashing: memory stays within the file's size plus the header."""
+    preamble = _read_exact(fh, min(size, _PREAMBLE.size))
+    if len(preamble) < _PREAMBLE.size:
+        if not MAGIC.startswith(preamble[: len(MAGIC)]):
             raise _fail(path, "bad magic: not a hapticsim demonstration file")
         raise _fail(path, f"truncated: {size} bytes, shorter than the {_PREAMBLE.size}-byte preamble")
-    magic, version, header_len = _PREAMBLE.unpack_from(data, 0)
+    magic, version, header_len = _PREAMBLE.unpack(preamble)
     if magic != MAGIC:
         raise _fail(path, f"bad magic {magic!r}: not a hapticsim demonstration file (expected {MAGIC!r})")
     if version != FORMAT_VERSION:
         newer = " (written by a newer hapticsim)" if version > FORMAT_VERSION else ""
         raise _fail(path, f"unsupported format version {version}{newer}; this hapticsim reads version "
                           f"{FORMAT_VERSION}")
-    checksum_ok = size >= _PREAMBLE.size + DIGEST_BYTES and \
-        hashlib.sha256(data[:-DIGEST_BYTES]).digest() == data[-DIGEST_BYTES:]
+    if size > MAX_FILE_BYTES:
+        raise _fail(path, f"{size} bytes, more than the {MAX_FILE_BYTES} a demonstration file may have (not read)")
     header_end = _PREAMBLE.size + header_len
-    if header_end > size:
-        raise _fail(path, f"truncated: the header needs {header_end} bytes, the file has {size}")
+    if header_len > MAX_HEADER_BYTES:
+        problem = f"header length {header_len} exceeds the format's bound of {MAX_HEADER_BYTES} bytes"
+        raise _fail(path, problem if _checksum_ok(fh, size) else f"corrupted: checksum mismatch ({problem})")
+    if header_end + DIGEST_BYTES > size:
+        raise _fail(path, f"truncated: the header needs {header_end} bytes and the checksum {DIGEST_BYTES} more, "
+                          f"the file has {size}")
+    header_bytes = _read_exact(fh, header_len)
+    if len(header_bytes) != header_len:
+        raise _fail(path, "truncated while reading the header (the file shrank)")
     try:
-        header = json.loads(data[_PREAMBLE.size:header_end].decode("utf-8"))
-        if not isinstance(header, dict):
-            raise ValueError("not a JSON object")
-    except (UnicodeDecodeError, ValueError) as err:
-        if not checksum_ok:
-            raise _fail(path, f"corrupted: checksum mismatch and the header does not parse ({err})") from None
-        raise _fail(path, f"header is not valid JSON: {err}") from None
-    try:
-        entries = header["arrays"]
-        length = header["length"]
-        meta = header["meta"]
-        if header.get("format") != FORMAT_NAME:
-            raise KeyError("format")
-        if header.get("version") != version:
-            raise KeyError("version")
-        data_start = header_end + _pad(header_end)
-        end = data_start
-        for e in entries:
-            end = max(end, data_start + int(e["offset"]) + int(e["nbytes"]))
-    except (KeyError, TypeError, ValueError) as err:
-        problem = "checksum mismatch" if not checksum_ok else "malformed header"
-        raise _fail(path, f"corrupted: {problem} (header field {err})") from None
-    expected_size = end + DIGEST_BYTES
+        entries, n, meta = _check_header(_parse_header(header_bytes), version)
+    except _Malformed as err:
+        if not _checksum_ok(fh, size):
+            raise _fail(path, f"corrupted: checksum mismatch ({err})") from None
+        raise _fail(path, f"malformed header: {err}") from None
+    data_start = header_end + _pad(header_end)
+    data_end = entries[-1].offset + entries[-1].nbytes if entries else 0
+    expected_size = data_start + data_end + DIGEST_BYTES
     if size < expected_size:
         raise _fail(path, f"truncated: {size} bytes, the header describes {expected_size}")
     if size > expected_size:
         raise _fail(path, f"{size - expected_size} unexpected trailing bytes after the checksum "
                           f"(the header describes {expected_size})")
-    if not checksum_ok:
-        raise _fail(path, "corrupted: SHA-256 checksum mismatch (the file was altered or damaged)")
+    digest = hashlib.sha256(preamble)
+    digest.update(header_bytes)
+    padding = _read_exact(fh, data_start - header_end)
+    digest.update(padding)
     arrays: dict[str, np.ndarray] = {}
+    position = 0
     for e in entries:
-        try:
-            name, dtype, shape = str(e["name"]), np.dtype(e["dtype"]), tuple(int(s) for s in e["shape"])
-            count = math.prod(shape)
-            if count * dtype.itemsize != int(e["nbytes"]) or dtype.kind not in "biuf":
-                raise ValueError(f"array {name!r}: {e['nbytes']} bytes do not fit {dtype} {shape}")
-            start = data_start + int(e["offset"])
-            arr = np.frombuffer(data, dtype=dtype, count=count, offset=start).reshape(shape)
-        except (KeyError, TypeError, ValueError) as err:
-            raise _fail(path, f"malformed array entry: {err}") from None
-        arrays[name] = arr.astype(dtype.newbyteorder("="), copy=True)
-    _, n = _check_arrays(arrays, str(path))
-    if not isinstance(meta, dict):
-        raise _fail(path, "meta must be a JSON object")
-    _check_meta(meta, n, str(path))
-    if length != n:
-        raise _fail(path, f"header length {length!r} does not match the arrays' {n} steps")
+        gap = _read_exact(fh, e.offset - position)
+        digest.update(gap)
+        flat = np.empty(e.nbytes // e.dtype.itemsize, dtype=e.dtype)
+        view = flat.data.cast("B")
+        if len(gap) != e.offset - position or _read_into(fh, view) != e.nbytes:
+            raise _fail(path, "truncated while reading the arrays (the file shrank)")
+        digest.update(view)
+        arrays[e.name] = flat.reshape(e.shape).astype(e.dtype.newbyteorder("="), copy=False)
+        position = e.offset + e.nbytes
+    if digest.digest() != _read_exact(fh, DIGEST_BYTES):
+        raise _fail(path, "corrupted: SHA-256 checksum mismatch (the file was altered or damaged)")
+    _check_meta(meta, n, str(printable(path)))
     return arrays, meta
+
+
+def decode_demonstration(data: bytes, path: str | os.PathLike[str] = "<bytes>") -> tuple[dict[str, np.ndarray],
+                                                                                       dict[str, Any]]:
+    """Validate `data` (a whole file) and return (arrays, meta); DemoFormatError naming `path` otherwise."""
+    return _decode(io.BytesIO(data), len(data), Path(path))
 
 
 def _layout_of(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -373,7 +596,7 @@ def _layout_of(config: Mapping[str, Any]) -> dict[str, Any]:
 def _same(a: Any, b: Any) -> bool:
     if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
         return a == b or math.isclose(float(a), float(b), rel_tol=1e-12, abs_tol=0.0)
-    return a == b
+    return bool(a == b)
 
 
 def _config_dict(env_config: Any) -> dict[str, Any]:
@@ -542,17 +765,30 @@ class Demonstration:
 
 
 def read_demonstration(path: str | os.PathLike[str]) -> Demonstration:
-    """Read and validate one ``.hsdemo`` file; DemoFormatError naming the file and the problem otherwise."""
+    """Read and validate one ``.hsdemo`` file; DemoFormatError naming the file and the problem otherwise.
+
+    Only regular files are read (a device such as /dev/zero, a pipe or a socket is refused before it is
+    opened), the magic and the bounded header first, then exactly the bytes the header describes."""
     path = Path(path)
     if path.name.endswith(PARTIAL_SUFFIX):
         raise _fail(path, "incomplete: a .partial file is a write that did not finish (the writer was killed)")
     try:
-        data = path.read_bytes()
+        info = os.stat(path)
+        if stat.S_ISDIR(info.st_mode):
+            raise _fail(path, "is a directory, not a demonstration file")
+        if not stat.S_ISREG(info.st_mode):
+            raise _fail(path, "not a regular file (a device, pipe or socket): refused")
+        # O_NONBLOCK: if a pipe replaced the file since the stat, opening it does not wait for a writer.
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with open(fd, "rb") as fh:
+            info = os.fstat(fh.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise _fail(path, "not a regular file (a device, pipe or socket): refused")
+            arrays, meta = _decode(fh, info.st_size, path)
     except FileNotFoundError:
         raise _fail(path, "no such file") from None
-    except IsADirectoryError:
-        raise _fail(path, "is a directory, not a demonstration file") from None
-    arrays, meta = decode_demonstration(data, path)
+    except OSError as err:
+        raise _fail(path, f"cannot read: {err.strerror or err}") from None
     return Demonstration(arrays=arrays, meta=meta, path=path)
 
 

@@ -65,7 +65,7 @@ def _plot_pillow(demo: Demonstration, path: Path, width: int = 800, height: int 
     span = max(float(t[-1] - t[0]), 1e-9)
 
     def xs(values: np.ndarray) -> np.ndarray:
-        return left + (values - t[0]) / span * (right - left)
+        return np.asarray(left + (values - t[0]) / span * (right - left))
 
     def series(top: int, bottom: int, ys: np.ndarray, lo: float, hi: float, color: tuple[int, int, int]) -> None:
         scale = max(hi - lo, 1e-12)
