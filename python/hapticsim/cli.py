@@ -216,7 +216,8 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--poor", type=_int_list, default=[],
                          help="demo numbers (from 1) with a poor operator, e.g. 8,20 as in the paper")
     collect.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop in wall-clock time")
-    collect.add_argument("--overwrite", action="store_true", help="record again over complete files")
+    collect.add_argument("--overwrite", action="store_true",
+                         help="record again over existing files, also ones that cannot be read")
     collect.add_argument("--no-progress", action="store_true", help="no progress bar")
     collect.set_defaults(func=_collect)
     demos = sub.add_parser("demos", help="inspect and export recorded demonstrations (.hsdemo)")

@@ -131,3 +131,48 @@ def test_collect_progress_without_tqdm(tmp_path: Path, monkeypatch: pytest.Monke
     assert [p.name for p in paths] == ["demo_000.hsdemo"]
     assert "[1/1] demo 1:" in capsys.readouterr().err
 
+
+def _newer_version(path: Path) -> None:
+    """Make `path` a correctly checksummed file of format version 2 (what a newer hapticsim might write)."""
+    import hashlib
+    import struct
+
+    data = bytearray(path.read_bytes()[:-32])
+    struct.pack_into("<I", data, 10, 2)
+    path.write_bytes(bytes(data) + hashlib.sha256(data).digest())
+
+
+@pytest.mark.parametrize("damage, words", [
+    (lambda p: p.write_bytes(p.read_bytes()[:-10]), "truncated"),
+    (_newer_version, "unsupported format version 2 (written by a newer hapticsim)"),
+    (lambda p: (p.unlink(), p.mkdir()), "is a directory"),
+    (lambda p: (p.unlink(), p.symlink_to(p.with_name("elsewhere.hsdemo"))), "no such file"),
+])
+def test_collect_never_replaces_a_file_it_cannot_read(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                      damage, words: str) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "demos"
+    target = write_demonstration(out / "demo_000", *synthetic_demonstration(n=5))
+    damage(target)
+    before = target.read_bytes() if target.is_file() else None
+    assert main(["collect", "--demos", "2", "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert str(target) in err and words in err and "--overwrite" in err and "recording it again" not in err
+    assert (target.read_bytes() if target.is_file() else None) == before
+    assert sorted(p.name for p in out.iterdir()) == ["demo_000.hsdemo"]  # nothing recorded, nothing moved
+
+
+def test_collect_overwrite_records_over_an_unreadable_file(tmp_path: Path) -> None:
+    from hapticsim.dci.collect import collect
+
+    out = tmp_path / "demos"
+    out.mkdir()
+    leftover = out / "demo_000.hsdemo.partial"
+    leftover.write_bytes(b"a write that did not finish")
+    damaged = out / "demo_001.hsdemo"
+    damaged.write_bytes(b"not a demonstration")
+    with pytest.raises(ValueError, match="demo_001.hsdemo: bad magic"):
+        collect(out, demos=2, seed=3, progress=False)
+    assert not leftover.exists() and read_demonstration(out / "demo_000.hsdemo").meta["seed"] == 3
+    assert damaged.read_bytes() == b"not a demonstration"  # a leftover .partial is rewritten, this is not
+    paths = collect(out, demos=2, seed=3, progress=False, overwrite=True)
+    assert [read_demonstration(p).meta["seed"] for p in paths] == [3, 4]

@@ -4,8 +4,13 @@ Panda, one ``.hsdemo`` file per demonstration (format: :mod:`hapticsim.demos.for
 Demonstration i (0-based, file ``demo_{i:03d}.hsdemo``, "demo number" i + 1 as the paper counts them):
 the environment of `condition`, an operator whose style is drawn from seed + i (``OperatorStyle.poor``
 for the demo numbers in `poor`, like the paper's demos 8 and 20, else ``OperatorStyle.sample``), the
-simulated Panda device, and ``run_demonstration(env, operator, device, seed + i)``. A complete file
-already there is kept (resuming a collection that was killed) unless ``overwrite=True``.
+simulated Panda device, and ``run_demonstration(env, operator, device, seed + i)``.
+
+Files already there (resuming a collection that was killed): a complete demonstration of the same slot
+(seed, condition, poor) is kept. Nothing else is replaced unless ``overwrite=True`` (``--overwrite``):
+a file that cannot be read (damaged, truncated, of a newer format version, not a regular file) or that
+holds another collection's demonstration stops the collection with a ValueError naming it, before
+anything is recorded over it. Only a ``.partial`` left by a killed writer is rewritten without asking.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from hapticsim.demos.format import DemoFormatError, read_demonstration, write_demonstration
+from hapticsim.demos.format import DemoFormatError, printable, read_demonstration, write_demonstration
 
 # The style generator is seeded with (seed + i, STYLE_STREAM) so that it is independent of the
 # environment's start-state generator (seeded with seed + i alone).
@@ -49,7 +54,7 @@ class _Progress:
         self.done = 0
         if enabled:
             try:
-                from tqdm import tqdm
+                from tqdm import tqdm  # type: ignore[import-untyped, import-not-found, unused-ignore]
             except ImportError:
                 tqdm = None
             if tqdm is not None:
@@ -99,12 +104,11 @@ def collect(out_dir: str | os.PathLike[str], demos: int = 20, condition: str | i
             path = demo_path(out, i)
             demo_seed = int(seed) + i
             is_poor = (i + 1) in poor_numbers
-            if path.exists() and not overwrite:
-                kept = _existing(path, demo_seed, condition, is_poor)
-                if kept:
-                    paths.append(path)
-                    bar.update(f"demo {i + 1}: kept {path.name}")
-                    continue
+            if (path.exists() or path.is_symlink()) and not overwrite:
+                _check_existing(path, demo_seed, condition, is_poor)
+                paths.append(path)
+                bar.update(f"demo {i + 1}: kept {path.name}")
+                continue
             started = time.perf_counter()
             env = PipeInsertionEnv(obs_mode=obs_mode, condition=condition)
             style_rng = np.random.default_rng([demo_seed, STYLE_STREAM])
@@ -122,21 +126,21 @@ def collect(out_dir: str | os.PathLike[str], demos: int = 20, condition: str | i
     return paths
 
 
-def _existing(path: Path, demo_seed: int, condition: str | int, is_poor: bool) -> bool:
-    """True when `path` is a complete demonstration of this slot (kept); False when damaged (rewritten).
-    ValueError when it is a valid demonstration of another collection (seed/condition/poor differ)."""
+def _check_existing(path: Path, demo_seed: int, condition: str | int, is_poor: bool) -> None:
+    """Return when `path` is a complete demonstration of this slot (it is kept). ValueError naming the file
+    when it cannot be read (damaged, of a newer format version, ...) or is a valid demonstration of
+    another collection (seed/condition/poor differ): it is not ours to replace without overwrite=True."""
     try:
         demo = read_demonstration(path)
     except DemoFormatError as err:
-        print(f"hapticsim collect: {err}; recording it again", file=sys.stderr)
-        return False
+        raise ValueError(f"{err}; the collection stops rather than replace a file it cannot read: move it "
+                         "away, or record this demonstration again with overwrite=True (--overwrite)") from None
     meta = demo.meta
     recorded = (meta.get("seed"), meta.get("condition"), bool(meta.get("poor", is_poor)))
     if recorded != (demo_seed, condition, is_poor):
-        raise ValueError(f"{path}: holds seed {recorded[0]}, condition {recorded[1]!r}, poor {recorded[2]} but this "
-                         f"collection wants seed {demo_seed}, condition {condition!r}, poor {is_poor}; "
-                         "use another directory or overwrite=True (--overwrite)")
-    return True
+        raise ValueError(f"{printable(path)}: holds seed {recorded[0]!r}, condition {recorded[1]!r}, "
+                         f"poor {recorded[2]} but this collection wants seed {demo_seed}, condition {condition!r}, "
+                         f"poor {is_poor}; use another directory or overwrite=True (--overwrite)")
 
 
 def summary_rows(paths: Iterable[str | os.PathLike[str]]) -> list[dict[str, Any]]:
