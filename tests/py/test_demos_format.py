@@ -20,12 +20,12 @@ from demo_fixtures import record_rollout, synthetic_demonstration
 from hapticsim.demos import (
     DemoFormatError,
     Demonstration,
+    codec,
     load_directory,
     load_pairs,
     read_demonstration,
     write_demonstration,
 )
-from hapticsim.demos import format as fmt
 from hapticsim.envs import EnvConfig
 
 TESTS_DIR = Path(__file__).resolve().parent
@@ -66,7 +66,7 @@ def test_same_input_gives_byte_identical_files(tmp_path: Path) -> None:
     b = write_demonstration(tmp_path / "b.hsdemo", {k: v.copy() for k, v in reversed(arrays.items())},
                             dict(reversed(meta.items())))
     assert a.read_bytes() == b.read_bytes()
-    assert fmt.encode_demonstration(arrays, meta) == a.read_bytes()
+    assert codec.encode_demonstration(arrays, meta) == a.read_bytes()
 
 
 def test_same_seed_rollout_gives_byte_identical_files(tmp_path: Path) -> None:
@@ -191,16 +191,16 @@ def test_trailing_bytes(good_file: Path) -> None:
 def test_reader_validates_keys_and_shapes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """A file that is intact but lacks a required array (written by a writer with another schema)."""
     arrays, meta = synthetic_demonstration(n=5)
-    schema = dict(fmt.ARRAY_SCHEMA)
-    monkeypatch.delitem(fmt.ARRAY_SCHEMA, "visual")
+    schema = dict(codec.ARRAY_SCHEMA)
+    monkeypatch.delitem(codec.ARRAY_SCHEMA, "visual")
     arrays.pop("visual")
     path = write_demonstration(tmp_path / "old", arrays, meta)
-    monkeypatch.setattr(fmt, "ARRAY_SCHEMA", schema)
+    monkeypatch.setattr(codec, "ARRAY_SCHEMA", schema)
     _expect_error(path, "missing arrays ['visual']")
     arrays["visual"] = np.zeros((6, 64, 3))  # a stored extra array is not checked against the schema...
-    monkeypatch.setattr(fmt, "ARRAY_SCHEMA", {k: v for k, v in schema.items() if k != "visual"})
+    monkeypatch.setattr(codec, "ARRAY_SCHEMA", {k: v for k, v in schema.items() if k != "visual"})
     path = write_demonstration(tmp_path / "wrong", arrays, meta)
-    monkeypatch.setattr(fmt, "ARRAY_SCHEMA", schema)
+    monkeypatch.setattr(codec, "ARRAY_SCHEMA", schema)
     _expect_error(path, "'visual' has shape (6, 64, 3), expected (6, 64, 4)")  # ...but read with it
 
 
@@ -363,13 +363,13 @@ def test_deep_meta_is_refused_not_a_recursion_error(good_file: Path) -> None:
 def test_huge_header_length_is_refused_unread(good_file: Path) -> None:
     header, body = _split(good_file.read_bytes())
     raw = json.dumps(header, sort_keys=True, separators=(",", ":")).encode()
-    for header_len, words in ((2**63, "exceeds the format's bound"), (fmt.MAX_HEADER_BYTES + 1, "exceeds"),
+    for header_len, words in ((2**63, "exceeds the format's bound"), (codec.MAX_HEADER_BYTES + 1, "exceeds"),
                               (len(raw) + len(body) + 1000, "truncated"), (len(raw) - 1, "malformed header")):
         good_file.write_bytes(_forge(raw, body, header_len=header_len))
         _expect_error(good_file, words)
     with pytest.raises(DemoFormatError, match="header would be"):
         write_demonstration(good_file.parent / "big", synthetic_demonstration(n=2)[0],
-                            {**synthetic_demonstration(n=2)[1], "blob": "x" * fmt.MAX_HEADER_BYTES})
+                            {**synthetic_demonstration(n=2)[1], "blob": "x" * codec.MAX_HEADER_BYTES})
 
 
 def test_checksum_mismatch_is_named_before_header_problems(good_file: Path) -> None:
@@ -392,11 +392,11 @@ def test_magic_is_checked_before_the_file_is_read(tmp_path: Path) -> None:
     huge = tmp_path / "huge.hsdemo"
     with open(huge, "wb") as fh:
         fh.write(struct.pack("<10sIQ", b"HSDEMO\r\n\x1a\n", 1, 100))
-        fh.truncate(fmt.MAX_FILE_BYTES + 1)
+        fh.truncate(codec.MAX_FILE_BYTES + 1)
     tracemalloc.start()
     try:
         _expect_error(big, "bad magic")
-        _expect_error(huge, f"more than the {fmt.MAX_FILE_BYTES} a demonstration file may have")
+        _expect_error(huge, f"more than the {codec.MAX_FILE_BYTES} a demonstration file may have")
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
@@ -448,13 +448,13 @@ def test_version_1_files_of_the_first_writer_still_load() -> None:
     assert extras.arrays["extra_counts"].dtype == np.uint16 and extras.arrays["extra_empty"].shape == (0, 3)
     assert extras.observations("force", distance_obs="lateral").shape == (2, 9)
     # and the current writer still writes exactly those bytes
-    assert fmt.encode_demonstration(minimal.arrays, minimal.meta) == (CORPUS / "v1_minimal.hsdemo").read_bytes()
+    assert codec.encode_demonstration(minimal.arrays, minimal.meta) == (CORPUS / "v1_minimal.hsdemo").read_bytes()
 
 
 def test_file_names_and_meta_are_printable(tmp_path: Path) -> None:
-    assert fmt.printable("demo_000.hsdemo") == "demo_000.hsdemo"
-    assert fmt.printable("\x1b[31mred\x1b[0m\n") == "\\x1b[31mred\\x1b[0m\\n"
-    assert fmt.printable("a\u202eb\ud800é") == "a\\u202eb\\ud800é"
+    assert codec.printable("demo_000.hsdemo") == "demo_000.hsdemo"
+    assert codec.printable("\x1b[31mred\x1b[0m\n") == "\\x1b[31mred\\x1b[0m\\n"
+    assert codec.printable("a\u202eb\ud800é") == "a\\u202eb\\ud800é"
     path = tmp_path / "\x1b[2Jdemo.hsdemo"
     path.write_bytes(b"junk")
     with pytest.raises(DemoFormatError) as err:
@@ -468,7 +468,7 @@ _SLOW_WRITER = textwrap.dedent("""
     from pathlib import Path
     sys.path.insert(0, sys.argv[2])
     from demo_fixtures import synthetic_demonstration
-    from hapticsim.demos import format as fmt
+    from hapticsim.demos import codec
 
     def slow_chunk(fh, data):
         for k in range(0, len(data), 4096):
@@ -476,10 +476,10 @@ _SLOW_WRITER = textwrap.dedent("""
             fh.flush()
             time.sleep(0.01)
 
-    fmt._write_chunk = slow_chunk
+    codec._write_chunk = slow_chunk
     for i in range(1000):
         arrays, meta = synthetic_demonstration(n=40, seed=i)
-        fmt.write_demonstration(Path(sys.argv[1]) / f"demo_{i:03d}", arrays, meta)
+        codec.write_demonstration(Path(sys.argv[1]) / f"demo_{i:03d}", arrays, meta)
         print(i, flush=True)
 """)
 
@@ -517,7 +517,7 @@ def test_sigkill_mid_write_leaves_finished_demos_readable(tmp_path: Path) -> Non
         assert all(np.array_equal(demo.arrays[k], v) for k, v in arrays.items())
     _expect_error(partial, "incomplete")
     with pytest.raises(DemoFormatError, match="truncated"):
-        fmt.decode_demonstration(partial.read_bytes(), partial)
+        codec.decode_demonstration(partial.read_bytes(), partial)
     # The next write of the same demonstration replaces the leftover.
     write_demonstration(out / "demo_002", *synthetic_demonstration(n=40, seed=2))
     assert not partial.exists()
@@ -565,7 +565,8 @@ def test_lateral_observations_need_the_recorded_offsets(tmp_path: Path) -> None:
         np.testing.assert_array_equal(obs[:, -2:], lateral[:-1])
     # A lateral environment takes the file (the layout is the caller's choice, not a recorded field).
     assert new.check_compatible(EnvConfig(distance_obs="lateral")) == []
-    obs, _ = load_pairs(tmp_path / "new.hsdemo", "position", env_config=EnvConfig(distance_obs="lateral"))
+    obs, _ = load_pairs(tmp_path / "new.hsdemo", "position", env_config=EnvConfig(obs_mode="position",
+                                                                                 distance_obs="lateral"))
     assert obs.shape == (9, 3)
     with pytest.raises(ValueError, match="lateral_offset_m"):
         write_demonstration(tmp_path / "bad", {**arrays, "lateral_offset_m": lateral[:, :1]}, meta)
@@ -585,6 +586,31 @@ def test_load_directory_sorted_and_load_pairs(tmp_path: Path) -> None:
     assert np.array_equal(obs[:7], demos[0].observations("visual"))
     with pytest.raises(ValueError, match="no demonstrations"):
         load_pairs([], "force")
+
+
+def test_load_pairs_takes_the_layout_of_the_environment(tmp_path: Path) -> None:
+    write_demonstration(tmp_path / "d", *synthetic_demonstration(n=4))
+    obs, _ = load_pairs(tmp_path, env_config=EnvConfig(obs_mode="visual"))
+    assert obs.shape == (4, 258)  # the environment's obs_mode when none is given
+    assert load_pairs(tmp_path)[0].shape == (4, 8)  # force without an environment
+    with pytest.raises(ValueError, match="obs_mode 'force' differs from the environment's obs_mode 'visual'"):
+        load_pairs(tmp_path, "force", env_config=EnvConfig(obs_mode="visual"))
+    with pytest.raises(ValueError, match="obs_mode 'position' differs"):
+        load_pairs(tmp_path, "position", env_config=EnvConfig(obs_mode="force", distance_obs="scalar"))
+
+
+def test_format_module_keeps_its_names_and_the_core_constants() -> None:
+    from hapticsim import _core
+    from hapticsim.demos import dataset, format
+
+    for name in format.__all__:
+        assert getattr(format, name) is (getattr(codec, name, None) or getattr(dataset, name)), name
+    assert format.read_demonstration is dataset.read_demonstration and format.DemoFormatError is DemoFormatError
+    assert codec.ARRAY_SCHEMA["visual"][1] == (_core.VISUAL_RAYS, 4)
+    assert dataset.OBS_DIMS == {"force": _core.FORCE_OBS_DIM, "visual": _core.VISUAL_OBS_DIM,
+                                "position": _core.POSITION_OBS_DIM}
+    for mode, dim in dataset.OBS_DIMS.items():
+        assert dim == _core.observation_dim(getattr(_core.ObsMode, mode.upper()))
 
 
 def test_incompatible_layout_is_refused(tmp_path: Path) -> None:

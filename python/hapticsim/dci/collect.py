@@ -1,5 +1,5 @@
 """Collect demonstrations (the paper's DCI phase, Sec. 3.1): the simulated operator on the simulated
-Panda, one ``.hsdemo`` file per demonstration (format: :mod:`hapticsim.demos.format`).
+Panda, one ``.hsdemo`` file per demonstration (format: :mod:`hapticsim.demos.codec`).
 
 Demonstration i (0-based, file ``demo_{i:03d}.hsdemo``, "demo number" i + 1 as the paper counts them):
 the environment of `condition`, an operator whose style is drawn from seed + i (``OperatorStyle.poor``
@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from hapticsim.demos.format import DemoFormatError, printable, read_demonstration, write_demonstration
+from hapticsim.demos.codec import DemoFormatError, printable, write_demonstration
+from hapticsim.demos.dataset import read_demonstration
 
 # The style generator is seeded with (seed + i, STYLE_STREAM) so that it is independent of the
 # environment's start-state generator (seeded with seed + i alone).

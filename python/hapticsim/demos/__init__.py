@@ -1,19 +1,11 @@
 """Recorded demonstrations: the ``.hsdemo`` file format, loaders for imitation learning, Minari export.
 
-See :mod:`hapticsim.demos.format` for the on-disk format and DEVELOPERS.md, "Demonstration files".
+See :mod:`hapticsim.demos.codec` for the on-disk format, :mod:`hapticsim.demos.dataset` for the
+loaders, and DEVELOPERS.md, "Demonstration files".
 """
 
-from hapticsim.demos.format import (
-    FORMAT_VERSION,
-    SUFFIX,
-    DemoFormatError,
-    Demonstration,
-    load_directory,
-    load_pairs,
-    printable,
-    read_demonstration,
-    write_demonstration,
-)
+from hapticsim.demos.codec import FORMAT_VERSION, SUFFIX, DemoFormatError, printable, write_demonstration
+from hapticsim.demos.dataset import Demonstration, load_directory, load_pairs, read_demonstration
 
 __all__ = ["FORMAT_VERSION", "SUFFIX", "DemoFormatError", "Demonstration", "export_minari", "load_directory",
            "load_pairs", "printable", "read_demonstration", "write_demonstration"]

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from hapticsim.demos.format import Demonstration, _as_demonstrations
+from hapticsim.demos.dataset import Demonstration, _as_demonstrations
 
 DEFAULT_ENV_ID = "hapticsim/PipeInsertion-v0"
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hapticsim.demos.format import Demonstration
+from hapticsim.demos.dataset import Demonstration
 
 
 def _traces(demo: Demonstration) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, np.ndarray]:
