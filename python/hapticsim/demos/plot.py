@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hapticsim.demos.format import Demonstration
+from hapticsim.demos.dataset import Demonstration
 
 
 def _traces(demo: Demonstration) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, np.ndarray]:
@@ -65,7 +65,7 @@ def _plot_pillow(demo: Demonstration, path: Path, width: int = 800, height: int 
     span = max(float(t[-1] - t[0]), 1e-9)
 
     def xs(values: np.ndarray) -> np.ndarray:
-        return left + (values - t[0]) / span * (right - left)
+        return np.asarray(left + (values - t[0]) / span * (right - left))
 
     def series(top: int, bottom: int, ys: np.ndarray, lo: float, hi: float, color: tuple[int, int, int]) -> None:
         scale = max(hi - lo, 1e-12)
