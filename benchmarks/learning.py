@@ -15,8 +15,8 @@ Goal (issue 5): the paper's ordering (force > visual > RL baseline; demonstratio
 and the force group above the paper's best means (81.2 % condition 1, 74.1 % condition 2) with at most
 1M environment steps per run.
 
-``--config configs/paper.yaml`` (the default) is the paper's ML-Agents setup; ``--config
-configs/guided.yaml`` is hapticsim's guided setup (lateral distance layout; DIL initialisation and
+``--config paper`` (the default) is the paper's ML-Agents setup; ``--config
+guided`` is hapticsim's guided setup (lateral distance layout; DIL initialisation and
 constant BC for the force group); ``--distance-obs`` overrides the layout of either. Runtime on 2 cores,
 500k steps, 3 seeds, two runs at a time: ``guided.yaml`` with all five groups about 19 min of training
 and 7 min of evaluation (a visual run takes about twice as long as a force run).
@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hapticsim import configs
 from hapticsim.il.config import dump_config, load_config
 from hapticsim.study import PRESETS, Preset, _eval_job, _preset_config, _run, _train_job
 
@@ -45,7 +46,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3, help="runs per group")
     parser.add_argument("--trials", type=int, default=100, help="evaluation trials per condition")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--config", type=Path, default=Path("configs/paper.yaml"))
+    parser.add_argument("--config", default="paper",
+                        help="a shipped configuration (paper, guided) or a YAML file (default paper)")
     parser.add_argument("--out", type=Path, default=Path("results/learning"))
     parser.add_argument("--groups", nargs="+", choices=GROUPS, default=list(DEFAULT_GROUPS),
                         help="groups to train (the baselines are PPO alone on the force / visual observations)")
@@ -60,7 +62,7 @@ def main() -> None:
     from hapticsim.il.train import GROUPS as TRAIN_GROUPS
 
     preset: Preset = dataclasses.replace(PRESETS["quick"], total_steps=args.steps, trials=args.trials)
-    config = _preset_config(load_config(args.config), preset, args.distance_obs)
+    config = _preset_config(load_config(configs.resolve(args.config)), preset, args.distance_obs)
     text = dump_config(config)
     args.out.mkdir(parents=True, exist_ok=True)
     demos = {g: collect(args.out / "demos" / g, demos=args.seeds, condition=1, seed=1000 * k, progress=False)

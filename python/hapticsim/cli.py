@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import errno
+import os
 import sys
 from pathlib import Path
+from typing import Any
+
+_MAX_MESSAGE = 400
+_CONFIG_HELP = "study configuration: a shipped one (paper, guided; see 'config show') or a YAML file"
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -96,12 +102,32 @@ def _demos_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_device(text: str) -> str:
+    """``text`` if it names a torch device usable here; ValueError naming --device otherwise."""
+    import torch
+
+    try:
+        device = torch.device(text)
+    except (RuntimeError, ValueError):
+        raise ValueError(f"--device: {text!r} is not a torch device (cpu, cuda, cuda:0, mps, ...)") from None
+    try:
+        torch.zeros(1, device=device)
+    except (RuntimeError, AssertionError) as err:  # a CPU-only build asserts on cuda
+        raise ValueError(f"--device: {text!r} is not available on this machine ({err})") from None
+    return text
+
+
 def _train(args: argparse.Namespace) -> int:
     from hapticsim.il.config import load_config
     from hapticsim.il.train import train_run
 
+    _check_device(args.device)
+
     demos = args.demos[0] if args.demos and len(args.demos) == 1 else args.demos  # one directory or file
-    result = train_run(load_config(args.config), args.group, demos, args.seed, args.out, total_steps=args.steps,
+    from hapticsim.configs import resolve
+
+    config = load_config(resolve(args.config))
+    result = train_run(config, args.group, demos, args.seed, args.out, total_steps=args.steps,
                        num_envs=args.envs, resume=args.resume, progress=not args.no_progress, device=args.device)
     print(f"{args.group} (seed {args.seed}): final model {result.final_model_path}, "
           f"{len(result.checkpoints)} checkpoints kept, episodes in {result.reward_curve_path}, "
@@ -118,9 +144,10 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     base = EnvConfig()
     if args.config is not None:
+        from hapticsim.configs import resolve
         from hapticsim.il.config import load_config
 
-        base = load_config(args.config).hapticsim
+        base = load_config(resolve(args.config)).hapticsim
     if args.groups and len(args.groups) not in (1, len(args.run)):
         raise ValueError(f"--group: give one group or one per run ({len(args.run)}), got {len(args.groups)}")
     results, group_of, selection = {}, {}, {}
@@ -164,7 +191,7 @@ def _add_eval_export_parsers(sub: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--trials", type=int, default=100, help="trials per condition (default 100)")
     evaluate.add_argument("--seed", type=int, default=0, help="trial k starts from seed + k (default 0)")
     evaluate.add_argument("--num-envs", type=int, default=10, help="batched environments (default 10)")
-    evaluate.add_argument("--config", type=Path, default=None, help="study YAML (its hapticsim: section)")
+    evaluate.add_argument("--config", default=None, help=f"{_CONFIG_HELP} (its hapticsim: section)")
     evaluate.add_argument("--group", dest="groups", nargs="+", default=None,
                           help="table group per run: force, visual, rl, force-baseline, visual-baseline")
     pick = evaluate.add_mutually_exclusive_group()
@@ -174,13 +201,40 @@ def _add_eval_export_parsers(sub: argparse._SubParsersAction) -> None:
     pick.add_argument("--sample", dest="deterministic", action="store_const", const=False,
                       help="sample actions from the policy (seeded per trial)")
     evaluate.add_argument("--out", type=Path, default=Path("results/evaluation"))
-    evaluate.set_defaults(func=_evaluate)
+    evaluate.set_defaults(func=_evaluate, outputs=[("out", True)])
     export = sub.add_parser("export", help="export a policy's deterministic actor as ONNX and check it")
     export.add_argument("model", type=Path, help="run directory or model .zip")
     export.add_argument("--out", type=Path, default=Path("policy.onnx"))
     export.add_argument("--obs-rms", type=Path, default=None, help="normaliser .npz (default: next to the model)")
     export.add_argument("--n", type=int, default=1000, help="observations compared (default 1000)")
-    export.set_defaults(func=_export)
+    export.set_defaults(func=_export, outputs=[("out", False)])
+
+
+def _config_show(args: argparse.Namespace) -> int:
+    from hapticsim.configs import shipped_text
+
+    sys.stdout.write(shipped_text(args.name))
+    return 0
+
+
+def _config_list(args: argparse.Namespace) -> int:
+    from hapticsim.configs import SHIPPED, shipped_path
+
+    for name in SHIPPED:
+        print(f"{name:<8} {shipped_path(name)}")
+    return 0
+
+
+def _add_config_parser(sub: argparse._SubParsersAction) -> None:
+    from hapticsim.configs import SHIPPED
+
+    config = sub.add_parser("config", help="the shipped study configurations: list them, print one to copy and edit")
+    config_sub = config.add_subparsers(dest="config_command", required=True)
+    show = config_sub.add_parser("show", help="print a shipped configuration (redirect it to a file to edit it)")
+    show.add_argument("name", choices=SHIPPED)
+    show.set_defaults(func=_config_show)
+    listing = config_sub.add_parser("list", help="the shipped configurations and their files")
+    listing.set_defaults(func=_config_list)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -191,14 +245,24 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """Every (sub)command takes ``--debug``: a traceback instead of the one-line error."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                          help="show the traceback of an error instead of one line")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hapticsim-train", description=__doc__)
+    parser = _Parser(prog="hapticsim-train", description=__doc__)
+    parser.set_defaults(debug=False)
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="scripted insertion through every contact phase: contact events and forces")
     demo.add_argument("--press-mm", type=float, default=0.2,
                       help="how far the scripted path presses into a surface, mm (default 0.2)")
     demo.add_argument("--csv", type=Path, default=None, help="also write the per-tick trace to this CSV file")
-    demo.set_defaults(func=_demo)
+    demo.set_defaults(func=_demo, outputs=[("csv", False)])
     watch = sub.add_parser("watch", help="run one environment episode and write it as a GIF (or MP4)")
     watch.add_argument("--policy", choices=["scripted", "random"], default="scripted")
     watch.add_argument("--condition", default="1", help="fixed, 1 or 2 (default 1)")
@@ -206,7 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     watch.add_argument("--seed", type=int, default=0)
     watch.add_argument("--every", type=int, default=2, help="draw every N-th step (default 2)")
     watch.add_argument("--out", type=Path, default=Path("episode.gif"))
-    watch.set_defaults(func=_watch)
+    watch.set_defaults(func=_watch, outputs=[("out", False)])
     collect = sub.add_parser("collect", help="record demonstrations of the simulated operator on the simulated Panda")
     collect.add_argument("--demos", type=int, default=20, help="how many (default 20)")
     collect.add_argument("--condition", default="1", help="fixed, 1 or 2 (default 1)")
@@ -218,13 +282,13 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop in wall-clock time")
     collect.add_argument("--overwrite", action="store_true", help="record again over complete files")
     collect.add_argument("--no-progress", action="store_true", help="no progress bar")
-    collect.set_defaults(func=_collect)
+    collect.set_defaults(func=_collect, outputs=[("out", True)])
     demos = sub.add_parser("demos", help="inspect and export recorded demonstrations (.hsdemo)")
     demos_sub = demos.add_subparsers(dest="demos_command", required=True)
     show = demos_sub.add_parser("show", help="summary of one demonstration file")
     show.add_argument("file", type=Path)
     show.add_argument("--plot", type=Path, default=None, help="also write its force trace as a PNG")
-    show.set_defaults(func=_demos_show)
+    show.set_defaults(func=_demos_show, outputs=[("plot", False)])
     export = demos_sub.add_parser("export", help="export a directory of demonstrations (Minari dataset)")
     export.add_argument("dir", type=Path)
     export.add_argument("--minari", metavar="DATASET_ID", default=None, help="Minari dataset id to create")
@@ -234,9 +298,9 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--env-id", default="hapticsim/PipeInsertion-v0")
     export.add_argument("--data-path", type=Path, default=None,
                         help="datasets root (default $MINARI_DATASETS_PATH or ~/.minari/datasets)")
-    export.set_defaults(func=_demos_export)
+    export.set_defaults(func=_demos_export, outputs=[("data_path", True)])
     train = sub.add_parser("train", help="train one agent (GAIL + BC + PPO or a baseline) with checkpoints")
-    train.add_argument("--config", type=Path, required=True, help="ML-Agents trainer YAML (e.g. configs/paper.yaml)")
+    train.add_argument("--config", required=True, help=_CONFIG_HELP)
     train.add_argument("--group", choices=["force", "visual", "rl", "force-baseline", "visual-baseline"],
                        required=True)
     train.add_argument("--demos", type=Path, nargs="+", default=None,
@@ -248,30 +312,86 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
     train.add_argument("--device", default="cpu")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
-    train.set_defaults(func=_train)
+    train.set_defaults(func=_train, outputs=[("out", True)])
     _add_eval_export_parsers(sub)
+    _add_config_parser(sub)
     rep = sub.add_parser("reproduce", help="the whole study: demonstrations, all runs, evaluation, tables, figures")
     rep.add_argument("--preset", choices=["smoke", "quick", "paper"], default="quick")
-    rep.add_argument("--config", type=Path, default=Path("configs/paper.yaml"))
+    rep.add_argument("--config", default="paper", help=f"{_CONFIG_HELP} (default paper)")
     rep.add_argument("--out", type=Path, default=Path("results"), help="parent folder of results/<name>/")
     rep.add_argument("--name", default=None, help="results folder name (default: the preset's)")
     rep.add_argument("--workers", type=int, default=2, help="local processes for training and evaluation")
     rep.add_argument("--seed", type=int, default=0)
     rep.add_argument("--distance-obs", choices=["scalar", "lateral"], default=None,
                      help="distance layout of every run: the paper's scalar or its lateral (y, z) components, "
-                          "an extension (default: the config's, scalar in configs/paper.yaml)")
-    rep.set_defaults(func=_reproduce)
+                          "an extension (default: the config's, scalar in paper)")
+    rep.set_defaults(func=_reproduce, outputs=[("out", True)])
     return parser
 
 
+def _refuse_unwritable(path: Path, expect_dir: bool) -> None:
+    """Fail before any work when the output ``path`` cannot be written: an OSError naming the path when a
+    file stands where a folder must be (or the reverse), or the nearest existing folder is read-only."""
+    if path.exists() and path.is_dir() != expect_dir:
+        if expect_dir:
+            raise NotADirectoryError(errno.ENOTDIR, "not a directory (the output folder is a file)", str(path))
+        raise IsADirectoryError(errno.EISDIR, "is a directory (the output is a file)", str(path))
+    existing = path if expect_dir and path.exists() else path.parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, f"not a directory, so {path} cannot be created", str(existing))
+    if not os.access(existing, os.W_OK | os.X_OK):
+        if os.statvfs(existing).f_flag & os.ST_RDONLY:
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(existing))
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(existing))
+
+
+def _outputs(args: argparse.Namespace) -> list[tuple[Path, bool]]:
+    """The command's output paths, each with whether it is a folder (from ``set_defaults(outputs=...)``)."""
+    found = []
+    for name, is_dir in getattr(args, "outputs", ()):
+        value = getattr(args, name, None)
+        if value is not None:
+            found.append((Path(value), is_dir))
+    return found
+
+
+def _one_line(err: BaseException) -> str:
+    """``err`` as one line naming the file (OSError) or key (the project's errors and ValueError) and the
+    reason; a long message is shortened."""
+    if isinstance(err, OSError) and err.filename is not None:
+        reason = err.strerror or str(err)
+        target = f"{err.filename} -> {err.filename2}" if err.filename2 is not None else f"{err.filename}"
+        text = f"{target}: {reason}"
+    else:
+        text = str(err) or type(err).__name__
+        if isinstance(err, OSError) and err.errno is not None and err.strerror:
+            text = err.strerror
+    text = " ".join(text.split())  # one line, whatever the message held
+    return text if len(text) <= _MAX_MESSAGE else text[: _MAX_MESSAGE - 5] + " ..."
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand. A user's error (the project's own error types, a ValueError from the input, an
+    OSError from the file system) prints one line, ``hapticsim-train: error: <file or key>: <reason>``, and
+    returns 2 (1 for a file-system error); ``--debug`` shows the traceback instead."""
+    from hapticsim.errors import HapticsimError
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    outputs = _outputs(args)
     try:
+        for path, is_dir in outputs:
+            _refuse_unwritable(path, is_dir)
         return int(args.func(args))
-    except ValueError as err:
-        print(f"hapticsim-train: error: {err}", file=sys.stderr)
-        return 2
+    except (HapticsimError, ValueError, OSError) as err:
+        if getattr(args, "debug", False):
+            raise
+        if isinstance(err, OSError) and err.filename is None and outputs:  # e.g. ENOSPC from a write()
+            err = OSError(err.errno, err.strerror or str(err), str(outputs[0][0]))
+        print(f"hapticsim-train: error: {_one_line(err)}", file=sys.stderr)
+        return 1 if isinstance(err, OSError) and not isinstance(err, HapticsimError) else 2
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import time
 from collections.abc import Callable
@@ -27,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hapticsim import configs
 from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config, load_config
 
 DEMO_GROUPS = ("force", "visual")
@@ -47,7 +49,9 @@ class Preset:
 
 
 PRESETS: dict[str, Preset] = {
-    "smoke": Preset(demos_per_group=1, total_steps=128, trials=4, max_episode_steps=40, buffer_size=64,
+    # smoke: 16-step episodes, so that each environment finishes two within a rollout of 32 steps (runs reset
+    # their environments at every checkpoint, here every rollout) and Fig. 6 has episodes to draw.
+    "smoke": Preset(demos_per_group=1, total_steps=128, trials=4, max_episode_steps=16, buffer_size=64,
                     batch_size=32, num_epoch=1, num_envs=2),
     "quick": Preset(demos_per_group=2, total_steps=250_000, trials=100, max_episode_steps=1000),
     "paper": Preset(demos_per_group=20, total_steps=None, trials=100, max_episode_steps=None, poor=(8, 20)),
@@ -117,10 +121,11 @@ def _run(executor: ProcessPoolExecutor | None, fn: Callable[..., Any], jobs: lis
 
 
 def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results", name: str | None = None,
-              config_path: str | os.PathLike[str] = "configs/paper.yaml", workers: int = 2, seed: int = 0,
+              config_path: str | os.PathLike[str] = "paper", workers: int = 2, seed: int = 0,
               log: Callable[[str], None] = print, distance_obs: str | None = None) -> Path:
     """Run the study for ``preset``; returns ``results/<name>`` (``name`` defaults to the preset's name).
-    ``distance_obs`` ("scalar" | "lateral") overrides the configuration's distance layout for every run.
+    ``config_path`` is a shipped configuration's name (``paper``, ``guided``) or a file; ``distance_obs``
+    ("scalar" | "lateral") overrides the configuration's distance layout for every run.
 
     Re-running continues: finished demonstrations and training runs are kept (runs resume from their
     last checkpoint), evaluation is redone."""
@@ -133,7 +138,7 @@ def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results
     from hapticsim.eval.report import write_figures, write_tables
 
     p = PRESETS[preset]
-    config = _preset_config(load_config(Path(config_path)), p, distance_obs)
+    config = _preset_config(load_config(configs.resolve(config_path)), p, distance_obs)
     steps = {group: config.group_settings(group).max_steps for group in (*DEMO_GROUPS, *BASELINES.values())}
     out = Path(out_root) / (name or preset)
     out.mkdir(parents=True, exist_ok=True)
@@ -184,15 +189,18 @@ def reproduce(preset: str = "quick", out_root: str | os.PathLike[str] = "results
     write_tables(results, group_of, out)
     curves = {run: out / "runs" / run / "episodes.csv" for run in group_of}
     write_figures(curves, results, group_of, out)
+    def finite(value: float) -> float | None:  # JSON has no NaN: a mean over no successful trial is null
+        return value if math.isfinite(value) else None
+
     summary = {
         "preset": preset, "seed": seed, "steps_per_run": steps_per_run, "trials": p.trials,
         "wall_time_s": round(time.perf_counter() - t0, 1),
         "runs": {run: {"group": group_of[run], "deterministic": deterministic[run],
                        **{f"success_c{c}": results[run][c].success_rate for c in (1, 2)},
-                       **{f"mean_length_c{c}": results[run][c].mean_length for c in (1, 2)}}
+                       **{f"mean_length_c{c}": finite(results[run][c].mean_length) for c in (1, 2)}}
                  for run in group_of},
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True))
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True, allow_nan=False))
     log(f"{'run':<18} {'group':<16} {'success c1':>10} {'success c2':>10}")
     for run in group_of:
         r1, r2 = results[run][1].success_rate, results[run][2].success_rate

@@ -172,3 +172,84 @@ def test_registered_with_gymnasium() -> None:
     obs, _ = env.reset(seed=1)
     assert obs.shape == (2,)
     assert env.spec is not None and env.spec.id == ENV_ID
+
+
+def _run_to_truncation(env: gym.Env) -> tuple[int, list[float]]:
+    env.reset(seed=0)
+    rewards: list[float] = []
+    while True:
+        _, reward, terminated, truncated, _ = env.step(np.zeros(3))
+        assert not terminated  # the fixed start at rest never reaches the pad
+        rewards.append(float(reward))
+        if truncated:
+            return len(rewards), rewards
+
+
+def test_max_episode_steps_through_gym_make() -> None:
+    """gym.make's max_episode_steps (taken by Gymnasium for its TimeLimit) is the env's episode length:
+    truncation and Eq. 11's MaxStep (-1/MaxStep per step in free space at rest)."""
+    fast = {"condition": "fixed", "obs_mode": "position", "decision_period_ticks": 1}
+    env = gym.make(ENV_ID, max_episode_steps=10000, **fast)
+    assert env.unwrapped.config.max_episode_steps == 10000
+    assert env.spec is not None and env.spec.max_episode_steps == 10000
+    steps, rewards = _run_to_truncation(env)
+    assert steps == 10000
+    assert rewards[0] == pytest.approx(-1.0 / 10000, rel=1e-12) and rewards[-1] == pytest.approx(-1.0 / 10000)
+    # The same through the configuration, and a spec recreated from the env's own keeps it.
+    direct = PipeInsertionEnv(config=EnvConfig(max_episode_steps=10000, **fast))
+    assert _run_to_truncation(direct) == (steps, rewards)
+    assert gym.make(env.spec).unwrapped.config.max_episode_steps == 10000
+    # Without the keyword (or with -1, no TimeLimit) the configuration's value holds: 1000 by default.
+    default = gym.make(ENV_ID, **fast)
+    assert default.spec is not None and default.spec.max_episode_steps is None
+    steps, rewards = _run_to_truncation(default)
+    assert steps == 1000 and rewards[0] == pytest.approx(-1.0 / 1000, rel=1e-12)
+    assert gym.make(ENV_ID, max_episode_steps=-1, config=EnvConfig(max_episode_steps=7, **fast)
+                    ).unwrapped.config.max_episode_steps == 7
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        gym.make(ENV_ID, max_episode_steps=0)
+
+
+@pytest.mark.parametrize(("field", "value"), [("dt_s", 0.0), ("dt_s", -0.001), ("decision_period_ticks", 0),
+                                              ("max_episode_steps", 0), ("decision_period_ticks", 2**40),
+                                              ("handle_mass_kg", 0.0), ("num_normal_rays", 1),
+                                              ("inner_outer_radius_m", 0.07)])
+def test_bad_config_is_a_value_error_naming_the_field(field: str, value: float) -> None:
+    """The core's own range checks run at construction, before anything divides by a field, and name the
+    field as EnvConfig spells it."""
+    with pytest.raises(ValueError, match=f"^{field}: "):
+        EnvConfig(**{field: value})
+    with pytest.raises(ValueError, match=f"^{field}: "):
+        PipeInsertionEnv(**{field: value})
+    # gym.make takes max_episode_steps for its TimeLimit, whose own check names it.
+    with pytest.raises(ValueError, match=f"^{field}: " if field != "max_episode_steps" else field):
+        gym.make(ENV_ID, **{field: value})
+
+
+def test_bad_reset_options_are_value_errors_naming_the_key() -> None:
+    env = PipeInsertionEnv(condition="fixed")
+    tip = [-0.1, 0.0, 0.0]
+    cases = [
+        ("bogus", r"^options: expected a dict"),
+        ({"start": {"inner_tip_position_m": tip}}, r"options\['start'\]: missing 'T_world_outer'"),
+        ({"start": {"T_world_outer": np.eye(4)}}, r"options\['start'\]: missing 'inner_tip_position_m'"),
+        ({"start": {"T_world_outer": np.eye(4), "inner_tip_position_m": tip, "speed": 1}},
+         r"unknown keys \['speed'\]"),
+        ({"start": {"T_world_outer": np.eye(3), "inner_tip_position_m": tip}},
+         r"T_world_outer: expected shape \(4, 4\)"),
+        ({"start": {"T_world_outer": np.eye(4), "inner_tip_position_m": "here"}}, r"inner_tip_position_m: expected"),
+        ({"start": {"T_world_outer": np.eye(4), "inner_tip_position_m": [1e39, 0.0, 0.0]}},
+         r"inner_tip_position_m: position .* more than 100 m"),
+        ({"start": Start(np.eye(4), np.array([np.inf, 0.0, 0.0]))}, r"inner_tip_position_m: non-finite"),
+        ({"start": 3}, r"options\['start'\]: expected a Start or a dict, got int"),
+        ({"condition": 5}, r"condition: expected one of"),
+    ]
+    far = np.eye(4)
+    far[0, 3] = 1e39
+    cases.append(({"start": {"T_world_outer": far, "inner_tip_position_m": tip}}, r"T_world_outer: position"))
+    for options, message in cases:
+        with pytest.raises(ValueError, match=message):
+            env.reset(seed=0, options=options)  # type: ignore[arg-type]
+    # Nothing above changed the env: a good start still works, at the edge of the bound too.
+    obs, _ = env.reset(options={"start": {"T_world_outer": np.eye(4), "inner_tip_position_m": [-99.0, 0.0, 0.0]}})
+    assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)

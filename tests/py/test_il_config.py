@@ -29,7 +29,7 @@ from hapticsim.il.config import (
 )
 
 REPO = Path(__file__).resolve().parents[2]
-PAPER = REPO / "configs" / "paper.yaml"
+PAPER = REPO / "python" / "hapticsim" / "configs" / "paper.yaml"
 
 # Like the PPO example of ML-Agents' docs/Training-Configuration-File.md / config/ppo/*.yaml, with
 # default_settings (numbers written the ML-Agents way, 3.0e-4 and 5.0e5, and the bare 3e-4 / 5e5 too).

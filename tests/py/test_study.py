@@ -2,49 +2,122 @@
 
 from __future__ import annotations
 
+import csv
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 from PIL import Image
 
 from hapticsim.cli import main
+from hapticsim.il.config import load_config
+from hapticsim.study import PRESETS
 
 ROOT = Path(__file__).resolve().parents[2]
+CONFIGS = ROOT / "python" / "hapticsim" / "configs"
+
+
+RUNS = {"force_1": "force", "visual_1": "visual", "rl": "rl", "force_baseline": "force-baseline",
+        "visual_baseline": "visual-baseline"}
+RUN_FIELDS = {"group", "deterministic", "success_c1", "success_c2", "mean_length_c1", "mean_length_c2"}
+CLI = Path(sys.executable).parent / "hapticsim-train"
+
+
+def _reproduce_from(cwd: Path) -> subprocess.CompletedProcess[str]:
+    """The installed command from a folder outside the checkout, on its defaults (the shipped paper config)."""
+    return subprocess.run([str(CLI), "reproduce", "--preset", "smoke", "--workers", "1", "--out", "results"],
+                          cwd=cwd, capture_output=True, text=True, timeout=600, check=False)
 
 
 def test_reproduce_smoke_writes_every_table_and_figure(tmp_path: Path) -> None:
-    code = main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "paper.yaml"),
-                 "--out", str(tmp_path), "--workers", "1"])
-    assert code == 0
-    out = tmp_path / "smoke"
+    """What the smoke preset must produce, run as a new user would: the installed command, from another folder,
+    without --config (the shipped paper configuration). Its numbers are fixed by the physics: 16-step
+    episodes (0.32 s) cannot reach the pad from a start 0.4-1.0 m away at the handle's 0.43 m/s, so every
+    episode is truncated with Eq. 11's 16 x (-1/16) = -1 when nothing is touched, and every success rate is 0."""
+    result = _reproduce_from(tmp_path)
+    assert result.returncode == 0, result.stderr
+    out = tmp_path / "results" / "smoke"
+    log = result.stdout
+    for line in ("[1/4] collecting 1 demonstrations per group", "[2/4] training 5 runs of 128 steps on 1 worker(s)",
+                 "[3/4] evaluating every run over 4 trials in conditions 1 and 2", "[4/4] writing tables and figures",
+                 f"results written to {Path('results') / 'smoke'}"):
+        assert line in log, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]  # nothing written beside it
+
+    # The configuration every run used: the shipped paper.yaml with the smoke preset's overrides.
+    config = load_config(out / "config.yaml")
+    smoke = PRESETS["smoke"]
+    assert config.hapticsim.max_episode_steps == smoke.max_episode_steps == 16
+    assert config.hapticsim.distance_obs == "scalar"
+    assert {name: s.max_steps for name, s in config.behaviors.items()} == {"PipeInsertion": 128}
+
     for n, stem in ((2, "force_condition1"), (3, "visual_condition1"), (4, "force_condition2"),
                     (5, "visual_condition2")):
-        for ext in ("csv", "md"):
-            table = out / f"table{n}_{stem}.{ext}"
-            assert table.exists() and table.stat().st_size > 0, table
+        with (out / f"table{n}_{stem}.csv").open() as fh:
+            rows = list(csv.reader(fh))
+        assert len(rows) >= 2 and all(len(row) == len(rows[0]) for row in rows), (n, rows)
+        assert (out / f"table{n}_{stem}.md").read_text().startswith(f"**Table {n}.**")
     for fig in ("fig6_reward_curves", "fig7_group_distribution", "fig8_lengths_condition1",
                 "fig9_lengths_condition2"):
         with Image.open(out / f"{fig}.png") as im:
             assert im.size[0] > 200 and im.size[1] > 200
-    summary = json.loads((out / "summary.json").read_text())
-    assert set(summary["runs"]) == {"force_1", "visual_1", "rl", "force_baseline", "visual_baseline"}
-    for run in summary["runs"].values():
-        assert 0.0 <= run["success_c1"] <= 1.0 and 0.0 <= run["success_c2"] <= 1.0
-        assert run["deterministic"] is False  # paper.yaml: ML-Agents' default, sampled actions
-    assert len(list((out / "demos" / "force").glob("*.hsdemo"))) == 1
-    assert (out / "runs" / "force_1" / "final_model.zip").exists()
+
+    summary = json.loads((out / "summary.json").read_text(), parse_constant=_refuse)  # strict JSON: no NaN
+    assert set(summary) == {"preset", "seed", "steps_per_run", "trials", "wall_time_s", "runs"}
+    assert (summary["preset"], summary["seed"], summary["steps_per_run"], summary["trials"]) == ("smoke", 0, 128, 4)
+    assert summary["wall_time_s"] > 0
+    assert set(summary["runs"]) == set(RUNS)
+    for run, fields in summary["runs"].items():
+        assert set(fields) == RUN_FIELDS, run
+        assert fields["group"] == RUNS[run]
+        assert fields["deterministic"] is False  # paper.yaml: ML-Agents' default, sampled actions
+        assert (fields["success_c1"], fields["success_c2"]) == (0.0, 0.0), run
+        assert (fields["mean_length_c1"], fields["mean_length_c2"]) == (None, None), run  # no successful trial
+
+    with (out / "results.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert sorted((r["run"], r["condition"]) for r in rows) == sorted((run, c) for run in RUNS for c in "12")
+    for r in rows:
+        assert (r["trials"], r["successes"], r["success_rate"]) == ("4", "0", "0.0000")
+        assert float(r["success_rate"]) == summary["runs"][r["run"]][f"success_c{r['condition']}"]
+
+    for group in ("force", "visual"):
+        assert [p.name for p in (out / "demos" / group).iterdir()] == ["demo_000.hsdemo"]
+    for run in RUNS:
+        assert (out / "runs" / run / "final_model.zip").is_file()
+        with (out / "runs" / run / "episodes.csv").open() as fh:
+            episodes = list(csv.DictReader(fh))
+        # 2 environments x 64 steps each, reset at each 64-step checkpoint: 4 episodes each, all truncated.
+        assert [int(e["step"]) for e in episodes] == [32, 32, 64, 64, 96, 96, 128, 128], run
+        assert {(e["length"], e["success"]) for e in episodes} == {("16", "0")}, run
+        # Eq. 11 without success: each step gives -2/16, -1/16 or 0.
+        assert all(-2.0 - 1e-9 <= float(e["reward"]) <= 1e-9 for e in episodes), run
+
+    # Re-running continues: demonstrations and finished runs are kept, evaluation is redone and, seeded,
+    # gives the same figures.
+    kept = {p: p.read_bytes() for p in (*out.glob("demos/*/*.hsdemo"), *out.glob("runs/*/final_model.zip"))}
+    again = _reproduce_from(tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert all(p.read_bytes() == data for p, data in kept.items())
+    second = json.loads((out / "summary.json").read_text())
+    assert {k: v for k, v in second.items() if k != "wall_time_s"} == {
+        k: v for k, v in summary.items() if k != "wall_time_s"}
+
+
+def _refuse(constant: str) -> None:
+    raise AssertionError(f"summary.json holds {constant}, which is not JSON")
 
 
 def test_reproduce_smoke_with_the_guided_config(tmp_path: Path) -> None:
-    """configs/guided.yaml: every run observes the lateral layout, the force runs are initialised by
-    behavioural cloning, the visual runs use their own behavior without pretraining; the preset reaches
-    every behavior; --distance-obs overrides the configuration's layout."""
+    """The shipped guided configuration (named, not a path): every run observes the lateral layout, the force
+    runs are initialised by behavioural cloning, the visual runs use their own behavior without pretraining;
+    the preset reaches every behavior; --distance-obs overrides the configuration's layout."""
     from hapticsim.eval.evaluate import load_policy
-    from hapticsim.il.config import load_config
-    from hapticsim.study import PRESETS, _preset_config
+    from hapticsim.study import _preset_config
 
-    assert main(["reproduce", "--preset", "smoke", "--config", str(ROOT / "configs" / "guided.yaml"),
+    assert main(["reproduce", "--preset", "smoke", "--config", "guided",
                  "--out", str(tmp_path), "--workers", "1"]) == 0
     out = tmp_path / "smoke"
     config = load_config(out / "config.yaml")
@@ -65,7 +138,7 @@ def test_reproduce_smoke_with_the_guided_config(tmp_path: Path) -> None:
         assert settings is not None and settings.max_steps == smoke.total_steps
         assert settings.hyperparameters.buffer_size == smoke.buffer_size
     # --distance-obs reaches the configuration every run is trained and evaluated with.
-    guided = load_config(ROOT / "configs" / "guided.yaml")
+    guided = load_config(CONFIGS / "guided.yaml")
     assert _preset_config(guided, PRESETS["smoke"], "scalar").hapticsim.distance_obs == "scalar"
     assert _preset_config(guided, PRESETS["smoke"]).hapticsim.distance_obs == "lateral"
     with pytest.raises(SystemExit):

@@ -22,6 +22,34 @@ DISTANCE_OBS: dict[str, Any] = {
     "scalar": _core.DistanceObs.SCALAR,    # the paper's distance from the outer pipe's axis (1 number)
     "lateral": _core.DistanceObs.LATERAL,  # its components y, z in the outer pipe's frame (2 numbers)
 }
+# The C++ parameter each field sets, as the core's validation names it: its messages are reworded with
+# the field's name here.
+_CORE_FIELD: dict[str, str] = {
+    "dynamics.dt_s": "dt_s",
+    "dynamics.mass_kg": "handle_mass_kg",
+    "dynamics.damping_n_s_per_m": "handle_damping_n_s_per_m",
+    "dynamics.contact.stiffness_n_per_m": "contact_stiffness_n_per_m",
+    "dynamics.contact.damping_n_s_per_m": "contact_damping_n_s_per_m",
+    "dynamics.contact.friction_coefficient": "friction_coefficient",
+    "normal_estimator.num_rays": "num_normal_rays",
+    "outer.bore_radius_m": "outer_bore_radius_m",
+    "outer.wall_thickness_m": "outer_wall_thickness_m",
+    "outer.length_m": "outer_length_m",
+    "inner.outer_radius_m": "inner_outer_radius_m",
+    "inner.wall_thickness_m": "inner_wall_thickness_m",
+    "inner.length_m": "inner_length_m",
+}
+# Fields the Python side divides or counts by: checked here, before anything uses them.
+_INT32 = 2**31
+_AT_LEAST_ONE = ("decision_period_ticks", "max_episode_steps")
+_POSITIVE = ("dt_s",)
+
+
+def _core_message(message: str) -> str:
+    """The core's validation message with its parameter paths replaced by this dataclass's field names."""
+    for core, name in sorted(_CORE_FIELD.items(), key=lambda item: -len(item[0])):
+        message = message.replace(core, name)
+    return message
 
 
 @dataclass
@@ -51,7 +79,8 @@ class EnvConfig:
         self.validate()
 
     def validate(self) -> None:
-        """Raise ValueError naming the first bad field (the C++ structs check the rest)."""
+        """Raise ValueError naming the first bad field: types and finiteness here, ranges and geometry by
+        the C++ parameter structs' own validation (their messages reworded with these field names)."""
         if self.obs_mode not in OBS_MODES:
             raise ValueError(f"obs_mode: expected one of {sorted(OBS_MODES)}, got {self.obs_mode!r}")
         if self.distance_obs not in DISTANCE_OBS:
@@ -65,8 +94,21 @@ class EnvConfig:
                 raise ValueError(f"{f.name}: expected a number, got {value!r}")
             if f.type == "int" and not isinstance(value, int):
                 raise ValueError(f"{f.name}: expected an integer, got {value!r}")
+            if f.type == "int" and not -_INT32 <= value < _INT32:
+                raise ValueError(f"{f.name}: out of range, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"{f.name}: must be finite, got {value!r}")
+        for name in _AT_LEAST_ONE:
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name}: must be >= 1, got {getattr(self, name)!r}")
+        for name in _POSITIVE:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
+        try:
+            self.task_params()
+            self.scene_params()
+        except ValueError as err:
+            raise ValueError(_core_message(str(err))) from None
 
     @property
     def obs_dim(self) -> int:

@@ -16,6 +16,7 @@ truncated = ``max_episode_steps`` reached. One step = ``decision_period_ticks`` 
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
@@ -142,6 +143,13 @@ class PipeInsertionEnv(gym.Env[np.ndarray, np.ndarray]):
         from hapticsim import render
 
         return render.render_frame(scene_geometry(self.scene), self.frame_state())
+
+    def set_max_episode_steps(self, steps: int) -> None:
+        """Truncate episodes after ``steps`` policy steps, also Eq. 11's MaxStep, from the next reset() on
+        (``gym.make(..., max_episode_steps=steps)`` calls it; see ``hapticsim.envs.EpisodeLimitSync``)."""
+        config = dataclasses.replace(self.config, max_episode_steps=steps)  # validated
+        self.task = _core.PipeInsertionTask(self.scene, config.task_params())
+        self.config = config
 
     # --------------------------------------------------------------------------------- inspection
     @property

@@ -17,6 +17,7 @@ axis-aligned with +x, its tip centre at ``inner_tip_position_m``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,6 +27,10 @@ from hapticsim import _core
 
 CONDITIONS: tuple[str | int, ...] = ("fixed", 1, 2)
 _MAX_DRAWS = 1000
+# Explicit starts lie within this distance of the world origin on every axis (m): far enough for any scene,
+# near enough that an episode's positions stay well inside the observation's float32 bounds.
+START_BOUND_M = 100.0
+_START_KEYS = ("T_world_outer", "inner_tip_position_m")
 
 
 @dataclass(frozen=True)
@@ -39,23 +44,58 @@ class Start:
         return _core.StartState(T_world_outer=self.T_world_outer, inner_tip_position_m=self.inner_tip_position_m)
 
 
+def _array(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected numbers of shape {shape}, got {value!r}") from None
+    if a.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: non-finite value in {a.tolist()}")
+    return a
+
+
+def check_start(start: Any, name: str = "options['start']") -> Start:
+    """``start`` (a :class:`Start` or a mapping with keys T_world_outer (4, 4) and inner_tip_position_m (3,))
+    checked: both present, the right shapes, finite, positions within ``START_BOUND_M`` of the origin; the
+    pose's rigidity is checked by the core at reset. Raises ValueError naming the key."""
+    if isinstance(start, Start):
+        pose, tip = start.T_world_outer, start.inner_tip_position_m
+    elif isinstance(start, Mapping):
+        unknown = sorted(str(k) for k in start if k not in _START_KEYS)
+        if unknown:
+            raise ValueError(f"{name}: unknown keys {unknown} (expected {list(_START_KEYS)})")
+        missing = [k for k in _START_KEYS if k not in start]
+        if missing:
+            raise ValueError(f"{name}: missing {', '.join(repr(k) for k in missing)} (expected {list(_START_KEYS)})")
+        pose, tip = start["T_world_outer"], start["inner_tip_position_m"]
+    else:
+        raise ValueError(f"{name}: expected a Start or a dict, got {type(start).__name__}")
+    pose = _array(pose, (4, 4), f"{name}.T_world_outer")
+    tip = _array(tip, (3,), f"{name}.inner_tip_position_m")
+    for key, position in (("T_world_outer", pose[:3, 3]), ("inner_tip_position_m", tip)):
+        if np.any(np.abs(position) > START_BOUND_M):
+            raise ValueError(f"{name}.{key}: position {position.tolist()} m is more than {START_BOUND_M:g} m "
+                             "from the origin")
+    return Start(pose, tip)
+
+
 def start_from_options(options: dict[str, Any] | None, rng: np.random.Generator, condition: str | int,
                        scene: _core.PipeScene, query: _core.ContactQuery | None = None) -> Start:
     """The start of the next episode given reset options: {"start": Start | dict} (keys T_world_outer (4, 4),
     inner_tip_position_m (3,)) starts there, {"condition": ...} draws from that condition for this episode,
-    no options draws from `condition`. Unknown keys raise ValueError."""
-    options = dict(options or {})
-    unknown = set(options) - {"condition", "start"}
+    no options draws from `condition`. Anything else (not a mapping, unknown keys, a bad start) raises
+    ValueError naming it."""
+    if options is None:
+        options = {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options: expected a dict with keys 'condition' or 'start', got {options!r}")
+    unknown = sorted(str(k) for k in options if k not in ("condition", "start"))
     if unknown:
-        raise ValueError(f"options: unknown keys {sorted(unknown)} (expected 'condition' or 'start')")
+        raise ValueError(f"options: unknown keys {unknown} (expected 'condition' or 'start')")
     if "start" in options:
-        start = options["start"]
-        if isinstance(start, dict):
-            start = Start(np.asarray(start["T_world_outer"], dtype=np.float64),
-                          np.asarray(start["inner_tip_position_m"], dtype=np.float64))
-        if not isinstance(start, Start):
-            raise ValueError(f"options['start']: expected a Start or a dict, got {type(start).__name__}")
-        return start
+        return check_start(options["start"])
     return sample_start(rng, options.get("condition", condition), scene, query)
 
 

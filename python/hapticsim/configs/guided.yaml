@@ -1,4 +1,4 @@
-# hapticsim's guided setup: configs/paper.yaml (the paper's Sec. 4 / Table 1 values, cited there and below)
+# hapticsim's guided setup: paper.yaml (the paper's Sec. 4 / Table 1 values, cited there and below)
 # with four changes, each marked "guided (n):", that make the demonstration groups learn within 1M environment
 # steps from one demonstration per run (benchmarks/learning.py; figures in the README):
 #   1. hapticsim.distance_obs: lateral - the tip's offset from the outer pipe's axis is observed as its
@@ -15,7 +15,7 @@
 # Everything else is the paper's. Unity ML-Agents trainer format: default_settings (here the paper's
 # behavior) are deep-merged under every behavior; hapticsim.il.config.load_config reads it.
 
-default_settings:                     # the paper's settings, as configs/paper.yaml's PipeInsertion
+default_settings:                     # the paper's settings, as paper.yaml's PipeInsertion
   trainer_type: ppo                   # Table 1 "trainer: PPO"; Sec. 4 "PPO, configured as per the ML-Agents toolkit"
   hyperparameters:
     batch_size: 128                   # Table 1 "batch size 128"; Sec. 4 "a batch size of 128"

@@ -1,0 +1,2 @@
+class HapticsimError(Exception):
+    """Base of the errors hapticsim raises for bad input."""
