@@ -6,6 +6,7 @@ import base64
 import io
 import json
 import pickle
+import re
 import zipfile
 from pathlib import Path
 
@@ -262,3 +263,31 @@ def test_il_does_not_import_eval():
             "hapticsim.il.config; print(sorted(m for m in sys.modules if m.startswith('hapticsim.eval')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_a_damaged_manifest_is_an_error_naming_it(model, tmp_path):
+    from hapticsim.il.artifacts import run_deterministic
+
+    run = _run(tmp_path, model)
+    ckpt = run / "checkpoints" / "step-000000064"
+    ckpt.mkdir(parents=True)
+    for text, message in (("", "the manifest is empty"), ("{", "the manifest is not valid JSON"),
+                          ("[1, 2]", "the manifest must be a JSON object, got list"),
+                          ('{"config": 5}', "config: expected the configuration's YAML text"),
+                          ('{"config": "behaviors: {P: {}}", "env_config": {"obs_mode": "smell"}}',
+                           "env_config: obs_mode: expected one of")):
+        (ckpt / "manifest.json").write_text(text)
+        pattern = rf"^{re.escape(str(ckpt / 'manifest.json'))}: {re.escape(message)}"
+        if "env_config" not in text:
+            with pytest.raises(ArtifactError, match=pattern):
+                run_deterministic(run / "final_model.zip")
+        with pytest.raises(ArtifactError, match=pattern):
+            load_policy(run)
+
+
+def test_device_of_a_loaded_policy_is_checked(model, tmp_path):
+    from hapticsim.errors import DeviceError
+
+    run = _run(tmp_path, model)
+    with pytest.raises(DeviceError, match="device: 'bogus' is not a torch device"):
+        load_policy(run, device="bogus")

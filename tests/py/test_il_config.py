@@ -623,3 +623,28 @@ def test_oversized_and_binary_files_are_refused(tmp_path: Path) -> None:
     folder.mkdir()
     with pytest.raises(IsADirectoryError):  # an OSError naming the file
         load_config(folder)
+
+
+@pytest.mark.parametrize(("extra", "under", "message"), [
+    ("hidden_units: 100000000", "behaviors.PipeInsertion.network_settings",
+     "behaviors.PipeInsertion.network_settings.hidden_units: must be at most 4096 (a layer of that width would not "
+     "fit in memory), got 100000000"),
+    ("num_layers: 100000", "behaviors.PipeInsertion.network_settings",
+     "behaviors.PipeInsertion.network_settings.num_layers: must be at most 32 (far deeper than any ML-Agents "
+     "network), got 100000"),
+    ("reward_signals:\n  gail: {demo_path: d, network_settings: {hidden_units: 5000}}", "behaviors.PipeInsertion",
+     "behaviors.PipeInsertion.reward_signals.gail.network_settings.hidden_units: must be at most 4096"),
+    ("behavioral_cloning: {demo_path: d, batch_size: 2000000}", "behaviors.PipeInsertion",
+     "behaviors.PipeInsertion.behavioral_cloning.batch_size: must be at most 1048576"),
+])
+def test_absurd_sizes_are_refused_with_a_bound(extra: str, under: str, message: str) -> None:
+    assert _error(_with(extra, under=under)).startswith(message)
+
+
+def test_absurd_buffer_and_batch_sizes_name_their_own_bound() -> None:
+    assert _error(MINIMAL.replace("buffer_size: 2048", "buffer_size: 1000000000")) == (
+        "behaviors.PipeInsertion.hyperparameters.buffer_size: must be at most 1048576 (the rollout buffer would not "
+        "fit in memory), got 1000000000")
+    text = MINIMAL.replace("batch_size: 128", "batch_size: 2000000000").replace("buffer_size: 2048",
+                                                                                  "buffer_size: 2000000000")
+    assert _error(text).startswith("behaviors.PipeInsertion.hyperparameters.batch_size: must be at most 1048576")

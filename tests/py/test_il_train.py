@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -192,3 +193,55 @@ def test_cli_train(setup: tuple[Path, Path], tmp_path: Path, capsys: pytest.Capt
                "--out", str(tmp_path / "cli2"), "--steps", "64"])
     assert rc == 2
     assert "learns from demonstrations" in capsys.readouterr().err
+
+
+def test_resume_falls_back_over_damaged_checkpoints(setup: tuple[Path, Path], tmp_path: Path) -> None:
+    """A damaged newest checkpoint (not a zip, no state.json, an empty manifest) is set aside with a warning
+    and the run resumes from the previous one, ending where the uninterrupted run ends."""
+    from hapticsim.errors import ArtifactError
+    from hapticsim.il.train import DamagedCheckpointWarning
+
+    config_path, demos = setup
+    config = load_config(config_path)
+    kwargs = {"seed": 5, "total_steps": 192, "progress": False}
+    reference = _params(train_run(config, "force", demos, out_dir=tmp_path / "ref", **kwargs).final_model_path)
+    run = tmp_path / "run"
+    train_run(config, "force", demos, out_dir=run, **kwargs)
+    damages = {
+        "model.zip": lambda ckpt: (ckpt / "model.zip").write_bytes(b"PK\x03\x04 truncated"),
+        "state.json": lambda ckpt: (ckpt / "state.json").unlink(),
+        "manifest.json": lambda ckpt: (ckpt / "manifest.json").write_text(""),
+    }
+    for n, (name, damage) in enumerate(damages.items(), start=1):
+        assert [s for s, _ in find_checkpoints(run)] == [128, 192]
+        newest = find_checkpoints(run)[-1][1]
+        damage(newest)
+        with pytest.warns(DamagedCheckpointWarning, match=rf"step-000000192 is damaged \(.*{re.escape(name)}.*\); "
+                          r"resuming from the earlier step-000000128"):
+            result = train_run(config, "force", demos, out_dir=run, resume=True, **kwargs)
+        aside = "step-000000192.damaged" + ("" if n == 1 else f"-{n}")
+        assert (run / "checkpoints" / aside).is_dir()  # kept for inspection, out of find_checkpoints' sight
+        for key, value in _params(result.final_model_path).items():
+            torch.testing.assert_close(value, reference[key], rtol=0, atol=1e-6)
+    for _, ckpt in find_checkpoints(run):
+        (ckpt / "state.json").unlink()
+    with pytest.raises(ArtifactError, match=r"--resume: no checkpoint in .* can be read"):
+        train_run(config, "force", demos, out_dir=run, resume=True, **kwargs)
+
+
+def test_device_is_checked_before_anything_is_written(setup: tuple[Path, Path], tmp_path: Path) -> None:
+    from hapticsim.errors import DeviceError
+    from hapticsim.il.devices import resolve_device
+
+    config_path, demos = setup
+    with pytest.raises(DeviceError, match=r"device: 'bogus' is not a torch device"):
+        train_run(load_config(config_path), "rl", None, seed=0, out_dir=tmp_path / "run", progress=False,
+                  device="bogus")
+    assert not (tmp_path / "run").exists()
+    assert resolve_device("cpu") == "cpu" and resolve_device("auto") in ("cpu", "cuda")
+    if not torch.cuda.is_available():
+        with pytest.raises(DeviceError, match="CUDA is not available on this machine"):
+            resolve_device("cuda")
+        with pytest.raises(DeviceError, match="CUDA is not available"):
+            train_run(load_config(config_path), "rl", None, seed=0, out_dir=tmp_path / "run", progress=False,
+                      device="cuda")

@@ -53,6 +53,7 @@ from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion import observation_space
 from hapticsim.errors import ArtifactError
 from hapticsim.il.config import load_config
+from hapticsim.il.devices import resolve_device
 from hapticsim.il.policy import MultiHeadActorCriticPolicy
 
 __all__ = [
@@ -70,6 +71,8 @@ __all__ = [
     "load_vec_normalize",
     "policy_spec",
     "read_manifest",
+    "read_state_dict",
+    "read_torch",
     "run_deterministic",
     "save_vec_normalize",
 ]
@@ -216,14 +219,25 @@ def _read_member(z: zipfile.ZipFile, name: str, path: Path) -> bytes:
         raise ArtifactError(f"{path}: member {name!r} cannot be read ({_short(exc)})") from None
 
 
-def read_state_dict(data: bytes, where: str, device: str | torch.device = "cpu") -> dict[str, torch.Tensor]:
-    """A ``torch.save``'d state dict read with ``weights_only=True`` (tensors, numbers, plain containers:
-    nothing else is unpickled); :class:`ArtifactError` naming ``where`` otherwise."""
+def read_torch(data: bytes | Path, where: str, device: str | torch.device = "cpu") -> Any:
+    """What ``torch.save`` wrote, read with ``weights_only=True`` (tensors, numbers, strings and plain
+    containers: nothing else is unpickled); :class:`ArtifactError` naming ``where`` otherwise."""
+    if isinstance(data, Path):
+        if not data.is_file():
+            raise ArtifactError(f"{where}: missing")
+        if data.stat().st_size > MAX_MEMBER_BYTES:
+            raise ArtifactError(f"{where}: larger than {MAX_MEMBER_BYTES} bytes")
     try:
-        state = torch.load(io.BytesIO(data), map_location=device, weights_only=True)
-    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, TypeError, AttributeError,
-            zipfile.BadZipFile) as exc:
+        return torch.load(data if isinstance(data, Path) else io.BytesIO(data), map_location=device,
+                          weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, TypeError, AttributeError, KeyError,
+            zipfile.BadZipFile, OSError) as exc:
         raise ArtifactError(f"{where}: not a plain state dict of tensors ({_short(exc)})") from None
+
+
+def read_state_dict(data: bytes, where: str, device: str | torch.device = "cpu") -> dict[str, torch.Tensor]:
+    """A module's state dict (names to tensors) read with :func:`read_torch`."""
+    state = read_torch(data, where, device)
     if not isinstance(state, Mapping) or not all(isinstance(k, str) and isinstance(v, torch.Tensor)
                                                  for k, v in state.items()):
         raise ArtifactError(f"{where}: expected a mapping of parameter names to tensors")
@@ -345,6 +359,7 @@ def _data_json(z: zipfile.ZipFile, path: Path) -> dict[str, Any]:
 def load_model(model_path: str | os.PathLike[str], device: str = "cpu") -> InferenceModel:
     """The policy of an SB3 ``PPO``/``GuidedPPO`` zip for inference, loaded without unpickling anything
     (module docstring); :class:`ArtifactError` naming the file when it cannot be used."""
+    device = resolve_device(device)
     path = Path(model_path)
     try:
         with zipfile.ZipFile(path) as z:

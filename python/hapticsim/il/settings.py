@@ -18,6 +18,7 @@ from hapticsim.il.structure import (
     ConfigError,
     at_key,
     build,
+    check_at_most,
     check_choice,
     check_finite,
     check_non_negative,
@@ -38,6 +39,9 @@ __all__ = [
     "GROUP_NAMES",
     "GroupGuidance",
     "GuidanceSettings",
+    "MAX_BUFFER_SIZE",
+    "MAX_HIDDEN_UNITS",
+    "MAX_NUM_LAYERS",
     "MemorySettings",
     "NetworkSettings",
     "PPOHyperparameters",
@@ -51,6 +55,13 @@ __all__ = [
     "TrainerSettings",
 ]
 
+
+# Sanity bounds on sizes (a configuration is a file someone may send): a 4096-wide layer is 64 MB of float32
+# weights (ML-Agents' examples use 32-512); a buffer of 2^20 visual observations (259 floats) is 1 GB, twice
+# that with the raw copy GAIL needs (ML-Agents' examples use up to ~400k steps).
+MAX_HIDDEN_UNITS = 4096
+MAX_NUM_LAYERS = 32
+MAX_BUFFER_SIZE = 1 << 20
 
 SCHEDULES: tuple[str, ...] = ("linear", "constant")  # ML-Agents ScheduleType
 ENCODER_TYPES: tuple[str, ...] = ("simple", "nature_cnn", "resnet", "match3", "fully_connected")  # EncoderType
@@ -97,7 +108,9 @@ class NetworkSettings:
     def __post_init__(self) -> None:
         coerce_fields(self)
         check_positive(self, "hidden_units")
+        check_at_most(self, "hidden_units", MAX_HIDDEN_UNITS, "a layer of that width would not fit in memory")
         check_positive(self, "num_layers")
+        check_at_most(self, "num_layers", MAX_NUM_LAYERS, "far deeper than any ML-Agents network")
         check_choice(self, "vis_encode_type", ENCODER_TYPES)
         check_choice(self, "goal_conditioning_type", CONDITIONING_TYPES)
         if self.vis_encode_type != "simple":
@@ -137,7 +150,9 @@ class PPOHyperparameters:
         for name in ("learning_rate", "beta", "epsilon", "lambd"):
             check_finite(self, name)
         check_positive(self, "batch_size")
+        check_at_most(self, "batch_size", MAX_BUFFER_SIZE, "the largest buffer")
         check_positive(self, "buffer_size")
+        check_at_most(self, "buffer_size", MAX_BUFFER_SIZE, "the rollout buffer would not fit in memory")
         if self.batch_size > self.buffer_size:
             raise config_error("batch_size", f"must not exceed buffer_size ({self.buffer_size}), got {self.batch_size}")
         check_positive(self, "learning_rate")
@@ -216,6 +231,7 @@ class BehavioralCloningSettings:
             check_positive(self, "num_epoch")
         if self.batch_size is not None:
             check_positive(self, "batch_size")
+            check_at_most(self, "batch_size", MAX_BUFFER_SIZE, "larger than any demonstration set")
 
 
 def _default_reward_signals() -> dict[str, RewardSignalSettings]:

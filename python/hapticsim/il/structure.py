@@ -35,6 +35,7 @@ __all__ = [
     "UnsupportedConfigWarning",
     "at_key",
     "build",
+    "check_at_most",
     "check_choice",
     "check_finite",
     "check_non_negative",
@@ -128,6 +129,13 @@ def check_positive(obj: object, name: str) -> None:
     value = getattr(obj, name)
     if value <= 0:
         raise config_error(name, f"must be positive, got {short_repr(value)}")
+
+
+def check_at_most(obj: object, name: str, bound: int | float, why: str) -> None:
+    """A sanity bound: ``why`` says what a larger value would cost."""
+    value = getattr(obj, name)
+    if value > bound:
+        raise config_error(name, f"must be at most {bound} ({why}), got {short_repr(value)}")
 
 
 def check_non_negative(obj: object, name: str) -> None:

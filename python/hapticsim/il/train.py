@@ -43,12 +43,12 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import io
 import json
 import os
 import random
 import shutil
 import sys
+import warnings
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -62,12 +62,21 @@ from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import VecNormalize
 
 from hapticsim.envs.vec_env import PipeInsertionVecEnv
-from hapticsim.il.artifacts import find_checkpoints, load_vec_normalize, save_vec_normalize
+from hapticsim.errors import ArtifactError
+from hapticsim.il.artifacts import (
+    find_checkpoints,
+    load_vec_normalize,
+    read_manifest,
+    read_state_dict,
+    read_torch,
+    save_vec_normalize,
+)
 from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config
+from hapticsim.il.devices import resolve_device
 from hapticsim.il.factory import make_guided_ppo
 from hapticsim.il.guided_ppo import GuidedPPO
 
-__all__ = ["GROUPS", "Group", "RunResult", "find_checkpoints", "train_run"]
+__all__ = ["GROUPS", "DamagedCheckpointWarning", "Group", "RunResult", "find_checkpoints", "train_run"]
 
 CHECKPOINT_FORMAT = 1
 EPISODE_FIELDS = ("step", "reward", "length", "success")
@@ -145,29 +154,125 @@ def _write_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, out_dir: Path
     return final
 
 
-def _load_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, ckpt: Path) -> int:
-    with zipfile.ZipFile(ckpt / "model.zip") as z:
-        policy = torch.load(io.BytesIO(z.read("policy.pth")), map_location=model.device, weights_only=True)
-        optim = torch.load(io.BytesIO(z.read("policy.optimizer.pth")), map_location=model.device, weights_only=True)
-    model.policy.load_state_dict(policy)
-    model.policy.optimizer.load_state_dict(optim)
-    vn = _vec_normalize(model)
-    if vn is not None:
-        load_vec_normalize(vn, ckpt / "vecnormalize.npz")
-    if model.gail is not None:
-        model.gail.load_state_dict(torch.load(ckpt / "gail.pt", weights_only=True))
-    if model.bc is not None:
-        model.bc.load_state_dict(torch.load(ckpt / "bc.pt", weights_only=True))
-    state = json.loads((ckpt / "state.json").read_text())
-    model.num_timesteps = int(state["num_timesteps"])
-    model._n_updates = int(state["n_updates"])
-    model._episode_num = int(state["episode_num"])
-    for gen, s in zip(venv._rngs, state["env_rngs"], strict=True):
-        gen.bit_generator.state = s
-    venv._reset_seeds()  # the construction's env.seed(seed) applied to the first reset only
-    _set_global_rng_state(state["global_rng"])
-    torch.set_rng_state(torch.load(ckpt / "rng.pt", weights_only=True)["torch"])
+class DamagedCheckpointWarning(UserWarning):
+    """``--resume`` found a checkpoint it cannot read and resumes from an earlier one."""
+
+
+@dataclass
+class _Checkpoint:
+    """A checkpoint's files, read and checked (nothing unpickled) before any of it is applied to a model."""
+
+    path: Path
+    manifest: dict[str, Any]
+    policy: dict[str, torch.Tensor]
+    optimizer: Any
+    gail: Any
+    bc: Any
+    torch_rng: torch.Tensor
+    state: dict[str, Any]
+
+
+def _read_checkpoint(model: GuidedPPO, ckpt: Path) -> _Checkpoint:
+    """Every file of ``ckpt`` that resuming ``model`` needs; ArtifactError naming the file that is missing
+    or damaged."""
+    manifest = read_manifest(ckpt / "manifest.json")
+    zip_path = ckpt / "model.zip"
+    try:
+        with zipfile.ZipFile(zip_path) as z:
+            names = set(z.namelist())
+            for member in ("policy.pth", "policy.optimizer.pth"):
+                if member not in names:
+                    raise ArtifactError(f"{zip_path}: no {member!r} member")
+            policy = read_state_dict(z.read("policy.pth"), f"{zip_path}: policy.pth", model.device)
+            optimizer = read_torch(z.read("policy.optimizer.pth"), f"{zip_path}: policy.optimizer.pth", model.device)
+    except FileNotFoundError:
+        raise ArtifactError(f"{zip_path}: missing") from None
+    except (zipfile.BadZipFile, EOFError, OSError) as exc:
+        raise ArtifactError(f"{zip_path}: not a readable zip ({exc})") from None
+    gail = read_torch(ckpt / "gail.pt", str(ckpt / "gail.pt")) if model.gail is not None else None
+    bc = read_torch(ckpt / "bc.pt", str(ckpt / "bc.pt")) if model.bc is not None else None
+    rng = read_torch(ckpt / "rng.pt", str(ckpt / "rng.pt"))
+    if not isinstance(rng, dict) or not isinstance(rng.get("torch"), torch.Tensor):
+        raise ArtifactError(f"{ckpt / 'rng.pt'}: expected {{'torch': <generator state>}}")
+    state_path = ckpt / "state.json"
+    try:
+        state = json.loads(state_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ArtifactError(f"{state_path}: missing") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise ArtifactError(f"{state_path}: not valid JSON ({exc})") from None
+    keys = ("num_timesteps", "n_updates", "episode_num", "global_rng", "env_rngs")
+    if not isinstance(state, dict) or any(k not in state for k in keys):
+        raise ArtifactError(f"{state_path}: expected an object with {', '.join(keys)}")
+    return _Checkpoint(ckpt, manifest, policy, optimizer, gail, bc, rng["torch"], state)
+
+
+def _apply_checkpoint(model: GuidedPPO, venv: PipeInsertionVecEnv, ckpt: _Checkpoint) -> int:
+    """Put a read checkpoint into ``model`` and ``venv``; ArtifactError when its contents do not fit them.
+    A failure part-way leaves the model half restored: the caller then applies an earlier checkpoint, which
+    sets every part again."""
+    state = ckpt.state
+    try:
+        model.policy.load_state_dict(ckpt.policy)
+        model.policy.optimizer.load_state_dict(ckpt.optimizer)
+        vn = _vec_normalize(model)
+        if vn is not None:
+            load_vec_normalize(vn, ckpt.path / "vecnormalize.npz")
+        if model.gail is not None:
+            model.gail.load_state_dict(ckpt.gail)
+        if model.bc is not None:
+            model.bc.load_state_dict(ckpt.bc)
+        model.num_timesteps = int(state["num_timesteps"])
+        model._n_updates = int(state["n_updates"])
+        model._episode_num = int(state["episode_num"])
+        for gen, s in zip(venv._rngs, state["env_rngs"], strict=True):
+            gen.bit_generator.state = s
+        venv._reset_seeds()  # the construction's env.seed(seed) applied to the first reset only
+        _set_global_rng_state(state["global_rng"])
+        torch.set_rng_state(ckpt.torch_rng)
+    except ArtifactError:
+        raise
+    except (RuntimeError, ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
+        raise ArtifactError(f"{ckpt.path}: does not fit this run ({str(exc)[:200]})") from None
     return model.num_timesteps
+
+
+RESUME_KEYS = ("seed", "group", "num_envs", "total_steps", "config")
+
+
+def _resume(model: GuidedPPO, venv: PipeInsertionVecEnv, checkpoints: list[tuple[int, Path]],
+            manifest: dict[str, Any]) -> tuple[int, Path]:
+    """Restore the newest checkpoint that can be read, falling back to earlier ones with a
+    :class:`DamagedCheckpointWarning` (the damaged ones are renamed ``*.damaged``, kept, not overwritten).
+    A checkpoint made with other settings is refused (ValueError), not skipped."""
+    damaged: list[tuple[Path, ArtifactError]] = []
+    for _, path in reversed(checkpoints):
+        try:
+            ckpt = _read_checkpoint(model, path)
+        except ArtifactError as exc:
+            damaged.append((path, exc))
+            continue
+        for key in RESUME_KEYS:
+            if ckpt.manifest.get(key) != manifest[key]:
+                raise ValueError(f"--resume: the checkpoint in {path} was made with another {key} "
+                                 f"({str(ckpt.manifest.get(key))[:200]!r}); resume with the run's own settings")
+        try:
+            start = _apply_checkpoint(model, venv, ckpt)
+        except ArtifactError as exc:
+            damaged.append((path, exc))
+            continue
+        for bad, exc in damaged:
+            aside = bad.with_name(bad.name + ".damaged")
+            n = 1
+            while aside.exists():
+                n += 1
+                aside = bad.with_name(f"{bad.name}.damaged-{n}")
+            os.replace(bad, aside)  # out of find_checkpoints' sight: never pruned nor overwritten
+            warnings.warn(f"--resume: checkpoint {bad} is damaged ({exc}); resuming from the earlier {path.name}. "
+                          f"The damaged one is kept as {aside.name}", DamagedCheckpointWarning, stacklevel=3)
+        return start, path
+    reasons = "; ".join(str(exc) for _, exc in damaged)
+    raise ArtifactError(f"--resume: no checkpoint in {checkpoints[-1][1].parent} can be read ({reasons})")
 
 
 # --------------------------------------------------------------------------------------------- callback
@@ -309,6 +414,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     """
     if group not in GROUPS:
         raise ValueError(f"group: expected one of {', '.join(GROUPS)}, got {group!r}")
+    device = resolve_device(device)  # before anything is built; the manifest records the device really used
     spec = GROUPS[group]
     behavior = config.group_behavior(group) if behavior is None else behavior
     settings: TrainerSettings = config.behavior(behavior)
@@ -340,12 +446,17 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
                 "env_config": env_config.to_dict(),
                 "demos": None if demo_paths is None else [str(p) for p in (
                     [demo_paths] if isinstance(demo_paths, (str, os.PathLike)) else demo_paths)]}
-    if existing:
-        previous = json.loads((existing[-1][1] / "manifest.json").read_text())
-        for key in ("seed", "group", "num_envs", "total_steps", "config"):
-            if previous.get(key) != manifest[key]:
-                raise ValueError(f"--resume: the checkpoint in {existing[-1][1]} was made with another {key} "
-                                 f"({previous.get(key)!r}); resume with the run's own settings")
+    if existing:  # refuse other settings before building anything (the newest readable manifest decides)
+        for _, path in reversed(existing):
+            try:
+                previous = read_manifest(path / "manifest.json")
+            except ArtifactError:
+                continue  # damaged: _resume warns about it
+            for key in RESUME_KEYS:
+                if previous.get(key) != manifest[key]:
+                    raise ValueError(f"--resume: the checkpoint in {path} was made with another {key} "
+                                     f"({str(previous.get(key))[:200]!r}); resume with the run's own settings")
+            break
 
     venv = PipeInsertionVecEnv(num_envs, config=env_config)
     model = make_guided_ppo(venv, settings, demo_obs, demo_actions, seed, use_gail=spec.demos, use_bc=spec.demos,
@@ -355,8 +466,9 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     start = 0
     out_dir.mkdir(parents=True, exist_ok=True)
     episodes_path = out_dir / "episodes.csv"
+    resumed_from = None
     if existing:
-        start = _load_checkpoint(model, venv, existing[-1][1])
+        start, resumed_from = _resume(model, venv, existing, manifest)
         _truncate_episodes(episodes_path, start)
     else:
         with open(episodes_path, "w", newline="") as fh:
@@ -376,7 +488,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     try:
         if start < total:
             if start:
-                bar.write(f"Resuming from step {start} ({existing[-1][1]})")
+                bar.write(f"Resuming from step {start} ({resumed_from})")
             model.learn(total - start, callback=callback, log_interval=1, reset_num_timesteps=start == 0)
             model.logger.dump(model.num_timesteps)
             if not find_checkpoints(out_dir) or find_checkpoints(out_dir)[-1][0] != model.num_timesteps:
