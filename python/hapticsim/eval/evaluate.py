@@ -132,13 +132,15 @@ def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfi
     stochastic = not getattr(policy_fn, "deterministic", True)
     if stochastic and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise ValueError(f"seed: a sampling policy needs an integer seed >= 0, got {seed!r}")
-    act_dim = int(np.prod(venv.action_space.shape))
+    act_shape = venv.action_space.shape
+    assert act_shape is not None
+    act_dim = int(np.prod(act_shape))
     lengths_success: list[int] = []
     try:
         for first in range(0, trials, n):
             active = min(n, trials - first)
             venv.seed(seed + first)
-            obs = venv.reset()
+            obs = np.asarray(venv.reset())
             rngs = [np.random.default_rng((seed, first + i)) for i in range(n)] if stochastic else []
             running = np.zeros(n, dtype=bool)
             running[:active] = True
@@ -150,7 +152,8 @@ def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfi
                 else:
                     raw = cast(PolicyFn, policy_fn)(obs)
                 actions = np.asarray(raw, dtype=np.float64).reshape(n, -1)
-                obs, _, dones, infos = venv.step(actions)
+                next_obs, _, dones, infos = venv.step(actions)
+                obs = np.asarray(next_obs)
                 steps[running] += 1
                 for i in np.flatnonzero(running & dones):
                     running[i] = False
@@ -174,7 +177,9 @@ class LoadedPolicy:
         self.path = path
         self.deterministic = bool(deterministic)
         self.obs_dim = int(np.prod(model.observation_space.shape))
-        self.obs_mode, self.distance_obs = OBS_DIM_TO_LAYOUT.get(self.obs_dim, (None, None))
+        layout = OBS_DIM_TO_LAYOUT.get(self.obs_dim)
+        self.obs_mode: str | None = layout[0] if layout else None
+        self.distance_obs: str | None = layout[1] if layout else None
 
     def __call__(self, obs: np.ndarray, noise: np.ndarray | None = None) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)

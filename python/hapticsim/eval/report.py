@@ -38,7 +38,7 @@ TABLES = {  # number -> (group, condition, title)
     4: ("force", 2, "Test results of target randomization (condition 2) for the force group"),
     5: ("visual", 2, "Test results of target randomization (condition 2) for the visual group"),
 }
-GROUP_STYLE = {  # Fig. 6
+GROUP_STYLE: dict[str, dict[str, Any]] = {  # Fig. 6
     "force": {"color": "tab:green", "linestyle": "-", "linewidth": 0.9, "alpha": 0.8},
     "visual": {"color": "tab:red", "linestyle": "-", "linewidth": 0.9, "alpha": 0.8},
     "rl": {"color": "black", "linestyle": ":", "linewidth": 1.8},

@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 
@@ -432,7 +433,7 @@ class ObsRMS:
         x = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
         return np.clip(x, -self.clip_obs, self.clip_obs).astype(np.float32)
 
-    def arrays(self) -> dict[str, np.ndarray]:
+    def arrays(self) -> dict[str, Any]:
         """The schema's observation entries."""
         return {"format": np.int64(NORMALISER_FORMAT), "obs_mean": np.asarray(self.mean, dtype=np.float64),
                 "obs_var": np.asarray(self.var, dtype=np.float64), "obs_count": np.float64(self.count),
@@ -507,10 +508,19 @@ def load_obs_rms(path: str | os.PathLike[str] | None) -> ObsRMS | None:
     return ObsRMS.load(p) if p.is_file() else None
 
 
+def _box_rms(vn: VecNormalize) -> RunningMeanStd:
+    """The observation statistics of a VecNormalize over Box observations (hapticsim's; SB3 keeps a dict of
+    them for Dict observations)."""
+    if not isinstance(vn.obs_rms, RunningMeanStd):
+        raise TypeError("normaliser files hold the statistics of Box observations, not of Dict ones")
+    return vn.obs_rms
+
+
 def save_vec_normalize(vn: VecNormalize, path: str | os.PathLike[str]) -> Path:
     """A ``VecNormalize``'s statistics (observations and returns) in the normaliser schema."""
-    rms = ObsRMS(mean=vn.obs_rms.mean, var=vn.obs_rms.var, count=float(vn.obs_rms.count),
-                 clip_obs=float(vn.clip_obs), epsilon=float(vn.epsilon))
+    obs = _box_rms(vn)
+    rms = ObsRMS(mean=obs.mean, var=obs.var, count=float(obs.count), clip_obs=float(vn.clip_obs),
+                 epsilon=float(vn.epsilon))
     path = Path(path)
     with open(path, "wb") as fh:
         np.savez(fh, **rms.arrays(), ret_mean=np.asarray(vn.ret_rms.mean, dtype=np.float64),  # type: ignore[arg-type]
@@ -527,15 +537,16 @@ def load_vec_normalize(vn: VecNormalize, path: str | os.PathLike[str]) -> None:
     missing = [k for k in ("ret_mean", "ret_var", "ret_count", "returns") if k not in arrays]
     if missing:
         raise ArtifactError(f"{path}: a training normaliser file needs {missing}")
-    if rms.mean.shape != np.shape(vn.obs_rms.mean):
+    obs = _box_rms(vn)
+    if rms.mean.shape != np.shape(obs.mean):
         raise ArtifactError(f"{path}: statistics of {rms.mean.shape[0]} observation values, the environment has "
-                            f"{np.shape(vn.obs_rms.mean)}")
+                            f"{np.shape(obs.mean)}")
     returns = arrays["returns"]
     if returns.shape != np.shape(vn.returns):
         raise ArtifactError(f"{path}: returns of shape {returns.shape}, the environment has {np.shape(vn.returns)}")
-    vn.obs_rms.mean = rms.mean.copy()
-    vn.obs_rms.var = rms.var.copy()
-    vn.obs_rms.count = rms.count
+    obs.mean = rms.mean.copy()
+    obs.var = rms.var.copy()
+    obs.count = rms.count
     vn.ret_rms.mean = arrays["ret_mean"].astype(np.float64)
     vn.ret_rms.var = arrays["ret_var"].astype(np.float64)
     vn.ret_rms.count = float(arrays["ret_count"])

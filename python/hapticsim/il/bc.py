@@ -173,6 +173,7 @@ class BehavioralCloning:
         obs_t, _ = self.policy.obs_to_tensor(obs)
         dist = self.policy.get_distribution(obs_t)
         normal = dist.distribution
+        assert isinstance(normal, torch.distributions.Normal), "BC supports Gaussian (Box) policies"
         xi = torch.randn(normal.mean.shape, generator=self._torch_gen).to(normal.mean.device)
         sampled = normal.mean + normal.stddev * xi
         if self.clip_actions:

@@ -28,6 +28,11 @@ OPSET = 17
 class DeterministicActor(nn.Module):
     """obs -> clip(action_net(mlp_actor(features(normalise(obs)))), low, high)."""
 
+    low: torch.Tensor  # buffers (register_buffer), declared for the type checker
+    high: torch.Tensor
+    mean: torch.Tensor
+    inv_std: torch.Tensor
+
     def __init__(self, policy: Any, obs_rms: ObsRMS | None = None) -> None:
         super().__init__()
         if getattr(policy, "squash_output", False) or getattr(policy, "use_sde", False):

@@ -58,8 +58,9 @@ def make_guided_ppo(env: VecEnv, trainer_settings: TrainerSettings, demo_obs: np
         assert isinstance(gail_settings, GAILSettings)
         if demo_obs is None:
             raise ValueError("GAIL needs demonstrations (demo_obs, demo_actions)")
-        obs_dim = int(np.prod(env.observation_space.shape))
-        act_dim = int(np.prod(env.action_space.shape))
+        obs_shape, act_shape = env.observation_space.shape, env.action_space.shape
+        assert obs_shape is not None and act_shape is not None, "GAIL needs Box observations and actions"
+        obs_dim, act_dim = int(np.prod(obs_shape)), int(np.prod(act_shape))
         gail = GAILRewardSignal(obs_dim, act_dim, np.asarray(demo_obs), None if demo_actions is None
                                 else np.asarray(demo_actions), use_actions=gail_settings.use_actions,
                                 hidden_units=gail_settings.network_settings.hidden_units,

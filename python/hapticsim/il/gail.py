@@ -129,6 +129,10 @@ class RunningNormalizer(nn.Module):
     deviations). ``forward`` returns ``clamp((x - mean) / sqrt(var_sum / steps), -5, 5)``.
     """
 
+    steps: torch.Tensor  # buffers (register_buffer), declared for the type checker
+    mean: torch.Tensor
+    var_sum: torch.Tensor
+
     def __init__(self, size: int) -> None:
         super().__init__()
         self.register_buffer("steps", torch.tensor(1.0, dtype=torch.float64))

@@ -5,7 +5,8 @@ Part of :mod:`hapticsim.il.trainer` (its module docstring describes the whole tr
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -13,6 +14,7 @@ from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
 from hapticsim.il.bc import BehavioralCloning
@@ -85,7 +87,8 @@ class GuidedPPO(PPO):
             self.bc = BehavioralCloning(
                 self.policy, bc_demos[0], bc_demos[1], ppo_learning_rate=float(self.lr_schedule(1.0)),
                 ppo_num_epoch=self.n_epochs, ppo_batch_size=self.batch_size,
-                obs_transform=vec_norm.normalize_obs if vec_norm is not None else None, **(bc_kwargs or {}))
+                obs_transform=cast(Callable[[np.ndarray], np.ndarray], vec_norm.normalize_obs) if vec_norm is not None
+                else None, **(bc_kwargs or {}))
 
     def pretrain_bc(self, updates: int) -> dict[str, float]:
         """DIL initialisation before the first rollout: seed the observation normaliser (when the env has a
@@ -106,9 +109,11 @@ class GuidedPPO(PPO):
         if vec_norm is not None and vec_norm.norm_obs and updates > 0:
             demo = self.bc.demo_obs.astype(np.float64)
             var = demo.var(axis=0)
-            vec_norm.obs_rms.mean = demo.mean(axis=0)
-            vec_norm.obs_rms.var = np.where(var > 0.0, var, 1.0)
-            vec_norm.obs_rms.count = float(demo.shape[0])
+            rms = vec_norm.obs_rms
+            assert isinstance(rms, RunningMeanStd), "Box observations: one normaliser"
+            rms.mean = demo.mean(axis=0)
+            rms.var = np.where(var > 0.0, var, 1.0)
+            rms.count = float(demo.shape[0])
         stats: dict[str, float] = {"loss": float("nan")}
         for _ in range(updates):
             stats = self.bc.update(0)  # at environment step 0: BC's initial rate
@@ -121,14 +126,17 @@ class GuidedPPO(PPO):
 
     # ------------------------------------------------------------------------------------- rollouts
     def _values(self, obs: np.ndarray) -> np.ndarray:
-        flat = obs.reshape(-1, *self.observation_space.shape)
+        shape = self.observation_space.shape
+        assert shape is not None, "GuidedPPO needs a Box observation space"
+        flat = obs.reshape(-1, *shape)
         with torch.no_grad():
             obs_t = self.policy.obs_to_tensor(flat)[0]
+            assert isinstance(obs_t, torch.Tensor)
             if isinstance(self.policy, MultiHeadActorCriticPolicy):
                 v = self.policy.all_values(obs_t)
             else:
                 v = self.policy.predict_values(obs_t)
-        return v.cpu().numpy().astype(np.float32).reshape(*obs.shape[:-len(self.observation_space.shape)], -1)
+        return v.cpu().numpy().astype(np.float32).reshape(*obs.shape[:-len(shape)], -1)
 
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback, rollout_buffer: RolloutBuffer,
                          n_rollout_steps: int) -> bool:
@@ -187,7 +195,9 @@ class GuidedPPO(PPO):
         clip_range = float(self.clip_range(progress))  # type: ignore[operator]
         clip_range_vf = None if self.clip_range_vf is None else float(self.clip_range_vf(progress))  # type: ignore[operator]
         ent_coef = float(self.ent_coef_schedule(progress))
-        multi = isinstance(self.policy, MultiHeadActorCriticPolicy)
+        multi = self.policy if isinstance(self.policy, MultiHeadActorCriticPolicy) else None
+        buf = self.rollout_buffer
+        assert isinstance(buf, MultiSignalRolloutBuffer)
         stats: dict[str, list[float]] = {}
 
         def add(name: str, value: float) -> None:
@@ -195,12 +205,12 @@ class GuidedPPO(PPO):
 
         stop = False
         for _ in range(self.n_epochs):
-            for batch in self.rollout_buffer.get(self.batch_size):
+            for batch in buf.get(self.batch_size):
                 actions = batch.actions
                 if isinstance(self.action_space, spaces.Discrete):
                     actions = actions.long().flatten()
-                if multi:
-                    values, log_prob, entropy = self.policy.evaluate_actions_all(batch.observations, actions)
+                if multi is not None:
+                    values, log_prob, entropy = multi.evaluate_actions_all(batch.observations, actions)
                     old_values, returns = batch.old_signal_values, batch.signal_returns
                 else:
                     values, log_prob, entropy = self.policy.evaluate_actions(batch.observations, actions)
@@ -249,7 +259,6 @@ class GuidedPPO(PPO):
             for key in ("loss", "learning_rate"):
                 self.logger.record(f"bc/{key}", bc_stats[key])
 
-        buf = self.rollout_buffer
         var = np.var(buf.returns)
         explained = float("nan") if var == 0 else float(1.0 - np.var(buf.returns - buf.values) / var)
         for name, values_ in stats.items():

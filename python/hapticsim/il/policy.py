@@ -35,7 +35,9 @@ class MultiHeadActorCriticPolicy(ActorCriticPolicy):
         self.value_net = nn.Linear(self.mlp_extractor.latent_dim_vf, self.n_value_heads)
         if self.ortho_init:
             self.value_net.apply(lambda m: self.init_weights(m, gain=1.0))
-        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+        # as SB3's own _build: optimizer_class is typed type[Optimizer], whose __init__ takes no lr
+        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),  # type: ignore[call-arg]
+                                              **self.optimizer_kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()

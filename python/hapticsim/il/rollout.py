@@ -62,7 +62,9 @@ class MultiSignalRolloutBuffer(RolloutBuffer):
                 self.__dict__[name] = self.swap_and_flatten(self.__dict__[name])
         yield from super().get(batch_size)
 
-    def _get_samples(self, batch_inds: np.ndarray, env: Any = None) -> MultiSignalRolloutBufferSamples:
+    # SB3's fields first, so positional use is unchanged (a NamedTuple cannot subclass RolloutBufferSamples)
+    def _get_samples(self, batch_inds: np.ndarray,  # type: ignore[override]
+                     env: Any = None) -> MultiSignalRolloutBufferSamples:
         base = super()._get_samples(batch_inds, env)
         return MultiSignalRolloutBufferSamples(
             *base, raw_observations=self.raw_observations[batch_inds],

@@ -212,7 +212,7 @@ def convert(tp: Any, value: Any, key: str) -> Any:
         raise TypeError(f"unsupported annotation {tp!r}")  # pragma: no cover (schema error)
     if tp is Any:
         return value
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if isinstance(value, tp):
             return value
         with at_key(key):

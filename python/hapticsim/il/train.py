@@ -261,14 +261,14 @@ def _resume(model: GuidedPPO, venv: PipeInsertionVecEnv, checkpoints: list[tuple
         except ArtifactError as exc:
             damaged.append((path, exc))
             continue
-        for bad, exc in damaged:
+        for bad, reason in damaged:
             aside = bad.with_name(bad.name + ".damaged")
             n = 1
             while aside.exists():
                 n += 1
                 aside = bad.with_name(f"{bad.name}.damaged-{n}")
             os.replace(bad, aside)  # out of find_checkpoints' sight: never pruned nor overwritten
-            warnings.warn(f"--resume: checkpoint {bad} is damaged ({exc}); resuming from the earlier {path.name}. "
+            warnings.warn(f"--resume: checkpoint {bad} is damaged ({reason}); resuming from the earlier {path.name}. "
                           f"The damaged one is kept as {aside.name}", DamagedCheckpointWarning, stacklevel=3)
         return start, path
     reasons = "; ".join(str(exc) for _, exc in damaged)
@@ -343,8 +343,10 @@ class _RunCallback(BaseCallback):
             self.checkpoint()
             # Training-time convention (module docstring): fresh episodes at every checkpoint boundary,
             # exactly what SB3's _setup_learn does when the resumed run starts.
-            model._last_obs = model.env.reset()
-            model._last_episode_starts = np.ones((model.env.num_envs,), dtype=bool)
+            env = model.get_env()
+            assert env is not None
+            model._last_obs = env.reset()  # type: ignore[assignment]  # SB3 types it without the tuple VecEnvObs
+            model._last_episode_starts = np.ones((env.num_envs,), dtype=bool)
             vn = model.get_vec_normalize_env()
             if vn is not None:
                 model._last_original_obs = vn.get_original_obs()
@@ -353,6 +355,7 @@ class _RunCallback(BaseCallback):
 
     def checkpoint(self) -> Path:
         self.episodes.flush()
+        assert isinstance(self.model, GuidedPPO)
         path = _write_checkpoint(self.model, self.venv, self.out_dir, self.manifest, self.keep)
         self.next_checkpoint = (self.model.num_timesteps // self.interval + 1) * self.interval
         return path
