@@ -291,3 +291,55 @@ def test_device_of_a_loaded_policy_is_checked(model, tmp_path):
     run = _run(tmp_path, model)
     with pytest.raises(DeviceError, match="device: 'bogus' is not a torch device"):
         load_policy(run, device="bogus")
+
+
+def test_truncated_or_corrupted_files_give_only_the_projects_error(model, tmp_path):
+    """Every prefix length and a sweep of byte flips of a model zip and a normaliser file: either it loads,
+    or ArtifactError; never another exception."""
+    from hapticsim.il.artifacts import ObsRMS, load_obs_rms
+
+    run = _run(tmp_path, model)
+    path = run / "final_model.zip"
+    original = path.read_bytes()
+    rms_path = ObsRMS(mean=np.zeros(2), var=np.ones(2)).save(tmp_path / "rms.npz")
+    rms_bytes = rms_path.read_bytes()
+    rng = np.random.default_rng(0)
+    cases = [(path, original[:n]) for n in np.linspace(0, len(original) - 1, 40).astype(int)]
+    for _ in range(40):
+        flipped = bytearray(original)
+        flipped[rng.integers(len(flipped))] ^= 1 << int(rng.integers(8))
+        cases.append((path, bytes(flipped)))
+    cases += [(rms_path, rms_bytes[:n]) for n in np.linspace(0, len(rms_bytes) - 1, 20).astype(int)]
+    for target, data in cases:
+        target.write_bytes(data)
+        try:
+            load_model(target) if target == path else load_obs_rms(target)
+        except ArtifactError:
+            pass
+
+
+def test_corrupted_compressed_members_are_the_projects_error(model, tmp_path):
+    """Deflated members with flipped bytes (zlib errors, bad CRCs): ArtifactError, never another exception."""
+    from hapticsim.il.artifacts import load_obs_rms
+
+    run = _run(tmp_path, model)
+    path = run / "final_model.zip"
+    with zipfile.ZipFile(path) as z:
+        members = {name: z.read(name) for name in z.namelist()}
+    npz = {"obs_mean.npy": bytes(range(256)) * 20, "obs_var.npy": bytes(5000)}
+    rng = np.random.default_rng(1)
+    refused = 0
+    for target, entries in ((path, members), (tmp_path / "obs_rms.npz", npz)):
+        for _ in range(10):
+            with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as z:
+                for name, data in entries.items():
+                    z.writestr(name, data)
+            raw = bytearray(target.read_bytes())
+            for i in rng.integers(40, len(raw) - 200, size=8):
+                raw[i] ^= 0xFF
+            target.write_bytes(bytes(raw))
+            try:
+                load_model(target) if target == path else load_obs_rms(target)
+            except ArtifactError:
+                refused += 1
+    assert refused >= 18

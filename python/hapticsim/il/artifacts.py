@@ -38,6 +38,7 @@ import math
 import os
 import pickle  # only for its exception type: torch.load(weights_only=True) raises UnpicklingError
 import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -216,7 +217,7 @@ def _read_member(z: zipfile.ZipFile, name: str, path: Path) -> bytes:
         raise ArtifactError(f"{path}: member {name!r} expands to {info.file_size} bytes (limit {MAX_MEMBER_BYTES})")
     try:
         return z.read(name)
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, NotImplementedError) as exc:
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, NotImplementedError, zlib.error) as exc:
         raise ArtifactError(f"{path}: member {name!r} cannot be read ({_short(exc)})") from None
 
 
@@ -458,7 +459,7 @@ def _read_normaliser(path: Path) -> tuple[ObsRMS, dict[str, np.ndarray]]:
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {key: np.asarray(z[key]) for key in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as exc:
         raise ArtifactError(f"{path}: not a normaliser file ({_short(exc)})") from None
     version = arrays.get("format")
     if version is not None and (version.shape != () or int(version) != NORMALISER_FORMAT):
