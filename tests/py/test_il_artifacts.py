@@ -343,3 +343,23 @@ def test_corrupted_compressed_members_are_the_projects_error(model, tmp_path):
             except ArtifactError:
                 refused += 1
     assert refused >= 18
+
+
+def test_a_normaliser_zip_bomb_is_refused_before_it_expands(tmp_path):
+    from hapticsim.il.artifacts import load_obs_rms
+
+    path = tmp_path / "obs_rms.npz"
+    header = b"\x93NUMPY\x01\x00v\x00{'descr': '<f8', 'fortran_order': False, 'shape': (16777216,), }"
+    header += b" " * (127 - len(header)) + b"\n"
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        with z.open("obs_mean.npy", "w") as fh:
+            fh.write(header)
+            for _ in range(128):
+                fh.write(bytes(1 << 20))  # 128 MiB of zeros: about 130 kB deflated
+        z.writestr("obs_var.npy", header)
+    assert path.stat().st_size < 1 << 20
+    with pytest.raises(ArtifactError, match=r"obs_rms\.npz: expands to \d+ bytes"):
+        load_obs_rms(path)
+    np.save(tmp_path / "plain.npy", np.zeros(3))
+    with pytest.raises(ArtifactError, match="not an .npz archive"):
+        load_obs_rms(tmp_path / "plain.npy")

@@ -88,6 +88,7 @@ OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
 LEGACY_CLIP_OBS, LEGACY_EPSILON = 5.0, 1e-8
 # Bound on what one member of a model zip may expand to (a policy of 1e8 float32 parameters is 0.4 GB).
 MAX_MEMBER_BYTES = 1 << 30
+MAX_NORMALISER_BYTES = 64 << 20
 # Activation classes a model's ``data`` may name (as SB3 writes them: str(class)); nothing else is built.
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     str(cls): cls for cls in (nn.Tanh, nn.ReLU, nn.SiLU, nn.ELU, nn.LeakyReLU, nn.GELU, nn.Sigmoid, nn.Softplus,
@@ -457,8 +458,18 @@ class ObsRMS:
 def _read_normaliser(path: Path) -> tuple[ObsRMS, dict[str, np.ndarray]]:
     """The observation statistics and every array of a normaliser file (the return statistics, if any)."""
     try:
-        with np.load(path, allow_pickle=False) as z:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise ArtifactError(f"{path}: not a normaliser file (an .npy array, not an .npz archive)")
+        with loaded as z:
+            assert z.zip is not None  # open until the with block ends
+            expanded = sum(int(info.file_size) for info in z.zip.infolist())
+            if expanded > MAX_NORMALISER_BYTES:
+                raise ArtifactError(f"{path}: expands to {expanded} bytes (a normaliser file holds a few "
+                                    f"vectors; limit {MAX_NORMALISER_BYTES})")
             arrays = {key: np.asarray(z[key]) for key in z.files}
+    except ArtifactError:
+        raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as exc:
         raise ArtifactError(f"{path}: not a normaliser file ({_short(exc)})") from None
     version = arrays.get("format")
