@@ -363,3 +363,21 @@ def test_a_normaliser_zip_bomb_is_refused_before_it_expands(tmp_path):
     np.save(tmp_path / "plain.npy", np.zeros(3))
     with pytest.raises(ArtifactError, match="not an .npz archive"):
         load_obs_rms(tmp_path / "plain.npy")
+
+
+def test_oversized_or_binary_manifests_are_refused(model, tmp_path):
+    from hapticsim.il.artifacts import read_manifest
+
+    path = tmp_path / "manifest.json"
+    path.write_bytes(b'{"a": "' + b"x" * (17 << 20) + b'"}')
+    with pytest.raises(ArtifactError, match=r"manifest\.json: larger than 16777216 bytes"):
+        read_manifest(path)
+    path.write_bytes(b"\xff\xfe{}")
+    with pytest.raises(ArtifactError, match="not UTF-8 text"):
+        read_manifest(path)
+    path.write_text('{"step": ' + "9" * 5000 + "}")
+    with pytest.raises(ArtifactError, match="not valid JSON"):
+        read_manifest(path)
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ArtifactError, match="not valid JSON"):
+        read_manifest(path)

@@ -72,6 +72,7 @@ __all__ = [
     "load_obs_rms",
     "load_vec_normalize",
     "policy_spec",
+    "read_json_text",
     "read_manifest",
     "read_state_dict",
     "read_torch",
@@ -99,19 +100,32 @@ ACTION_LOW, ACTION_HIGH = -1.0, 1.0
 
 
 # --------------------------------------------------------------------------------------------- manifests
+MAX_JSON_BYTES = 16 << 20  # a manifest holds a configuration's text; state.json the generators' states
+
+
+def read_json_text(path: Path, what: str) -> str:
+    """The UTF-8 text of a run's JSON file (at most MAX_JSON_BYTES); ArtifactError naming it otherwise, and
+    the OSError of a missing file."""
+    with open(path, "rb") as fh:
+        raw = fh.read(MAX_JSON_BYTES + 1)
+    if len(raw) > MAX_JSON_BYTES:
+        raise ArtifactError(f"{path}: larger than {MAX_JSON_BYTES} bytes, not a {what}")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ArtifactError(f"{path}: not a {what} (not UTF-8 text: {exc.reason})") from None
+
+
 def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
     """A checkpoint's ``manifest.json`` as a mapping; :class:`ArtifactError` naming the file if it is empty,
     not JSON or not a JSON object."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ArtifactError(f"{path}: not a manifest (not UTF-8 text: {exc.reason})") from None
+    text = read_json_text(path, "manifest")
     if not text.strip():
         raise ArtifactError(f"{path}: the manifest is empty")
     try:
         manifest = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as exc:
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError; an integer of over 4300 digits
         raise ArtifactError(f"{path}: the manifest is not valid JSON ({_short(exc)})") from None
     if not isinstance(manifest, dict):
         raise ArtifactError(f"{path}: the manifest must be a JSON object, got {type(manifest).__name__}")

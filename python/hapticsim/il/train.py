@@ -66,6 +66,7 @@ from hapticsim.errors import ArtifactError
 from hapticsim.il.artifacts import (
     find_checkpoints,
     load_vec_normalize,
+    read_json_text,
     read_manifest,
     read_state_dict,
     read_torch,
@@ -196,11 +197,13 @@ def _read_checkpoint(model: GuidedPPO, ckpt: Path) -> _Checkpoint:
         raise ArtifactError(f"{ckpt / 'rng.pt'}: expected {{'torch': <generator state>}}")
     state_path = ckpt / "state.json"
     try:
-        state = json.loads(state_path.read_text(encoding="utf-8"))
+        state = json.loads(read_json_text(state_path, "checkpoint state"))
     except FileNotFoundError:
         raise ArtifactError(f"{state_path}: missing") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise ArtifactError(f"{state_path}: not valid JSON ({exc})") from None
+    except ArtifactError:
+        raise
+    except (OSError, ValueError, RecursionError) as exc:  # ValueError: JSONDecodeError, huge integers
+        raise ArtifactError(f"{state_path}: not valid JSON ({str(exc)[:200]})") from None
     keys = ("num_timesteps", "n_updates", "episode_num", "global_rng", "env_rngs")
     if not isinstance(state, dict) or any(k not in state for k in keys):
         raise ArtifactError(f"{state_path}: expected an object with {', '.join(keys)}")
