@@ -381,3 +381,25 @@ def test_oversized_or_binary_manifests_are_refused(model, tmp_path):
     path.write_text("[" * 100_000 + "]" * 100_000)
     with pytest.raises(ArtifactError, match="not valid JSON"):
         read_manifest(path)
+
+
+def test_shapes_that_claim_more_than_the_file_holds_are_refused(model, tmp_path):
+    """A stride-0 view saves one number but claims a 100000 x 100000 layer: refused before anything is built."""
+    run = _run(tmp_path, model)
+    state = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    state["mlp_extractor.policy_net.0.weight"] = torch.zeros(1).expand(100_000, 100_000)
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    assert len(buf.getvalue()) < 1 << 20
+    _rewrite(run / "final_model.zip", {"policy.pth": buf.getvalue()})
+    with pytest.raises(ArtifactError, match=r"policy\.pth: \d+ parameters, more than the 268435456"):
+        load_model(run / "final_model.zip")
+    with zipfile.ZipFile(run / "final_model.zip") as z:
+        data = json.loads(z.read("data"))
+    data["policy_kwargs"]["activation_fn"] = ["not", "hashable"]
+    state["mlp_extractor.policy_net.0.weight"] = model.policy.state_dict()["mlp_extractor.policy_net.0.weight"]
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    _rewrite(run / "final_model.zip", {"data": json.dumps(data).encode(), "policy.pth": buf.getvalue()})
+    with pytest.raises(ArtifactError, match="is not one of the supported"):
+        load_model(run / "final_model.zip")

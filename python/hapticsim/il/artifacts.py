@@ -1,4 +1,4 @@
-"""A training run's files, read and written without pickle: models, normaliser statistics, checkpoints.
+"""A training run's files, read without unpickling anything: models, normaliser statistics, checkpoints.
 
 This module sits below training (:mod:`hapticsim.il.train`), export (:mod:`hapticsim.il.export`) and
 evaluation (:mod:`hapticsim.eval`): they all read and write the run folder through it.
@@ -10,7 +10,8 @@ dict). SB3's ``load`` unpickles the ``":serialized:"`` entries, so a crafted zip
 takes the network's layer sizes from the tensors' shapes, reads only the plain-JSON parts of ``data``
 (never a ``":serialized:"`` entry), checks all of it against the run's manifest when there is one (the
 layers of ``network_settings``, the observation length of ``env_config``), and rebuilds the policy
-(:class:`~hapticsim.il.policy.MultiHeadActorCriticPolicy`) from that description.
+(:class:`~hapticsim.il.policy.MultiHeadActorCriticPolicy`) from that description. Training still writes
+SB3's format (``model.save``), so a user's own runs load with SB3 as well.
 
 **Normaliser statistics** (SB3 ``VecNormalize`` semantics: ``clip((obs - mean) / sqrt(var + epsilon),
 -clip_obs, clip_obs)``): one ``.npz`` schema (``np.load(allow_pickle=False)``), written by
@@ -89,7 +90,9 @@ OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
 LEGACY_CLIP_OBS, LEGACY_EPSILON = 5.0, 1e-8
 # Bound on what one member of a model zip may expand to (a policy of 1e8 float32 parameters is 0.4 GB).
 MAX_MEMBER_BYTES = 1 << 30
+MAX_PARAMETERS = MAX_MEMBER_BYTES // 4  # what a member of that size holds as float32
 MAX_NORMALISER_BYTES = 64 << 20
+MAX_JSON_BYTES = 16 << 20  # a manifest holds a configuration's text; state.json the generators' states
 # Activation classes a model's ``data`` may name (as SB3 writes them: str(class)); nothing else is built.
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     str(cls): cls for cls in (nn.Tanh, nn.ReLU, nn.SiLU, nn.ELU, nn.LeakyReLU, nn.GELU, nn.Sigmoid, nn.Softplus,
@@ -100,7 +103,6 @@ ACTION_LOW, ACTION_HIGH = -1.0, 1.0
 
 
 # --------------------------------------------------------------------------------------------- manifests
-MAX_JSON_BYTES = 16 << 20  # a manifest holds a configuration's text; state.json the generators' states
 
 
 def read_json_text(path: Path, what: str) -> str:
@@ -293,6 +295,9 @@ def _shape_of(state: Mapping[str, torch.Tensor], key: str, dims: int, where: str
 
 def policy_spec(state: Mapping[str, torch.Tensor], data: Mapping[str, Any], where: str) -> PolicySpec:
     """The network described by a policy state dict and the plain-JSON entries of a model's ``data``."""
+    parameters = sum(t.numel() for t in state.values())  # a stride-0 view can claim far more than its file
+    if parameters > MAX_PARAMETERS:
+        raise ArtifactError(f"{where}: {parameters} parameters, more than the {MAX_PARAMETERS} a policy may have")
     if data.get("use_sde"):
         raise ArtifactError(f"{where}: gSDE policies are not supported")
     kwargs = _plain(data.get("policy_kwargs", {}))
@@ -307,8 +312,8 @@ def policy_spec(state: Mapping[str, torch.Tensor], data: Mapping[str, Any], wher
     activation_name = kwargs.get("activation_fn")
     if activation_name is None:
         activation: type[nn.Module] = nn.Tanh  # SB3 ActorCriticPolicy's default
-    elif activation_name in _ACTIVATIONS:
-        activation = _ACTIVATIONS[str(activation_name)]
+    elif isinstance(activation_name, str) and activation_name in _ACTIVATIONS:
+        activation = _ACTIVATIONS[activation_name]
     else:
         raise ArtifactError(f"{where}: activation {str(activation_name)[:100]!r} is not one of the supported "
                             f"({', '.join(c.__name__ for c in _ACTIVATIONS.values())})")
