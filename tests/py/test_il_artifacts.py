@@ -6,6 +6,7 @@ import base64
 import io
 import json
 import pickle
+import re
 import zipfile
 from pathlib import Path
 
@@ -262,3 +263,143 @@ def test_il_does_not_import_eval():
             "hapticsim.il.config; print(sorted(m for m in sys.modules if m.startswith('hapticsim.eval')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_a_damaged_manifest_is_an_error_naming_it(model, tmp_path):
+    from hapticsim.il.artifacts import run_deterministic
+
+    run = _run(tmp_path, model)
+    ckpt = run / "checkpoints" / "step-000000064"
+    ckpt.mkdir(parents=True)
+    for text, message in (("", "the manifest is empty"), ("{", "the manifest is not valid JSON"),
+                          ("[1, 2]", "the manifest must be a JSON object, got list"),
+                          ('{"config": 5}', "config: expected the configuration's YAML text"),
+                          ('{"config": "behaviors: {P: {}}", "env_config": {"obs_mode": "smell"}}',
+                           "env_config: obs_mode: expected one of")):
+        (ckpt / "manifest.json").write_text(text)
+        pattern = rf"^{re.escape(str(ckpt / 'manifest.json'))}: {re.escape(message)}"
+        if "env_config" not in text:
+            with pytest.raises(ArtifactError, match=pattern):
+                run_deterministic(run / "final_model.zip")
+        with pytest.raises(ArtifactError, match=pattern):
+            load_policy(run)
+
+
+def test_device_of_a_loaded_policy_is_checked(model, tmp_path):
+    from hapticsim.errors import DeviceError
+
+    run = _run(tmp_path, model)
+    with pytest.raises(DeviceError, match="device: 'bogus' is not a torch device"):
+        load_policy(run, device="bogus")
+
+
+def test_truncated_or_corrupted_files_give_only_the_projects_error(model, tmp_path):
+    """Every prefix length and a sweep of byte flips of a model zip and a normaliser file: either it loads,
+    or ArtifactError; never another exception."""
+    from hapticsim.il.artifacts import ObsRMS, load_obs_rms
+
+    run = _run(tmp_path, model)
+    path = run / "final_model.zip"
+    original = path.read_bytes()
+    rms_path = ObsRMS(mean=np.zeros(2), var=np.ones(2)).save(tmp_path / "rms.npz")
+    rms_bytes = rms_path.read_bytes()
+    rng = np.random.default_rng(0)
+    cases = [(path, original[:n]) for n in np.linspace(0, len(original) - 1, 40).astype(int)]
+    for _ in range(40):
+        flipped = bytearray(original)
+        flipped[rng.integers(len(flipped))] ^= 1 << int(rng.integers(8))
+        cases.append((path, bytes(flipped)))
+    cases += [(rms_path, rms_bytes[:n]) for n in np.linspace(0, len(rms_bytes) - 1, 20).astype(int)]
+    for target, data in cases:
+        target.write_bytes(data)
+        try:
+            load_model(target) if target == path else load_obs_rms(target)
+        except ArtifactError:
+            pass
+
+
+def test_corrupted_compressed_members_are_the_projects_error(model, tmp_path):
+    """Deflated members with flipped bytes (zlib errors, bad CRCs): ArtifactError, never another exception."""
+    from hapticsim.il.artifacts import load_obs_rms
+
+    run = _run(tmp_path, model)
+    path = run / "final_model.zip"
+    with zipfile.ZipFile(path) as z:
+        members = {name: z.read(name) for name in z.namelist()}
+    npz = {"obs_mean.npy": bytes(range(256)) * 20, "obs_var.npy": bytes(5000)}
+    rng = np.random.default_rng(1)
+    refused = 0
+    for target, entries in ((path, members), (tmp_path / "obs_rms.npz", npz)):
+        for _ in range(10):
+            with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as z:
+                for name, data in entries.items():
+                    z.writestr(name, data)
+            raw = bytearray(target.read_bytes())
+            for i in rng.integers(40, len(raw) - 200, size=8):
+                raw[i] ^= 0xFF
+            target.write_bytes(bytes(raw))
+            try:
+                load_model(target) if target == path else load_obs_rms(target)
+            except ArtifactError:
+                refused += 1
+    assert refused >= 18
+
+
+def test_a_normaliser_zip_bomb_is_refused_before_it_expands(tmp_path):
+    from hapticsim.il.artifacts import load_obs_rms
+
+    path = tmp_path / "obs_rms.npz"
+    header = b"\x93NUMPY\x01\x00v\x00{'descr': '<f8', 'fortran_order': False, 'shape': (16777216,), }"
+    header += b" " * (127 - len(header)) + b"\n"
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        with z.open("obs_mean.npy", "w") as fh:
+            fh.write(header)
+            for _ in range(128):
+                fh.write(bytes(1 << 20))  # 128 MiB of zeros: about 130 kB deflated
+        z.writestr("obs_var.npy", header)
+    assert path.stat().st_size < 1 << 20
+    with pytest.raises(ArtifactError, match=r"obs_rms\.npz: expands to \d+ bytes"):
+        load_obs_rms(path)
+    np.save(tmp_path / "plain.npy", np.zeros(3))
+    with pytest.raises(ArtifactError, match="not an .npz archive"):
+        load_obs_rms(tmp_path / "plain.npy")
+
+
+def test_oversized_or_binary_manifests_are_refused(model, tmp_path):
+    from hapticsim.il.artifacts import read_manifest
+
+    path = tmp_path / "manifest.json"
+    path.write_bytes(b'{"a": "' + b"x" * (17 << 20) + b'"}')
+    with pytest.raises(ArtifactError, match=r"manifest\.json: larger than 16777216 bytes"):
+        read_manifest(path)
+    path.write_bytes(b"\xff\xfe{}")
+    with pytest.raises(ArtifactError, match="not UTF-8 text"):
+        read_manifest(path)
+    path.write_text('{"step": ' + "9" * 5000 + "}")
+    with pytest.raises(ArtifactError, match="not valid JSON"):
+        read_manifest(path)
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ArtifactError, match="not valid JSON"):
+        read_manifest(path)
+
+
+def test_shapes_that_claim_more_than_the_file_holds_are_refused(model, tmp_path):
+    """A stride-0 view saves one number but claims a 100000 x 100000 layer: refused before anything is built."""
+    run = _run(tmp_path, model)
+    state = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    state["mlp_extractor.policy_net.0.weight"] = torch.zeros(1).expand(100_000, 100_000)
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    assert len(buf.getvalue()) < 1 << 20
+    _rewrite(run / "final_model.zip", {"policy.pth": buf.getvalue()})
+    with pytest.raises(ArtifactError, match=r"policy\.pth: \d+ parameters, more than the 268435456"):
+        load_model(run / "final_model.zip")
+    with zipfile.ZipFile(run / "final_model.zip") as z:
+        data = json.loads(z.read("data"))
+    data["policy_kwargs"]["activation_fn"] = ["not", "hashable"]
+    state["mlp_extractor.policy_net.0.weight"] = model.policy.state_dict()["mlp_extractor.policy_net.0.weight"]
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    _rewrite(run / "final_model.zip", {"data": json.dumps(data).encode(), "policy.pth": buf.getvalue()})
+    with pytest.raises(ArtifactError, match="is not one of the supported"):
+        load_model(run / "final_model.zip")

@@ -1,4 +1,4 @@
-"""A training run's files, read and written without pickle: models, normaliser statistics, checkpoints.
+"""A training run's files, read without unpickling anything: models, normaliser statistics, checkpoints.
 
 This module sits below training (:mod:`hapticsim.il.train`), export (:mod:`hapticsim.il.export`) and
 evaluation (:mod:`hapticsim.eval`): they all read and write the run folder through it.
@@ -10,7 +10,8 @@ dict). SB3's ``load`` unpickles the ``":serialized:"`` entries, so a crafted zip
 takes the network's layer sizes from the tensors' shapes, reads only the plain-JSON parts of ``data``
 (never a ``":serialized:"`` entry), checks all of it against the run's manifest when there is one (the
 layers of ``network_settings``, the observation length of ``env_config``), and rebuilds the policy
-(:class:`~hapticsim.il.policy.MultiHeadActorCriticPolicy`) from that description.
+(:class:`~hapticsim.il.policy.MultiHeadActorCriticPolicy`) from that description. Training still writes
+SB3's format (``model.save``), so a user's own runs load with SB3 as well.
 
 **Normaliser statistics** (SB3 ``VecNormalize`` semantics: ``clip((obs - mean) / sqrt(var + epsilon),
 -clip_obs, clip_obs)``): one ``.npz`` schema (``np.load(allow_pickle=False)``), written by
@@ -38,6 +39,7 @@ import math
 import os
 import pickle  # only for its exception type: torch.load(weights_only=True) raises UnpicklingError
 import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +48,7 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 
@@ -53,6 +56,7 @@ from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion import observation_space
 from hapticsim.errors import ArtifactError
 from hapticsim.il.config import load_config
+from hapticsim.il.devices import resolve_device
 from hapticsim.il.policy import MultiHeadActorCriticPolicy
 
 __all__ = [
@@ -69,7 +73,10 @@ __all__ = [
     "load_obs_rms",
     "load_vec_normalize",
     "policy_spec",
+    "read_json_text",
     "read_manifest",
+    "read_state_dict",
+    "read_torch",
     "run_deterministic",
     "save_vec_normalize",
 ]
@@ -83,6 +90,9 @@ OBS_RMS_FILES = (OBS_RMS_FILE, "final_vecnormalize.npz", "vecnormalize.npz")
 LEGACY_CLIP_OBS, LEGACY_EPSILON = 5.0, 1e-8
 # Bound on what one member of a model zip may expand to (a policy of 1e8 float32 parameters is 0.4 GB).
 MAX_MEMBER_BYTES = 1 << 30
+MAX_PARAMETERS = MAX_MEMBER_BYTES // 4  # what a member of that size holds as float32
+MAX_NORMALISER_BYTES = 64 << 20
+MAX_JSON_BYTES = 16 << 20  # a manifest holds a configuration's text; state.json the generators' states
 # Activation classes a model's ``data`` may name (as SB3 writes them: str(class)); nothing else is built.
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     str(cls): cls for cls in (nn.Tanh, nn.ReLU, nn.SiLU, nn.ELU, nn.LeakyReLU, nn.GELU, nn.Sigmoid, nn.Softplus,
@@ -93,19 +103,31 @@ ACTION_LOW, ACTION_HIGH = -1.0, 1.0
 
 
 # --------------------------------------------------------------------------------------------- manifests
+
+
+def read_json_text(path: Path, what: str) -> str:
+    """The UTF-8 text of a run's JSON file (at most MAX_JSON_BYTES); ArtifactError naming it otherwise, and
+    the OSError of a missing file."""
+    with open(path, "rb") as fh:
+        raw = fh.read(MAX_JSON_BYTES + 1)
+    if len(raw) > MAX_JSON_BYTES:
+        raise ArtifactError(f"{path}: larger than {MAX_JSON_BYTES} bytes, not a {what}")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ArtifactError(f"{path}: not a {what} (not UTF-8 text: {exc.reason})") from None
+
+
 def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
     """A checkpoint's ``manifest.json`` as a mapping; :class:`ArtifactError` naming the file if it is empty,
     not JSON or not a JSON object."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ArtifactError(f"{path}: not a manifest (not UTF-8 text: {exc.reason})") from None
+    text = read_json_text(path, "manifest")
     if not text.strip():
         raise ArtifactError(f"{path}: the manifest is empty")
     try:
         manifest = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as exc:
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError; an integer of over 4300 digits
         raise ArtifactError(f"{path}: the manifest is not valid JSON ({_short(exc)})") from None
     if not isinstance(manifest, dict):
         raise ArtifactError(f"{path}: the manifest must be a JSON object, got {type(manifest).__name__}")
@@ -212,18 +234,29 @@ def _read_member(z: zipfile.ZipFile, name: str, path: Path) -> bytes:
         raise ArtifactError(f"{path}: member {name!r} expands to {info.file_size} bytes (limit {MAX_MEMBER_BYTES})")
     try:
         return z.read(name)
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, NotImplementedError) as exc:
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, NotImplementedError, zlib.error) as exc:
         raise ArtifactError(f"{path}: member {name!r} cannot be read ({_short(exc)})") from None
 
 
-def read_state_dict(data: bytes, where: str, device: str | torch.device = "cpu") -> dict[str, torch.Tensor]:
-    """A ``torch.save``'d state dict read with ``weights_only=True`` (tensors, numbers, plain containers:
-    nothing else is unpickled); :class:`ArtifactError` naming ``where`` otherwise."""
+def read_torch(data: bytes | Path, where: str, device: str | torch.device = "cpu") -> Any:
+    """What ``torch.save`` wrote, read with ``weights_only=True`` (tensors, numbers, strings and plain
+    containers: nothing else is unpickled); :class:`ArtifactError` naming ``where`` otherwise."""
+    if isinstance(data, Path):
+        if not data.is_file():
+            raise ArtifactError(f"{where}: missing")
+        if data.stat().st_size > MAX_MEMBER_BYTES:
+            raise ArtifactError(f"{where}: larger than {MAX_MEMBER_BYTES} bytes")
     try:
-        state = torch.load(io.BytesIO(data), map_location=device, weights_only=True)
-    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, TypeError, AttributeError,
-            zipfile.BadZipFile) as exc:
+        return torch.load(data if isinstance(data, Path) else io.BytesIO(data), map_location=device,
+                          weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, TypeError, AttributeError, KeyError,
+            zipfile.BadZipFile, OSError) as exc:
         raise ArtifactError(f"{where}: not a plain state dict of tensors ({_short(exc)})") from None
+
+
+def read_state_dict(data: bytes, where: str, device: str | torch.device = "cpu") -> dict[str, torch.Tensor]:
+    """A module's state dict (names to tensors) read with :func:`read_torch`."""
+    state = read_torch(data, where, device)
     if not isinstance(state, Mapping) or not all(isinstance(k, str) and isinstance(v, torch.Tensor)
                                                  for k, v in state.items()):
         raise ArtifactError(f"{where}: expected a mapping of parameter names to tensors")
@@ -262,6 +295,9 @@ def _shape_of(state: Mapping[str, torch.Tensor], key: str, dims: int, where: str
 
 def policy_spec(state: Mapping[str, torch.Tensor], data: Mapping[str, Any], where: str) -> PolicySpec:
     """The network described by a policy state dict and the plain-JSON entries of a model's ``data``."""
+    parameters = sum(t.numel() for t in state.values())  # a stride-0 view can claim far more than its file
+    if parameters > MAX_PARAMETERS:
+        raise ArtifactError(f"{where}: {parameters} parameters, more than the {MAX_PARAMETERS} a policy may have")
     if data.get("use_sde"):
         raise ArtifactError(f"{where}: gSDE policies are not supported")
     kwargs = _plain(data.get("policy_kwargs", {}))
@@ -276,8 +312,8 @@ def policy_spec(state: Mapping[str, torch.Tensor], data: Mapping[str, Any], wher
     activation_name = kwargs.get("activation_fn")
     if activation_name is None:
         activation: type[nn.Module] = nn.Tanh  # SB3 ActorCriticPolicy's default
-    elif activation_name in _ACTIVATIONS:
-        activation = _ACTIVATIONS[str(activation_name)]
+    elif isinstance(activation_name, str) and activation_name in _ACTIVATIONS:
+        activation = _ACTIVATIONS[activation_name]
     else:
         raise ArtifactError(f"{where}: activation {str(activation_name)[:100]!r} is not one of the supported "
                             f"({', '.join(c.__name__ for c in _ACTIVATIONS.values())})")
@@ -345,6 +381,7 @@ def _data_json(z: zipfile.ZipFile, path: Path) -> dict[str, Any]:
 def load_model(model_path: str | os.PathLike[str], device: str = "cpu") -> InferenceModel:
     """The policy of an SB3 ``PPO``/``GuidedPPO`` zip for inference, loaded without unpickling anything
     (module docstring); :class:`ArtifactError` naming the file when it cannot be used."""
+    device = resolve_device(device)
     path = Path(model_path)
     try:
         with zipfile.ZipFile(path) as z:
@@ -417,7 +454,7 @@ class ObsRMS:
         x = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
         return np.clip(x, -self.clip_obs, self.clip_obs).astype(np.float32)
 
-    def arrays(self) -> dict[str, np.ndarray]:
+    def arrays(self) -> dict[str, Any]:
         """The schema's observation entries."""
         return {"format": np.int64(NORMALISER_FORMAT), "obs_mean": np.asarray(self.mean, dtype=np.float64),
                 "obs_var": np.asarray(self.var, dtype=np.float64), "obs_count": np.float64(self.count),
@@ -440,9 +477,19 @@ class ObsRMS:
 def _read_normaliser(path: Path) -> tuple[ObsRMS, dict[str, np.ndarray]]:
     """The observation statistics and every array of a normaliser file (the return statistics, if any)."""
     try:
-        with np.load(path, allow_pickle=False) as z:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise ArtifactError(f"{path}: not a normaliser file (an .npy array, not an .npz archive)")
+        with loaded as z:
+            assert z.zip is not None  # open until the with block ends
+            expanded = sum(int(info.file_size) for info in z.zip.infolist())
+            if expanded > MAX_NORMALISER_BYTES:
+                raise ArtifactError(f"{path}: expands to {expanded} bytes (a normaliser file holds a few "
+                                    f"vectors; limit {MAX_NORMALISER_BYTES})")
             arrays = {key: np.asarray(z[key]) for key in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+    except ArtifactError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as exc:
         raise ArtifactError(f"{path}: not a normaliser file ({_short(exc)})") from None
     version = arrays.get("format")
     if version is not None and (version.shape != () or int(version) != NORMALISER_FORMAT):
@@ -492,10 +539,19 @@ def load_obs_rms(path: str | os.PathLike[str] | None) -> ObsRMS | None:
     return ObsRMS.load(p) if p.is_file() else None
 
 
+def _box_rms(vn: VecNormalize) -> RunningMeanStd:
+    """The observation statistics of a VecNormalize over Box observations (hapticsim's; SB3 keeps a dict of
+    them for Dict observations)."""
+    if not isinstance(vn.obs_rms, RunningMeanStd):
+        raise TypeError("normaliser files hold the statistics of Box observations, not of Dict ones")
+    return vn.obs_rms
+
+
 def save_vec_normalize(vn: VecNormalize, path: str | os.PathLike[str]) -> Path:
     """A ``VecNormalize``'s statistics (observations and returns) in the normaliser schema."""
-    rms = ObsRMS(mean=vn.obs_rms.mean, var=vn.obs_rms.var, count=float(vn.obs_rms.count),
-                 clip_obs=float(vn.clip_obs), epsilon=float(vn.epsilon))
+    obs = _box_rms(vn)
+    rms = ObsRMS(mean=obs.mean, var=obs.var, count=float(obs.count), clip_obs=float(vn.clip_obs),
+                 epsilon=float(vn.epsilon))
     path = Path(path)
     with open(path, "wb") as fh:
         np.savez(fh, **rms.arrays(), ret_mean=np.asarray(vn.ret_rms.mean, dtype=np.float64),  # type: ignore[arg-type]
@@ -512,15 +568,16 @@ def load_vec_normalize(vn: VecNormalize, path: str | os.PathLike[str]) -> None:
     missing = [k for k in ("ret_mean", "ret_var", "ret_count", "returns") if k not in arrays]
     if missing:
         raise ArtifactError(f"{path}: a training normaliser file needs {missing}")
-    if rms.mean.shape != np.shape(vn.obs_rms.mean):
+    obs = _box_rms(vn)
+    if rms.mean.shape != np.shape(obs.mean):
         raise ArtifactError(f"{path}: statistics of {rms.mean.shape[0]} observation values, the environment has "
-                            f"{np.shape(vn.obs_rms.mean)}")
+                            f"{np.shape(obs.mean)}")
     returns = arrays["returns"]
     if returns.shape != np.shape(vn.returns):
         raise ArtifactError(f"{path}: returns of shape {returns.shape}, the environment has {np.shape(vn.returns)}")
-    vn.obs_rms.mean = rms.mean.copy()
-    vn.obs_rms.var = rms.var.copy()
-    vn.obs_rms.count = rms.count
+    obs.mean = rms.mean.copy()
+    obs.var = rms.var.copy()
+    obs.count = rms.count
     vn.ret_rms.mean = arrays["ret_mean"].astype(np.float64)
     vn.ret_rms.var = arrays["ret_var"].astype(np.float64)
     vn.ret_rms.count = float(arrays["ret_count"])

@@ -35,6 +35,7 @@ __all__ = [
     "UnsupportedConfigWarning",
     "at_key",
     "build",
+    "check_at_most",
     "check_choice",
     "check_finite",
     "check_non_negative",
@@ -130,6 +131,13 @@ def check_positive(obj: object, name: str) -> None:
         raise config_error(name, f"must be positive, got {short_repr(value)}")
 
 
+def check_at_most(obj: object, name: str, bound: int | float, why: str) -> None:
+    """A sanity bound: ``why`` says what a larger value would cost."""
+    value = getattr(obj, name)
+    if value > bound:
+        raise config_error(name, f"must be at most {bound} ({why}), got {short_repr(value)}")
+
+
 def check_non_negative(obj: object, name: str) -> None:
     value = getattr(obj, name)
     if value < 0:
@@ -204,7 +212,7 @@ def convert(tp: Any, value: Any, key: str) -> Any:
         raise TypeError(f"unsupported annotation {tp!r}")  # pragma: no cover (schema error)
     if tp is Any:
         return value
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if isinstance(value, tp):
             return value
         with at_key(key):
