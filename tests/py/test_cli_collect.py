@@ -70,7 +70,6 @@ def test_demos_export_minari(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
 
 
 def test_collect_rejects_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("hapticsim.dci.loop", reason="hapticsim.dci.loop (issue 4, sections 2-3) is not there yet")
     assert main(["collect", "--demos", "3", "--poor", "4", "--out", str(tmp_path)]) == 2
     assert "poor" in capsys.readouterr().err
     assert main(["collect", "--demos", "0", "--out", str(tmp_path)]) == 2
@@ -78,7 +77,6 @@ def test_collect_rejects_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def test_collect_two_demos_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("hapticsim.dci.loop", reason="hapticsim.dci.loop (issue 4, sections 2-3) is not there yet")
     out = tmp_path / "demos"
     assert main(["collect", "--demos", "2", "--condition", "1", "--seed", "3", "--out", str(out),
                  "--poor", "2", "--no-progress"]) == 0
@@ -111,7 +109,6 @@ def test_collect_two_demos_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixt
 
 def test_collect_progress_without_tqdm(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                        capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("hapticsim.dci.loop", reason="hapticsim.dci.loop (issue 4, sections 2-3) is not there yet")
     import sys
 
     from hapticsim.dci.collect import collect
