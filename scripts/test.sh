@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Set up (idempotent) and run every test: the GoogleTest suite through CTest, then pytest, then ruff.
+# Set up (idempotent) and run every test: the GoogleTest suite through CTest, then pytest, ruff and mypy.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -12,3 +12,5 @@ echo "[test] pytest"
 .venv/bin/python -m pytest -q tests/py
 echo "[test] ruff"
 .venv/bin/ruff check python tests/py benchmarks
+echo "[test] mypy (python/hapticsim; modules not yet clean are listed in pyproject.toml)"
+.venv/bin/mypy

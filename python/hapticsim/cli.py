@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+_Subcommands = argparse._SubParsersAction  # argparse's only name for what add_subparsers returns
 _MAX_MESSAGE = 400
 _CONFIG_HELP = "study configuration: a shipped one (paper, guided; see 'config show') or a YAML file"
 
@@ -39,7 +40,7 @@ def _int_list(text: str) -> list[int]:
         raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
 
 
-def _summary_table(rows: list[dict]) -> str:
+def _summary_table(rows: list[dict[str, Any]]) -> str:
     header = f"{'demo':>4}  {'file':<16} {'success':>7} {'steps':>6} {'time s':>7} {'peak |Fn| N':>11} " \
              f"{'peak |Ff| N':>11} {'peak feedback N':>15}"
     lines = [header, "-" * len(header)]
@@ -184,7 +185,7 @@ def _export(args: argparse.Namespace) -> int:
     return 0 if diff <= 1e-5 else 1
 
 
-def _add_eval_export_parsers(sub: argparse._SubParsersAction) -> None:
+def _add_eval_export_parsers(sub: _Subcommands[_Parser]) -> None:
     evaluate = sub.add_parser("evaluate", help="evaluate trained runs: successes, mean/stderr of successful lengths")
     evaluate.add_argument("run", type=Path, nargs="+", help="run directories or model .zip files")
     evaluate.add_argument("--condition", nargs="+", type=int, choices=[1, 2], default=[1, 2])
@@ -225,7 +226,7 @@ def _config_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_config_parser(sub: argparse._SubParsersAction) -> None:
+def _add_config_parser(sub: _Subcommands[_Parser]) -> None:
     from hapticsim.configs import SHIPPED
 
     config = sub.add_parser("config", help="the shipped study configurations: list them, print one to copy and edit")
