@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <stdexcept>
 #include <string>
 
@@ -17,6 +19,13 @@ void ExpectInvalid(Fn fn, const std::string& field) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
   }
+}
+
+// A pure translation to (x, y, z).
+inline Eigen::Isometry3d Translation(double x, double y, double z) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(x, y, z);
+  return T;
 }
 
 }  // namespace hapticsim::testing

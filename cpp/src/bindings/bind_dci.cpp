@@ -1,4 +1,4 @@
-// Bindings for hapticsim/task/haptic_loop.hpp (the 1 kHz haptic loop of the demonstration phase):
+// Bindings for hapticsim/dci/haptic_loop.hpp (the 1 kHz haptic loop of the demonstration phase):
 // conversion and shape checks only; the GIL is released around every step (real-time mode sleeps
 // in there).
 #include <pybind11/stl.h>
@@ -8,7 +8,7 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
-#include "hapticsim/task/haptic_loop.hpp"
+#include "hapticsim/dci/haptic_loop.hpp"
 
 namespace hapticsim::bindings {
 

@@ -1,4 +1,4 @@
-// Bindings for hapticsim/task/handle_dynamics.hpp, pipe_insertion.hpp and batch.hpp: the handle
+// Bindings for hapticsim/dynamics/handle_dynamics.hpp, pipe_insertion.hpp and batch.hpp: the handle
 // dynamics, one pipe-insertion environment and the batched stepper. Conversion and shape checks
 // only; the GIL is released around every physics call.
 #include <pybind11/stl.h>
@@ -9,25 +9,13 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
-#include "hapticsim/task/batch.hpp"
-#include "hapticsim/task/handle_dynamics.hpp"
-#include "hapticsim/task/pipe_insertion.hpp"
+#include "hapticsim/env/batch.hpp"
+#include "hapticsim/env/pipe_insertion.hpp"
+#include "hapticsim/env/reward.hpp"
 
 namespace hapticsim::bindings {
 
 namespace {
-
-py::dict TickDict(const HandleTickOutput& o) {
-  py::dict d;
-  d["in_collision"] = o.in_collision;
-  d["delta_mov"] = o.delta_mov;
-  d["pad_contact"] = o.pad_contact;
-  d["depth_m"] = o.depth_m;
-  d["contact_point_world_m"] = FromVector3(o.contact_point_world_m);
-  d["detection_normal_world"] = FromVector3(o.detection_normal_world);
-  d["contact_force_n"] = FromVector3(o.contact_force_n);
-  return d;
-}
 
 py::dict InfoDict(const StepResult& r) {
   py::dict d;
@@ -59,56 +47,42 @@ void BindEnv(py::module_& m) {
   m.def("observation_dim", &ObservationDim, py::arg("mode"), py::arg("distance_obs") = DistanceObs::kScalar,
         "Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).");
 
-  // ---- handle dynamics -------------------------------------------------------------------------
-  py::class_<HandleDynamicsParams>(m, "HandleDynamicsParams",
-                                   "Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, "
-                                   "Eq. 1 contact impedance (proxy anchor) and contact request.")
+  // ---- reward: Eq. 11 and the task term ------------------------------------------------------
+  py::class_<RewardParams>(m, "RewardParams", "Eq. 11 / task reward parameters.")
       .def(py::init<>())
-      .def_readwrite("mass_kg", &HandleDynamicsParams::mass_kg, "apparent mass m_h (kg), > 0")
-      .def_readwrite("damping_n_s_per_m", &HandleDynamicsParams::damping_n_s_per_m, "viscous damping b_h, >= 0")
-      .def_readwrite("dt_s", &HandleDynamicsParams::dt_s, "haptic tick (s), > 0")
-      .def_readwrite("contact", &HandleDynamicsParams::contact, "Eq. 1 impedance of the contact (ImpedanceParams)")
-      .def_readwrite("request", &HandleDynamicsParams::request, "contact query options (ContactRequest)")
-      .def("validate", &HandleDynamicsParams::Validate, "Raise ValueError naming the first bad field.");
+      .def_readwrite("max_steps", &RewardParams::max_steps, "MaxStep, >= 1.")
+      .def_readwrite("equal_tolerance_n", &RewardParams::equal_tolerance_n,
+                     "Force norms within this (N) count as equal in Eq. 11, >= 0.")
+      .def("validate", &RewardParams::Validate, "Raise ValueError naming the first invalid field.");
 
-  py::class_<HandleState>(m, "HandleState", "Mutable handle state: tip position, velocity, impedance state.")
-      .def(py::init<>())
-      .def_property(
-          "position_m", [](const HandleState& s) { return FromVector3(s.position_m); },
-          [](HandleState& s, const py::handle& v) { s.position_m = ToVector3(v, "position_m"); },
-          "inner pipe tip centre, world (3,), m")
-      .def_property(
-          "velocity_m_per_s", [](const HandleState& s) { return FromVector3(s.velocity_m_per_s); },
-          [](HandleState& s, const py::handle& v) { s.velocity_m_per_s = ToVector3(v, "velocity_m_per_s"); },
-          "handle velocity, world (3,), m/s")
-      .def_readonly("impedance", &HandleState::impedance, "Eq. 1/2 impedance state (read-only)")
-      .def(
-          "T_world_inner", [](const HandleState& s) { return FromPose(s.T_world_inner()); },
-          "The inner pipe's pose (4, 4): a pure translation to position_m.")
-      .def("copy", [](const HandleState& s) { return HandleState(s); }, "An independent copy.");
 
-  py::class_<HandleDynamics>(m, "HandleDynamics",
-                             "Translating handle driven by a commanded force plus the Eq. 1 contact force "
-                             "(semi-implicit Euler at dt_s).")
-      .def(py::init<const PipeScene&, const HandleDynamicsParams&>(), py::arg("scene"),
-           py::arg_v("params", HandleDynamicsParams(), "HandleDynamicsParams()"))
-      .def_property_readonly("params", &HandleDynamics::params)
-      .def(
-          "tick",
-          [](const HandleDynamics& d, HandleState& state, const py::handle& T_world_outer,
-             const py::handle& applied_force_n) {
-            const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
-            const Eigen::Vector3d force = ToVector3(applied_force_n, "applied_force_n");
-            HandleTickOutput out;
-            {
-              py::gil_scoped_release release;
-              d.Tick(state, outer, force, &out);
-            }
-            return TickDict(out);
-          },
-          py::arg("state"), py::arg("T_world_outer"), py::arg("applied_force_n"),
-          "Advance `state` one tick under applied_force_n (3,) N; returns a dict: in_collision, delta_mov, "
-          "pad_contact, depth_m, contact_point_world_m, detection_normal_world, contact_force_n.");
+  m.def(
+      "eq11_reward",
+      [](const RewardParams& params, const py::object& normal_n, const py::object& friction_n,
+         const py::object& previous_normal_n, const py::object& previous_friction_n) {
+        return ForceTrendReward(params, ToVector3(normal_n, "normal_n"), ToVector3(friction_n, "friction_n"),
+                                ToVector3(previous_normal_n, "previous_normal_n"),
+                                ToVector3(previous_friction_n, "previous_friction_n"));
+      },
+      py::arg("params"), py::arg("normal_n"), py::arg("friction_n"), py::arg("previous_normal_n"),
+      py::arg("previous_friction_n"),
+      "Eq. 11: +1/MaxStep if both force norms decrease, 0 if both are equal (within equal_tolerance_n), "
+      "-1/MaxStep otherwise.");
+
+  m.def(
+      "task_progress_reward", [](const RewardParams& params, bool success) { return TaskProgressReward(params, success); },
+      py::arg("params"), py::arg("success"), "+1 on the success step, -1/MaxStep on every step before it.");
+
+  m.def(
+      "step_reward",
+      [](const RewardParams& params, const py::object& normal_n, const py::object& friction_n,
+         const py::object& previous_normal_n, const py::object& previous_friction_n, bool success) {
+        return StepReward(params, ToVector3(normal_n, "normal_n"), ToVector3(friction_n, "friction_n"),
+                          ToVector3(previous_normal_n, "previous_normal_n"),
+                          ToVector3(previous_friction_n, "previous_friction_n"), success);
+      },
+      py::arg("params"), py::arg("normal_n"), py::arg("friction_n"), py::arg("previous_normal_n"),
+      py::arg("previous_friction_n"), py::arg("success"), "eq11_reward + task_progress_reward.");
 
   // ---- one environment ---------------------------------------------------------------------------
   py::class_<PipeInsertionParams>(m, "PipeInsertionParams", "Parameters of the pipe-insertion task.")

@@ -1,6 +1,5 @@
-// Bindings for hapticsim/impedance/contact_force.hpp (velocity, Eq. 3, 7, 8, 9),
-// hapticsim/impedance/impedance.hpp (Eq. 1, Eq. 2 / 10, the x_0 latch) and hapticsim/task/reward.hpp
-// (Eq. 11 and the task reward). Conversion, argument names, shape checks and documentation only:
+// Bindings for hapticsim/impedance/: contact_force.hpp (velocity, Eq. 3, 7, 8, 9) and impedance.hpp
+// (Eq. 1, Eq. 2 / 10, the x_0 latch). Conversion, argument names, shape checks and documentation only:
 // every check of values (finite, unit normal, positive dt, ...) is the core's, raised as ValueError.
 #include <pybind11/stl.h>
 
@@ -8,7 +7,6 @@
 #include "convert.hpp"
 #include "hapticsim/impedance/contact_force.hpp"
 #include "hapticsim/impedance/impedance.hpp"
-#include "hapticsim/task/reward.hpp"
 
 namespace hapticsim::bindings {
 
@@ -74,13 +72,6 @@ void BindImpedance(py::module_& m) {
       .def_property_readonly("displacement_accel_m_per_s2",
                              [](const ImpedanceOutput& o) { return FromVector3(o.displacement_accel_m_per_s2); })
       .def_property_readonly("anchor_m", [](const ImpedanceOutput& o) { return FromVector3(o.anchor_m); });
-
-  py::class_<RewardParams>(m, "RewardParams", "Eq. 11 / task reward parameters.")
-      .def(py::init<>())
-      .def_readwrite("max_steps", &RewardParams::max_steps, "MaxStep, >= 1.")
-      .def_readwrite("equal_tolerance_n", &RewardParams::equal_tolerance_n,
-                     "Force norms within this (N) count as equal in Eq. 11, >= 0.")
-      .def("validate", &RewardParams::Validate, "Raise ValueError naming the first invalid field.");
 
   // ----- contact force: velocity, Eq. 3, 7, 8, 9 -------------------------------------------------
 
@@ -189,36 +180,6 @@ void BindImpedance(py::module_& m) {
       py::arg("anchor_m"), py::arg("position_m"), py::arg("contact_normal"), py::arg("penetration_depth_m"),
       py::arg("friction_coefficient"),
       "PROXY anchor: x - x_0 gets normal part -depth*n and a tangential part no longer than mu*depth.");
-
-  // ----- reward: Eq. 11 and the task term -------------------------------------------------------------
-
-  m.def(
-      "eq11_reward",
-      [](const RewardParams& params, const py::object& normal_n, const py::object& friction_n,
-         const py::object& previous_normal_n, const py::object& previous_friction_n) {
-        return ForceTrendReward(params, ToVector3(normal_n, "normal_n"), ToVector3(friction_n, "friction_n"),
-                                ToVector3(previous_normal_n, "previous_normal_n"),
-                                ToVector3(previous_friction_n, "previous_friction_n"));
-      },
-      py::arg("params"), py::arg("normal_n"), py::arg("friction_n"), py::arg("previous_normal_n"),
-      py::arg("previous_friction_n"),
-      "Eq. 11: +1/MaxStep if both force norms decrease, 0 if both are equal (within equal_tolerance_n), "
-      "-1/MaxStep otherwise.");
-
-  m.def(
-      "task_progress_reward", [](const RewardParams& params, bool success) { return TaskProgressReward(params, success); },
-      py::arg("params"), py::arg("success"), "+1 on the success step, -1/MaxStep on every step before it.");
-
-  m.def(
-      "step_reward",
-      [](const RewardParams& params, const py::object& normal_n, const py::object& friction_n,
-         const py::object& previous_normal_n, const py::object& previous_friction_n, bool success) {
-        return StepReward(params, ToVector3(normal_n, "normal_n"), ToVector3(friction_n, "friction_n"),
-                          ToVector3(previous_normal_n, "previous_normal_n"),
-                          ToVector3(previous_friction_n, "previous_friction_n"), success);
-      },
-      py::arg("params"), py::arg("normal_n"), py::arg("friction_n"), py::arg("previous_normal_n"),
-      py::arg("previous_friction_n"), py::arg("success"), "eq11_reward + task_progress_reward.");
 }
 
 }  // namespace hapticsim::bindings

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -90,6 +91,28 @@ inline py::array_t<double> FromPose(const Eigen::Isometry3d& pose) {
     for (int c = 0; c < 4; ++c) w(r, c) = pose.matrix()(r, c);
   }
   return out;
+}
+
+// (N, 4, 4) poses; rigidity and finiteness are checked by the core.
+inline std::vector<Eigen::Isometry3d> ToPoses(const py::handle& obj, const char* name) {
+  const DoubleArray poses = AsArray(obj, name, {-1, 4, 4});
+  std::vector<Eigen::Isometry3d> path(static_cast<size_t>(poses.shape(0)));
+  auto r = poses.unchecked<3>();
+  for (size_t i = 0; i < path.size(); ++i) {
+    Eigen::Matrix4d mat;
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 0; b < 4; ++b) mat(a, b) = r(static_cast<py::ssize_t>(i), a, b);
+    }
+    path[i].matrix() = mat;
+  }
+  return path;
+}
+
+inline py::array_t<std::int64_t> ToArray(const std::vector<std::int64_t>& ns) {
+  py::array_t<std::int64_t> a(static_cast<py::ssize_t>(ns.size()));
+  auto w = a.mutable_unchecked<1>();
+  for (size_t i = 0; i < ns.size(); ++i) w(static_cast<py::ssize_t>(i)) = ns[i];
+  return a;
 }
 
 }  // namespace hapticsim::bindings

@@ -9,9 +9,8 @@ PYBIND11_MODULE(_core, m) {
   m.attr("__version__") = HAPTICSIM_VERSION;
   hapticsim::bindings::BindGeometry(m);
   hapticsim::bindings::BindCollision(m);
-  hapticsim::bindings::BindRayCaster(m);
   hapticsim::bindings::BindImpedance(m);
-  hapticsim::bindings::BindTask(m);
+  hapticsim::bindings::BindDynamics(m);
   hapticsim::bindings::BindEnv(m);
   hapticsim::bindings::BindRobot(m);
   hapticsim::bindings::BindDci(m);

@@ -12,11 +12,11 @@
 #include <string>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/math.hpp"
 
 namespace hapticsim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kTieTolerance_m = 1e-6;
 
 // Distance from the origin to the 2-D segment a–b.

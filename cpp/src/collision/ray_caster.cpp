@@ -8,17 +8,17 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/format.hpp"
+#include "hapticsim/common/math.hpp"
 
 namespace hapticsim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
 // Golden angle π(3 − √5) of the Fibonacci spiral.
 constexpr double kGoldenAngleRad = 2.39996322972865332;
@@ -31,13 +31,6 @@ constexpr const char* kNameDirection = "direction_world";
 constexpr const char* kNameMaxRange = "max_range_m";
 constexpr const char* kNameContact = "contact_point_world_m";
 constexpr const char* kNameApproach = "approach_direction_world";
-
-std::string Format(double value) {
-  std::ostringstream os;
-  os.precision(17);
-  os << value;
-  return os.str();
-}
 
 void RequireOpenRange(const char* field, double value, double lo, double hi) {
   if (!(std::isfinite(value) && value > lo && value < hi)) {

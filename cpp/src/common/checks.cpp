@@ -1,21 +1,10 @@
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/format.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 namespace hapticsim {
-namespace {
-
-std::string Format(double value) {
-  std::ostringstream os;
-  os.precision(17);
-  os << value;
-  return os.str();
-}
-
-}  // namespace
-
 void RequirePositive(const char* field, double value) {
   if (!(std::isfinite(value) && value > 0.0)) {
     throw std::invalid_argument(std::string(field) + ": must be > 0, got " + Format(value));

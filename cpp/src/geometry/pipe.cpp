@@ -5,11 +5,11 @@
 #include <string>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/math.hpp"
 
 namespace hapticsim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 void RequireSegments(const std::string& field, int value) {
   if (value < 8 || value > 4096) {

@@ -1,23 +1,12 @@
 #include "hapticsim/impedance/contact_force.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/format.hpp"
 
 namespace hapticsim {
-namespace {
-
-std::string Format(double value) {
-  std::ostringstream os;
-  os.precision(17);
-  os << value;
-  return os.str();
-}
-
-}  // namespace
-
 void RequireUnitContactNormal(const std::string& name, const Eigen::Vector3d& normal) {
   RequireFinite(name, normal);
   const double norm = normal.norm();

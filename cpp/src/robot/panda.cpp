@@ -38,11 +38,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/format.hpp"
 
 namespace hapticsim {
 namespace {
@@ -90,13 +90,6 @@ constexpr double kStallImprovement = 1e-6;
 // switched off and the last iterations are plain damped Gauss-Newton (quadratic convergence): the
 // pull's second-order effect on the task would otherwise keep the error above a tight tolerance.
 constexpr double kPolishThreshold = 1e-4;
-
-std::string Format(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
 
 Eigen::Isometry3d DhTransform(const DhRow& row, double q) {
   const double ca = std::cos(row.alpha_rad), sa = std::sin(row.alpha_rad);

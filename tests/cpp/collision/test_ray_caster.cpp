@@ -1,8 +1,11 @@
 // Tests of hapticsim/collision/ray_caster.hpp: Bullet ray casts against the outer pipe and the pad,
 // the Eq. 4–6 normal estimator and the 64-ray visual sensor.
 #include "hapticsim/collision/ray_caster.hpp"
+#include "hapticsim/common/math.hpp"
 
 #include <gtest/gtest.h>
+
+#include "test_util.hpp"
 
 #include <Eigen/SVD>
 
@@ -18,7 +21,6 @@
 namespace hapticsim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -42,16 +44,7 @@ Eigen::Isometry3d InnerAt(double x, double y = 0.0, double z = 0.0) {
   return T;
 }
 
-// Expects `fn` to throw std::invalid_argument whose message contains `field`.
-template <typename Fn>
-void ExpectInvalid(Fn&& fn, const std::string& field) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected std::invalid_argument mentioning " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using hapticsim::testing::ExpectInvalid;
 
 class RayCasterTest : public ::testing::Test {
  protected:

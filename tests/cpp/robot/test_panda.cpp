@@ -14,12 +14,12 @@
 #include <string>
 
 #include "hapticsim/robot/panda.hpp"
+#include "hapticsim/common/math.hpp"
 
 namespace hapticsim {
 namespace {
 
 using Vector7d = PandaModel::Vector7d;
-constexpr double kPi = 3.14159265358979323846;
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using hapticsim::testing::ExpectInvalid;

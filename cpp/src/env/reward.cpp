@@ -1,4 +1,4 @@
-#include "hapticsim/task/reward.hpp"
+#include "hapticsim/env/reward.hpp"
 
 #include <stdexcept>
 #include <string>

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "hapticsim/task/haptic_loop.hpp"
+#include "hapticsim/dci/haptic_loop.hpp"
 
 namespace hapticsim {
 namespace {

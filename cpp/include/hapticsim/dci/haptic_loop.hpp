@@ -33,7 +33,7 @@
 #include <string>
 #include <vector>
 
-#include "hapticsim/task/pipe_insertion.hpp"
+#include "hapticsim/env/pipe_insertion.hpp"
 
 namespace hapticsim {
 

@@ -1,4 +1,4 @@
-// Bindings for hapticsim/task/haptic_step.hpp: the full contact-force step of the haptic loop.
+// Bindings for hapticsim/dynamics/haptic_step.hpp: the full contact-force step of the haptic loop.
 #include <pybind11/stl.h>
 
 #include <cstdint>
@@ -7,12 +7,24 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
-#include "hapticsim/task/haptic_step.hpp"
-#include "hapticsim/task/visual_trajectory.hpp"
+#include "hapticsim/dynamics/handle_dynamics.hpp"
+#include "hapticsim/dynamics/haptic_step.hpp"
 
 namespace hapticsim::bindings {
 
 namespace {
+
+py::dict TickDict(const HandleTickOutput& o) {
+  py::dict d;
+  d["in_collision"] = o.in_collision;
+  d["delta_mov"] = o.delta_mov;
+  d["pad_contact"] = o.pad_contact;
+  d["depth_m"] = o.depth_m;
+  d["contact_point_world_m"] = FromVector3(o.contact_point_world_m);
+  d["detection_normal_world"] = FromVector3(o.detection_normal_world);
+  d["contact_force_n"] = FromVector3(o.contact_force_n);
+  return d;
+}
 
 py::dict OutputDict(const HapticStepOutput& o) {
   py::dict d;
@@ -56,30 +68,60 @@ py::array_t<T> StackScalars(const std::vector<HapticStepOutput>& outs, Get get) 
   return a;
 }
 
-std::vector<Eigen::Isometry3d> ToPoses(const py::handle& obj, const char* name) {
-  const DoubleArray poses = AsArray(obj, name, {-1, 4, 4});
-  std::vector<Eigen::Isometry3d> path(static_cast<size_t>(poses.shape(0)));
-  auto r = poses.unchecked<3>();
-  for (size_t i = 0; i < path.size(); ++i) {
-    Eigen::Matrix4d mat;
-    for (int a = 0; a < 4; ++a) {
-      for (int b = 0; b < 4; ++b) mat(a, b) = r(static_cast<py::ssize_t>(i), a, b);
-    }
-    path[i].matrix() = mat;
-  }
-  return path;
-}
-
-py::array_t<std::int64_t> ToArray(const std::vector<std::int64_t>& ns) {
-  py::array_t<std::int64_t> a(static_cast<py::ssize_t>(ns.size()));
-  auto w = a.mutable_unchecked<1>();
-  for (size_t i = 0; i < ns.size(); ++i) w(static_cast<py::ssize_t>(i)) = ns[i];
-  return a;
-}
-
 }  // namespace
 
-void BindTask(py::module_& m) {
+void BindDynamics(py::module_& m) {
+  // ---- handle dynamics -------------------------------------------------------------------------
+  py::class_<HandleDynamicsParams>(m, "HandleDynamicsParams",
+                                   "Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, "
+                                   "Eq. 1 contact impedance (proxy anchor) and contact request.")
+      .def(py::init<>())
+      .def_readwrite("mass_kg", &HandleDynamicsParams::mass_kg, "apparent mass m_h (kg), > 0")
+      .def_readwrite("damping_n_s_per_m", &HandleDynamicsParams::damping_n_s_per_m, "viscous damping b_h, >= 0")
+      .def_readwrite("dt_s", &HandleDynamicsParams::dt_s, "haptic tick (s), > 0")
+      .def_readwrite("contact", &HandleDynamicsParams::contact, "Eq. 1 impedance of the contact (ImpedanceParams)")
+      .def_readwrite("request", &HandleDynamicsParams::request, "contact query options (ContactRequest)")
+      .def("validate", &HandleDynamicsParams::Validate, "Raise ValueError naming the first bad field.");
+
+  py::class_<HandleState>(m, "HandleState", "Mutable handle state: tip position, velocity, impedance state.")
+      .def(py::init<>())
+      .def_property(
+          "position_m", [](const HandleState& s) { return FromVector3(s.position_m); },
+          [](HandleState& s, const py::handle& v) { s.position_m = ToVector3(v, "position_m"); },
+          "inner pipe tip centre, world (3,), m")
+      .def_property(
+          "velocity_m_per_s", [](const HandleState& s) { return FromVector3(s.velocity_m_per_s); },
+          [](HandleState& s, const py::handle& v) { s.velocity_m_per_s = ToVector3(v, "velocity_m_per_s"); },
+          "handle velocity, world (3,), m/s")
+      .def_readonly("impedance", &HandleState::impedance, "Eq. 1/2 impedance state (read-only)")
+      .def(
+          "T_world_inner", [](const HandleState& s) { return FromPose(s.T_world_inner()); },
+          "The inner pipe's pose (4, 4): a pure translation to position_m.")
+      .def("copy", [](const HandleState& s) { return HandleState(s); }, "An independent copy.");
+
+  py::class_<HandleDynamics>(m, "HandleDynamics",
+                             "Translating handle driven by a commanded force plus the Eq. 1 contact force "
+                             "(semi-implicit Euler at dt_s).")
+      .def(py::init<const PipeScene&, const HandleDynamicsParams&>(), py::arg("scene"),
+           py::arg_v("params", HandleDynamicsParams(), "HandleDynamicsParams()"))
+      .def_property_readonly("params", &HandleDynamics::params)
+      .def(
+          "tick",
+          [](const HandleDynamics& d, HandleState& state, const py::handle& T_world_outer,
+             const py::handle& applied_force_n) {
+            const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
+            const Eigen::Vector3d force = ToVector3(applied_force_n, "applied_force_n");
+            HandleTickOutput out;
+            {
+              py::gil_scoped_release release;
+              d.Tick(state, outer, force, &out);
+            }
+            return TickDict(out);
+          },
+          py::arg("state"), py::arg("T_world_outer"), py::arg("applied_force_n"),
+          "Advance `state` one tick under applied_force_n (3,) N; returns a dict: in_collision, delta_mov, "
+          "pad_contact, depth_m, contact_point_world_m, detection_normal_world, contact_force_n.");
+
   py::class_<HapticStepParams>(m, "HapticStepParams", "Haptic tick, contact request, estimator, Eq. 1-9 parameters.")
       .def(py::init<>())
       .def_readwrite("dt_s", &HapticStepParams::dt_s)
@@ -160,31 +202,6 @@ void BindTask(py::module_& m) {
           py::arg("state"), py::arg("T_world_outer"), py::arg("T_world_inner"),
           "Run one tick per pose of T_world_inner (N, 4, 4); returns a dict of stacked arrays, including "
           "step_ns, the C++ wall-clock nanoseconds of every tick.");
-
-  m.def(
-      "run_visual",
-      [](const RayCaster& rays, const py::handle& T_world_outer, const py::handle& T_world_inner,
-         const VisualSensorParams& params) {
-        const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
-        const std::vector<Eigen::Isometry3d> path = ToPoses(T_world_inner, "T_world_inner");
-        std::vector<VisualObservation> obs;
-        std::vector<std::int64_t> ns;
-        {
-          py::gil_scoped_release release;
-          RunVisual(rays, outer, path, params, &obs, &ns);
-        }
-        py::array_t<double> out({static_cast<py::ssize_t>(obs.size()), py::ssize_t{kVisualRays}, py::ssize_t{4}});
-        auto w = out.mutable_unchecked<3>();
-        for (size_t i = 0; i < obs.size(); ++i) {
-          for (int r = 0; r < kVisualRays; ++r) {
-            for (int c = 0; c < 4; ++c) w(static_cast<py::ssize_t>(i), r, c) = obs[i](r, c);
-          }
-        }
-        return py::make_tuple(out, ToArray(ns));
-      },
-      py::arg("ray_caster"), py::arg("T_world_outer"), py::arg("T_world_inner"),
-      py::arg_v("params", VisualSensorParams(), "VisualSensorParams()"),
-      "Visual observations (N, 64, 4) along T_world_inner (N, 4, 4), and the C++ nanoseconds of each.");
 }
 
 }  // namespace hapticsim::bindings

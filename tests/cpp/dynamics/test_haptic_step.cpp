@@ -1,19 +1,17 @@
 #include <gtest/gtest.h>
 
+#include "test_util.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <vector>
 
-#include "hapticsim/task/haptic_step.hpp"
+#include "hapticsim/dynamics/haptic_step.hpp"
 
 namespace hapticsim {
 namespace {
 
-Eigen::Isometry3d At(double x, double y, double z) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(x, y, z);
-  return T;
-}
+using hapticsim::testing::Translation;
 
 class HapticStepTest : public ::testing::Test {
  protected:
@@ -31,8 +29,8 @@ class HapticStepTest : public ::testing::Test {
 };
 
 TEST_F(HapticStepTest, FreeMotionRendersOnlyGravityCompensation) {
-  Tick(At(0.2, 0.0, 0.0));
-  const HapticStepOutput o = Tick(At(0.201, 0.0, 0.0));
+  Tick(Translation(0.2, 0.0, 0.0));
+  const HapticStepOutput o = Tick(Translation(0.201, 0.0, 0.0));
   EXPECT_FALSE(o.in_collision);
   EXPECT_EQ(o.delta_mov, 0);
   EXPECT_NEAR(o.velocity_m_per_s.x(), 1.0, 1e-9);  // 1 mm per 1 ms tick
@@ -49,7 +47,7 @@ TEST_F(HapticStepTest, LatchedAnchorPressHoldAndRelease) {
   const HapticStep latched(scene_, params);
   auto tick = [&](double y) {
     HapticStepOutput o;
-    latched.Step(state_, I_, At(0.2, y, 0.0), &o);
+    latched.Step(state_, I_, Translation(0.2, y, 0.0), &o);
     return o;
   };
   tick(c_ - 0.0001);
@@ -92,44 +90,44 @@ TEST_F(HapticStepTest, LatchedAnchorPressHoldAndRelease) {
 
 // The default proxy anchor: the normal offset is the measured penetration from the first frame on.
 TEST_F(HapticStepTest, ProxyAnchorPressHoldAndRelease) {
-  Tick(At(0.2, c_ - 0.0001, 0.0));
+  Tick(Translation(0.2, c_ - 0.0001, 0.0));
   // Onset at 0.1 mm depth: x_dis = 0.1 mm into the wall, xdot_dis = 0.1 m/s (from 0):
   // F = -(20000 * 1e-4 + 50 * 0.1) = -7 N along y; F_on is still the 200 N impulse.
-  HapticStepOutput o = Tick(At(0.2, c_ + 0.0001, 0.0));
+  HapticStepOutput o = Tick(Translation(0.2, c_ + 0.0001, 0.0));
   ASSERT_TRUE(o.onset);
   EXPECT_EQ(o.delta_mov, 1);
   EXPECT_NEAR(o.rendered_force_n.y(), -7.0, 0.01);
   EXPECT_NEAR(o.normal_force_n.y(), -200.0, 0.2);
   // 0.2 mm deep, 0.1 m/s: F = -(4 + 5) = -9 N; holding: -4 N.
-  o = Tick(At(0.2, c_ + 0.0002, 0.0));
+  o = Tick(Translation(0.2, c_ + 0.0002, 0.0));
   EXPECT_NEAR(o.rendered_force_n.y(), -9.0, 0.01);
   EXPECT_NEAR(o.normal_force_n.y(), -9.0, 0.02);
-  o = Tick(At(0.2, c_ + 0.0002, 0.0));
+  o = Tick(Translation(0.2, c_ + 0.0002, 0.0));
   EXPECT_NEAR(o.rendered_force_n.y(), -4.0, 0.01);
   // Backing off: delta_mov = 0 at once.
-  o = Tick(At(0.2, c_ + 0.00015, 0.0));
+  o = Tick(Translation(0.2, c_ + 0.00015, 0.0));
   EXPECT_EQ(o.delta_mov, 0);
   EXPECT_TRUE(o.rendered_force_n.isZero());
-  o = Tick(At(0.2, c_ - 0.0002, 0.0));
+  o = Tick(Translation(0.2, c_ - 0.0002, 0.0));
   EXPECT_FALSE(o.in_collision);
   EXPECT_FALSE(state_.impedance.in_contact);
 }
 
 TEST_F(HapticStepTest, DraggingAlongTheWallFeelsCoulombFriction) {
-  Tick(At(0.2, c_ - 0.0001, 0.0));
-  Tick(At(0.2, c_ + 0.0001, 0.0));  // onset
-  Tick(At(0.2, c_ + 0.0002, 0.0));  // pressed 0.2 mm: F_n = K * 0.2 mm = 4 N once at rest
-  Tick(At(0.2, c_ + 0.0002, 0.0));
+  Tick(Translation(0.2, c_ - 0.0001, 0.0));
+  Tick(Translation(0.2, c_ + 0.0001, 0.0));  // onset
+  Tick(Translation(0.2, c_ + 0.0002, 0.0));  // pressed 0.2 mm: F_n = K * 0.2 mm = 4 N once at rest
+  Tick(Translation(0.2, c_ + 0.0002, 0.0));
   // Drag 0.5 mm along +x: the anchor spring would stretch 0.5 mm but the cone allows
   // mu * depth = 0.06 mm, so the anchor slips. This tick x_dis = (0.06 mm, 0.2 mm), xdot_dis = (0.06 m/s, 0):
   // F = (-(20000 * 6e-5 + 50 * 0.06), -4) = (-4.2, -4) N.
-  HapticStepOutput o = Tick(At(0.2005, c_ + 0.0002, 0.0));
+  HapticStepOutput o = Tick(Translation(0.2005, c_ + 0.0002, 0.0));
   ASSERT_TRUE(o.in_collision);
   EXPECT_EQ(o.delta_mov, 1);
   EXPECT_NEAR(o.rendered_force_n.x(), -4.2, 0.05);
   EXPECT_NEAR(o.rendered_force_n.y(), -4.0, 0.05);
   // Sliding on: the spring stays at the cone, xdot_dis = 0: friction = mu * |F_n| = 1.2 N against +x.
-  o = Tick(At(0.2010, c_ + 0.0002, 0.0));
+  o = Tick(Translation(0.2010, c_ + 0.0002, 0.0));
   EXPECT_NEAR(o.rendered_force_n.x(), -1.2, 0.05);
   EXPECT_NEAR(o.friction_force_n.x(), -1.2, 0.05);
   EXPECT_NEAR(o.normal_force_n.y(), -4.0, 0.05);
@@ -137,8 +135,8 @@ TEST_F(HapticStepTest, DraggingAlongTheWallFeelsCoulombFriction) {
 }
 
 TEST_F(HapticStepTest, RimContactNormalFromRays) {
-  Tick(At(-0.0001, 0.03, 0.0));
-  const HapticStepOutput o = Tick(At(0.0005, 0.03, 0.0));
+  Tick(Translation(-0.0001, 0.03, 0.0));
+  const HapticStepOutput o = Tick(Translation(0.0005, 0.03, 0.0));
   ASSERT_TRUE(o.in_collision);
   EXPECT_FALSE(o.normal_fallback);
   EXPECT_GT(-o.contact_normal_world.x(), std::cos(2.0 * M_PI / 180.0));
@@ -146,7 +144,7 @@ TEST_F(HapticStepTest, RimContactNormalFromRays) {
 
 TEST_F(HapticStepTest, RunMatchesSingleSteps) {
   std::vector<Eigen::Isometry3d> path;
-  for (int i = 0; i < 200; ++i) path.push_back(At(-0.01 + 0.0002 * i, 0.03 - 0.00015 * i, 0.0));
+  for (int i = 0; i < 200; ++i) path.push_back(Translation(-0.01 + 0.0002 * i, 0.03 - 0.00015 * i, 0.0));
   HapticStepState batch_state;
   std::vector<HapticStepOutput> batch;
   std::vector<std::int64_t> ns;
@@ -168,9 +166,9 @@ TEST_F(HapticStepTest, RunMatchesSingleSteps) {
 
 TEST_F(HapticStepTest, RejectsBadInput) {
   HapticStepOutput o;
-  EXPECT_THROW(step_.Step(state_, I_, At(0.1, std::numeric_limits<double>::infinity(), 0.0), &o),
+  EXPECT_THROW(step_.Step(state_, I_, Translation(0.1, std::numeric_limits<double>::infinity(), 0.0), &o),
                std::invalid_argument);
-  EXPECT_THROW(step_.Step(state_, I_, At(0.1, 0.0, 0.0), nullptr), std::invalid_argument);
+  EXPECT_THROW(step_.Step(state_, I_, Translation(0.1, 0.0, 0.0), nullptr), std::invalid_argument);
   HapticStepParams p;
   p.dt_s = 0.0;
   try {

@@ -1,4 +1,4 @@
-#include "hapticsim/task/haptic_step.hpp"
+#include "hapticsim/dynamics/haptic_step.hpp"
 
 #include <chrono>
 #include <stdexcept>

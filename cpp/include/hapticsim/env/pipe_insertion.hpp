@@ -41,8 +41,8 @@
 
 #include "hapticsim/collision/ray_caster.hpp"
 #include "hapticsim/geometry/pipe.hpp"
-#include "hapticsim/task/handle_dynamics.hpp"
-#include "hapticsim/task/reward.hpp"
+#include "hapticsim/dynamics/handle_dynamics.hpp"
+#include "hapticsim/env/reward.hpp"
 
 namespace hapticsim {
 

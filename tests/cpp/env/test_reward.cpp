@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "hapticsim/task/reward.hpp"
+#include "hapticsim/env/reward.hpp"
 
 namespace hapticsim {
 namespace {

@@ -1,4 +1,4 @@
-#include "hapticsim/task/handle_dynamics.hpp"
+#include "hapticsim/dynamics/handle_dynamics.hpp"
 
 #include <stdexcept>
 #include <string>

@@ -6,7 +6,8 @@
 #include <memory>
 #include <vector>
 
-#include "hapticsim/task/pipe_insertion.hpp"
+#include "hapticsim/common/thread_pool.hpp"
+#include "hapticsim/env/pipe_insertion.hpp"
 
 namespace hapticsim {
 
@@ -15,6 +16,7 @@ namespace hapticsim {
 // environments (the Python VecEnv does, with SB3's semantics).
 class BatchStepper {
  public:
+  // num_envs >= 1; num_threads in [1, ThreadPool::MaxThreads()] (std::invalid_argument otherwise).
   BatchStepper(const PipeScene& scene, const PipeInsertionParams& params, int num_envs, int num_threads = 1);
   ~BatchStepper();
   BatchStepper(const BatchStepper&) = delete;
@@ -35,8 +37,7 @@ class BatchStepper {
   PipeInsertionTask task_;
   std::vector<TaskState> states_;
   int num_threads_;
-  struct Pool;  // persistent worker threads (num_threads - 1 of them; the caller runs chunk 0)
-  std::unique_ptr<Pool> pool_;
+  std::unique_ptr<ThreadPool> pool_;  // num_threads - 1 workers; the caller runs chunk 0
 };
 
 }  // namespace hapticsim

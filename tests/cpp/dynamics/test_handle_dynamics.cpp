@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "hapticsim/task/handle_dynamics.hpp"
+#include "hapticsim/dynamics/handle_dynamics.hpp"
 
 namespace hapticsim {
 namespace {

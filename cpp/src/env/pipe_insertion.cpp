@@ -1,4 +1,4 @@
-#include "hapticsim/task/pipe_insertion.hpp"
+#include "hapticsim/env/pipe_insertion.hpp"
 
 #include <algorithm>
 #include <cmath>

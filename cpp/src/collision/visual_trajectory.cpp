@@ -1,4 +1,4 @@
-#include "hapticsim/task/visual_trajectory.hpp"
+#include "hapticsim/collision/visual_trajectory.hpp"
 
 #include <chrono>
 #include <stdexcept>

@@ -1,97 +1,18 @@
-#include "hapticsim/task/batch.hpp"
+#include "hapticsim/env/batch.hpp"
 
 #include <cmath>
-#include <condition_variable>
-#include <exception>
 #include <functional>
-#include <mutex>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 namespace hapticsim {
-
-// A persistent pool of num_threads - 1 workers. Run(job) calls job(c) for every chunk c in
-// [0, num_threads): chunk 0 on the calling thread, chunk w on worker w, and returns when all are done,
-// rethrowing the first exception (lowest chunk) if any.
-struct BatchStepper::Pool {
-  explicit Pool(int num_threads) : errors(static_cast<size_t>(num_threads)) {
-    for (int w = 1; w < num_threads; ++w) workers.emplace_back([this, w] { Work(w); });
-  }
-  ~Pool() {
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      stop = true;
-    }
-    start_cv.notify_all();
-    for (std::thread& t : workers) t.join();
-  }
-
-  void Run(const std::function<void(int)>& fn) {
-    for (std::exception_ptr& e : errors) e = nullptr;
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      job = &fn;
-      pending = static_cast<int>(workers.size());
-      ++generation;
-    }
-    start_cv.notify_all();
-    try {
-      fn(0);
-    } catch (...) {
-      errors[0] = std::current_exception();
-    }
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      done_cv.wait(lock, [this] { return pending == 0; });
-      job = nullptr;
-    }
-    for (const std::exception_ptr& e : errors) {
-      if (e) std::rethrow_exception(e);
-    }
-  }
-
-  void Work(int w) {
-    std::uint64_t seen = 0;
-    for (;;) {
-      const std::function<void(int)>* fn = nullptr;
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        start_cv.wait(lock, [&] { return stop || generation != seen; });
-        if (stop) return;
-        seen = generation;
-        fn = job;
-      }
-      try {
-        (*fn)(w);
-      } catch (...) {
-        errors[static_cast<size_t>(w)] = std::current_exception();
-      }
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        --pending;
-      }
-      done_cv.notify_one();
-    }
-  }
-
-  std::vector<std::thread> workers;
-  std::vector<std::exception_ptr> errors;  // one slot per chunk, written by its own thread only
-  std::mutex mu;
-  std::condition_variable start_cv;
-  std::condition_variable done_cv;
-  const std::function<void(int)>* job = nullptr;
-  std::uint64_t generation = 0;
-  int pending = 0;
-  bool stop = false;
-};
 
 BatchStepper::BatchStepper(const PipeScene& scene, const PipeInsertionParams& params, int num_envs, int num_threads)
     : task_(scene, params), num_threads_(num_threads) {
   if (num_envs < 1) throw std::invalid_argument("num_envs: must be >= 1, got " + std::to_string(num_envs));
-  if (num_threads < 1) throw std::invalid_argument("num_threads: must be >= 1, got " + std::to_string(num_threads));
+  ThreadPool::CheckThreadCount(num_threads);
   states_.resize(static_cast<size_t>(num_envs));
-  if (num_threads > 1) pool_ = std::make_unique<Pool>(num_threads);
+  if (num_threads > 1) pool_ = std::make_unique<ThreadPool>(num_threads);
 }
 
 BatchStepper::~BatchStepper() = default;

@@ -2,6 +2,8 @@
 // success/truncation, clipping, bad input, Reset's start check, determinism.
 #include <gtest/gtest.h>
 
+#include "test_util.hpp"
+
 #include <array>
 #include <cmath>
 #include <limits>
@@ -11,16 +13,12 @@
 #include <vector>
 
 #include "hapticsim/impedance/contact_force.hpp"
-#include "hapticsim/task/pipe_insertion.hpp"
+#include "hapticsim/env/pipe_insertion.hpp"
 
 namespace hapticsim {
 namespace {
 
-Eigen::Isometry3d Translation(double x, double y, double z) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(x, y, z);
-  return T;
-}
+using hapticsim::testing::Translation;
 
 StartState Start(const Eigen::Isometry3d& T_world_outer, double x, double y, double z) {
   StartState s;

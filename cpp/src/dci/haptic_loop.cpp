@@ -1,4 +1,4 @@
-#include "hapticsim/task/haptic_loop.hpp"
+#include "hapticsim/dci/haptic_loop.hpp"
 
 #include <algorithm>
 #include <cmath>
