@@ -39,8 +39,8 @@ def main() -> None:
     contact = None
     for _ in range(args.repeats):
         trace = step.run(_core.HapticStepState(), np.eye(4), poses)
-        force_ns.append(trace["step_ns"])
-        contact = trace["in_collision"]
+        force_ns.append(trace.step_ns)
+        contact = trace.in_collision
     force_us = np.stack(force_ns) / 1e3  # (repeats, ticks)
 
     _core.run_visual(step.ray_caster, np.eye(4), poses)

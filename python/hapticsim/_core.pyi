@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnchorMode', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'DistanceObs', 'FORCE_OBS_DIM', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepParams', 'HapticStepState', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'TaskState', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward']
+__all__: list[str] = ['AnchorMode', 'BatchStepResult', 'BatchStepper', 'ContactForceParams', 'ContactPoint', 'ContactQuery', 'ContactRequest', 'ContactResult', 'DistanceObs', 'FORCE_OBS_DIM', 'FeedbackFlags', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HandleTickOutput', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepOutput', 'HapticStepParams', 'HapticStepState', 'HapticStepTrace', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'StartState', 'StepResult', 'TaskState', 'TickEvent', 'TickStats', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -213,7 +213,7 @@ class ContactQuery:
     """
     def __init__(self, scene: PipeScene) -> None:
         ...
-    def query(self, T_world_outer: typing.Any, T_world_inner: typing.Any, request: ContactRequest = ...) -> ContactResult:
+    def query(self, T_world_outer: numpy.typing.ArrayLike, T_world_inner: numpy.typing.ArrayLike, request: ContactRequest = ...) -> ContactResult:
         """
         Contacts between the pipes posed by 4x4 rigid transforms (frames O and I in the world).
         """
@@ -410,15 +410,15 @@ class RayCaster:
         """
     def __init__(self, scene: PipeScene) -> None:
         ...
-    def cast_ray(self, T_world_outer: typing.Any, origin_m: typing.Any, direction: typing.Any, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 1.5) -> RayHit:
+    def cast_ray(self, T_world_outer: numpy.typing.ArrayLike, origin_m: numpy.typing.ArrayLike, direction: numpy.typing.ArrayLike, max_range_m: typing.SupportsFloat | typing.SupportsIndex = 1.5) -> RayHit:
         """
         Closest hit on the outer pipe or the pad along origin_m + t * direction, t in [0, max_range_m]. T_world_outer: (4, 4) pose of frame O; origin_m, direction: (3,) world frame (direction non-zero, normalised here).
         """
-    def estimate_normal(self, T_world_outer: typing.Any, contact_point_m: typing.Any, approach_direction: typing.Any, params: NormalEstimatorParams = ...) -> NormalEstimate:
+    def estimate_normal(self, T_world_outer: numpy.typing.ArrayLike, contact_point_m: numpy.typing.ArrayLike, approach_direction: numpy.typing.ArrayLike, params: NormalEstimatorParams = ...) -> NormalEstimate:
         """
         Eq. 4-6 surface normal of the outer pipe at a contact point. approach_direction: (3,) from the inner pipe into the outer pipe's surface (minus the FCL contact normal). Returns a NormalEstimate whose normal points out of the outer pipe, towards the inner pipe.
         """
-    def sense_visual(self, T_world_outer: typing.Any, T_world_inner: typing.Any, params: VisualSensorParams = ...) -> numpy.typing.NDArray[numpy.float64]:
+    def sense_visual(self, T_world_outer: numpy.typing.ArrayLike, T_world_inner: numpy.typing.ArrayLike, params: VisualSensorParams = ...) -> numpy.typing.NDArray[numpy.float64]:
         """
         (64, 4) float64 visual observation. Row 16*j + k: ring j = 0..3 (innermost first) at polar angle max_polar_angle_deg*(2j+1)/8 about +x of frame I, azimuth 2*pi*k/16 from +y towards +z, from the sensor at (-mount_offset_m, 0, 0) in frame I. Columns: one-hot [outer pipe, pad, nothing], then the hit distance in metres (max_range_m when nothing is hit).
         """
@@ -530,7 +530,7 @@ class ImpedanceParams:
         g_c, constant (3,) force (N) added to every rendered force.
         """
     @gravity_compensation_n.setter
-    def gravity_compensation_n(self, arg1: typing.Any) -> None:
+    def gravity_compensation_n(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def inertia_kg(self) -> float:
@@ -617,31 +617,336 @@ class ImpedanceOutput:
         """
         F of Eq. 1 rendered on the handle (N).
         """
-class RewardParams:
+class HandleTickOutput:
     """
-    Eq. 11 / task reward parameters.
+    One tick of HandleDynamics (read-only).
+    """
+    _fields: typing.ClassVar[tuple] = ('in_collision', 'delta_mov', 'pad_contact', 'depth_m', 'contact_point_world_m', 'detection_normal_world', 'contact_force_n')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def contact_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        F_contact on the handle (Eq. 1 minus g_c), world (3,), N
+        """
+    @property
+    def contact_point_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        deepest contact point, world (3,), m
+        """
+    @property
+    def delta_mov(self) -> int:
+        """
+        δ_mov (0 or 1; 0 without contact)
+        """
+    @property
+    def depth_m(self) -> float:
+        """
+        deepest penetration (m)
+        """
+    @property
+    def detection_normal_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        its detection normal, world (3,); 0 without contact
+        """
+    @property
+    def in_collision(self) -> bool:
+        """
+        δ_coll at the start of the tick
+        """
+    @property
+    def pad_contact(self) -> bool:
+        """
+        the inner pipe touches the pad
+        """
+class HapticStepOutput:
+    """
+    One frame of HapticStep (read-only).
+    """
+    _fields: typing.ClassVar[tuple] = ('in_collision', 'delta_mov', 'onset', 'pad_contact', 'num_contacts', 'depth_m', 'contact_point_world_m', 'contact_normal_world', 'detection_normal_world', 'normal_fallback', 'velocity_m_per_s', 'impulse_magnitude_n', 'impulse_n', 'contact_force_n', 'normal_force_n', 'friction_force_n', 'rendered_force_n')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def contact_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        F_on (3,), N
+        """
+    @property
+    def contact_normal_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 6 normal estimate (3,); 0 without contact
+        """
+    @property
+    def contact_point_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        pt_closest, world (3,), m
+        """
+    @property
+    def delta_mov(self) -> int:
+        """
+        δ_mov (0 without contact)
+        """
+    @property
+    def depth_m(self) -> float:
+        """
+        deepest penetration (m)
+        """
+    @property
+    def detection_normal_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        FCL's normal (3,); 0 without contact
+        """
+    @property
+    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 friction part (3,), N
+        """
+    @property
+    def impulse_magnitude_n(self) -> float:
+        """
+        Eq. 3 (N)
+        """
+    @property
+    def impulse_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 7-8 impulse (3,), N
+        """
+    @property
+    def in_collision(self) -> bool:
+        """
+        δ_coll
+        """
+    @property
+    def normal_fallback(self) -> bool:
+        """
+        fewer than 3 usable ray hits: FCL's normal was used
+        """
+    @property
+    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 normal part (3,), N
+        """
+    @property
+    def num_contacts(self) -> int:
+        """
+        contacts found
+        """
+    @property
+    def onset(self) -> bool:
+        """
+        δ_coll turned on at this frame (the pre-collision frame)
+        """
+    @property
+    def pad_contact(self) -> bool:
+        """
+        the inner pipe touches the pad
+        """
+    @property
+    def rendered_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 1 force on the handle (3,), N
+        """
+    @property
+    def velocity_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        handle velocity (3,), m/s
+        """
+class HapticStepTrace:
+    """
+    HapticStep.run's outputs stacked: one row per tick, one read-only numpy array per HapticStepOutput field, and step_ns.
+    """
+    _fields: typing.ClassVar[tuple] = ('in_collision', 'delta_mov', 'onset', 'pad_contact', 'num_contacts', 'depth_m', 'contact_point_world_m', 'contact_normal_world', 'detection_normal_world', 'normal_fallback', 'velocity_m_per_s', 'impulse_magnitude_n', 'impulse_n', 'contact_force_n', 'normal_force_n', 'friction_force_n', 'rendered_force_n')
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def contact_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        F_on (3,), N (one row per tick)
+        """
+    @property
+    def contact_normal_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 6 normal estimate (3,); 0 without contact (one row per tick)
+        """
+    @property
+    def contact_point_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        pt_closest, world (3,), m (one row per tick)
+        """
+    @property
+    def delta_mov(self) -> numpy.typing.NDArray[numpy.int32]:
+        """
+        δ_mov (0 without contact) (one row per tick)
+        """
+    @property
+    def depth_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        deepest penetration (m) (one row per tick)
+        """
+    @property
+    def detection_normal_world(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        FCL's normal (3,); 0 without contact (one row per tick)
+        """
+    @property
+    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 friction part (3,), N (one row per tick)
+        """
+    @property
+    def impulse_magnitude_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 3 (N) (one row per tick)
+        """
+    @property
+    def impulse_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 7-8 impulse (3,), N (one row per tick)
+        """
+    @property
+    def in_collision(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        δ_coll (one row per tick)
+        """
+    @property
+    def normal_fallback(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        fewer than 3 usable ray hits: FCL's normal was used (one row per tick)
+        """
+    @property
+    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 normal part (3,), N (one row per tick)
+        """
+    @property
+    def num_contacts(self) -> numpy.typing.NDArray[numpy.int32]:
+        """
+        contacts found (one row per tick)
+        """
+    @property
+    def onset(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        δ_coll turned on at this frame (the pre-collision frame) (one row per tick)
+        """
+    @property
+    def pad_contact(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        the inner pipe touches the pad (one row per tick)
+        """
+    @property
+    def rendered_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 1 force on the handle (3,), N (one row per tick)
+        """
+    @property
+    def step_ns(self) -> numpy.typing.NDArray[numpy.int64]:
+        """
+        C++ wall-clock nanoseconds of every tick (N,) int64
+        """
+    @property
+    def velocity_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        handle velocity (3,), m/s (one row per tick)
+        """
+class HandleDynamicsParams:
+    """
+    Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, Eq. 1 contact impedance (proxy anchor) and contact request.
     """
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
         """
-        Raise ValueError naming the first invalid field.
+        Raise ValueError naming the first bad field.
         """
     @property
-    def equal_tolerance_n(self) -> float:
+    def contact(self) -> ImpedanceParams:
         """
-        Force norms within this (N) count as equal in Eq. 11, >= 0.
+        Eq. 1 impedance of the contact (ImpedanceParams)
         """
-    @equal_tolerance_n.setter
-    def equal_tolerance_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @contact.setter
+    def contact(self, arg0: ImpedanceParams) -> None:
         ...
     @property
-    def max_steps(self) -> int:
+    def damping_n_s_per_m(self) -> float:
         """
-        MaxStep, >= 1.
+        viscous damping b_h, >= 0
         """
-    @max_steps.setter
-    def max_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    @damping_n_s_per_m.setter
+    def damping_n_s_per_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dt_s(self) -> float:
+        """
+        haptic tick (s), > 0
+        """
+    @dt_s.setter
+    def dt_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def mass_kg(self) -> float:
+        """
+        apparent mass m_h (kg), > 0
+        """
+    @mass_kg.setter
+    def mass_kg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def request(self) -> ContactRequest:
+        """
+        contact query options (ContactRequest)
+        """
+    @request.setter
+    def request(self, arg0: ContactRequest) -> None:
+        ...
+class HandleState:
+    """
+    Mutable handle state: tip position, velocity, impedance state. One caller at a time: tick() releases the GIL while it updates the state.
+    """
+    def T_world_inner(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The inner pipe's pose (4, 4): a pure translation to position_m.
+        """
+    def __init__(self) -> None:
+        ...
+    def copy(self) -> HandleState:
+        """
+        An independent copy.
+        """
+    @property
+    def impedance(self) -> ImpedanceState:
+        """
+        Eq. 1/2 impedance state (read-only)
+        """
+    @property
+    def position_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        inner pipe tip centre, world (3,), m
+        """
+    @position_m.setter
+    def position_m(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def velocity_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        handle velocity, world (3,), m/s
+        """
+    @velocity_m_per_s.setter
+    def velocity_m_per_s(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+class HandleDynamics:
+    """
+    Translating handle driven by a commanded force plus the Eq. 1 contact force (semi-implicit Euler at dt_s).
+    """
+    def __init__(self, scene: PipeScene, params: HandleDynamicsParams = ...) -> None:
+        ...
+    def tick(self, state: HandleState, T_world_outer: numpy.typing.ArrayLike, applied_force_n: numpy.typing.ArrayLike) -> HandleTickOutput:
+        """
+        Advance `state` one tick under applied_force_n (3,) N; returns a HandleTickOutput.
+        """
+    @property
+    def params(self) -> HandleDynamicsParams:
         ...
 class HapticStepParams:
     """
@@ -687,13 +992,13 @@ class HapticStep:
     """
     def __init__(self, scene: PipeScene, params: HapticStepParams = ...) -> None:
         ...
-    def run(self, state: HapticStepState, T_world_outer: typing.Any, T_world_inner: typing.Any) -> dict:
+    def run(self, state: HapticStepState, T_world_outer: numpy.typing.ArrayLike, T_world_inner: numpy.typing.ArrayLike) -> HapticStepTrace:
         """
-        Run one tick per pose of T_world_inner (N, 4, 4); returns a dict of stacked arrays, including step_ns, the C++ wall-clock nanoseconds of every tick.
+        Run one tick per pose of T_world_inner (N, 4, 4); returns a HapticStepTrace (one row per tick, including step_ns, the C++ wall-clock nanoseconds of every tick).
         """
-    def step(self, state: HapticStepState, T_world_outer: typing.Any, T_world_inner: typing.Any) -> dict:
+    def step(self, state: HapticStepState, T_world_outer: numpy.typing.ArrayLike, T_world_inner: numpy.typing.ArrayLike) -> HapticStepOutput:
         """
-        Advance one haptic tick with the inner pipe at T_world_inner; returns a dict of the outputs.
+        Advance one haptic tick with the inner pipe at T_world_inner; returns a HapticStepOutput.
         """
     @property
     def contact_query(self) -> ContactQuery:
@@ -704,6 +1009,117 @@ class HapticStep:
     @property
     def ray_caster(self) -> RayCaster:
         ...
+class StepResult:
+    """
+    One policy step of PipeInsertionTask (read-only).
+    """
+    _fields: typing.ClassVar[tuple] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'normal_force_n', 'friction_force_n', 'applied_force_n')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def applied_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the clipped, scaled action (3,), N
+        """
+    @property
+    def contact_ticks(self) -> int:
+        """
+        ticks of the step with δ_coll = 1
+        """
+    @property
+    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 friction force of the step (3,), N
+        """
+    @property
+    def max_depth_m(self) -> float:
+        """
+        deepest penetration during the step (m)
+        """
+    @property
+    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 normal force of the step (3,), N
+        """
+    @property
+    def reward(self) -> float:
+        """
+        Eq. 11 plus the task term
+        """
+    @property
+    def success(self) -> bool:
+        """
+        the inner pipe touched the pad during the step
+        """
+    @property
+    def terminated(self) -> bool:
+        """
+        success
+        """
+    @property
+    def truncated(self) -> bool:
+        """
+        max_episode_steps reached without success
+        """
+class BatchStepResult:
+    """
+    BatchStepper.step's results: obs (N, obs_dim) and one read-only numpy array per StepResult field, one row per environment.
+    """
+    _fields: typing.ClassVar[tuple] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'normal_force_n', 'friction_force_n', 'applied_force_n')
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def applied_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the clipped, scaled action (3,), N (one row per environment)
+        """
+    @property
+    def contact_ticks(self) -> numpy.typing.NDArray[numpy.int32]:
+        """
+        ticks of the step with δ_coll = 1 (one row per environment)
+        """
+    @property
+    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 friction force of the step (3,), N (one row per environment)
+        """
+    @property
+    def max_depth_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        deepest penetration during the step (m) (one row per environment)
+        """
+    @property
+    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 normal force of the step (3,), N (one row per environment)
+        """
+    @property
+    def obs(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        next observations (N, obs_dim) float64 (read-only)
+        """
+    @property
+    def reward(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 11 plus the task term (one row per environment)
+        """
+    @property
+    def success(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        the inner pipe touched the pad during the step (one row per environment)
+        """
+    @property
+    def terminated(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        success (one row per environment)
+        """
+    @property
+    def truncated(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        max_episode_steps reached without success (one row per environment)
+        """
 class ObsMode:
     """
     Observation mode of the pipe-insertion task (Sec. 4).
@@ -801,103 +1217,31 @@ class DistanceObs:
     @property
     def value(self) -> int:
         ...
-class HandleDynamicsParams:
+class RewardParams:
     """
-    Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, Eq. 1 contact impedance (proxy anchor) and contact request.
+    Eq. 11 / task reward parameters.
     """
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
         """
-        Raise ValueError naming the first bad field.
+        Raise ValueError naming the first invalid field.
         """
     @property
-    def contact(self) -> ImpedanceParams:
+    def equal_tolerance_n(self) -> float:
         """
-        Eq. 1 impedance of the contact (ImpedanceParams)
+        Force norms within this (N) count as equal in Eq. 11, >= 0.
         """
-    @contact.setter
-    def contact(self, arg0: ImpedanceParams) -> None:
+    @equal_tolerance_n.setter
+    def equal_tolerance_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def damping_n_s_per_m(self) -> float:
+    def max_steps(self) -> int:
         """
-        viscous damping b_h, >= 0
+        MaxStep, >= 1.
         """
-    @damping_n_s_per_m.setter
-    def damping_n_s_per_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def dt_s(self) -> float:
-        """
-        haptic tick (s), > 0
-        """
-    @dt_s.setter
-    def dt_s(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def mass_kg(self) -> float:
-        """
-        apparent mass m_h (kg), > 0
-        """
-    @mass_kg.setter
-    def mass_kg(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def request(self) -> ContactRequest:
-        """
-        contact query options (ContactRequest)
-        """
-    @request.setter
-    def request(self, arg0: ContactRequest) -> None:
-        ...
-class HandleState:
-    """
-    Mutable handle state: tip position, velocity, impedance state.
-    """
-    def T_world_inner(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        The inner pipe's pose (4, 4): a pure translation to position_m.
-        """
-    def __init__(self) -> None:
-        ...
-    def copy(self) -> HandleState:
-        """
-        An independent copy.
-        """
-    @property
-    def impedance(self) -> ImpedanceState:
-        """
-        Eq. 1/2 impedance state (read-only)
-        """
-    @property
-    def position_m(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        inner pipe tip centre, world (3,), m
-        """
-    @position_m.setter
-    def position_m(self, arg1: typing.Any) -> None:
-        ...
-    @property
-    def velocity_m_per_s(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        handle velocity, world (3,), m/s
-        """
-    @velocity_m_per_s.setter
-    def velocity_m_per_s(self, arg1: typing.Any) -> None:
-        ...
-class HandleDynamics:
-    """
-    Translating handle driven by a commanded force plus the Eq. 1 contact force (semi-implicit Euler at dt_s).
-    """
-    def __init__(self, scene: PipeScene, params: HandleDynamicsParams = ...) -> None:
-        ...
-    def tick(self, state: HandleState, T_world_outer: typing.Any, applied_force_n: typing.Any) -> dict:
-        """
-        Advance `state` one tick under applied_force_n (3,) N; returns a dict: in_collision, delta_mov, pad_contact, depth_m, contact_point_world_m, detection_normal_world, contact_force_n.
-        """
-    @property
-    def params(self) -> HandleDynamicsParams:
+    @max_steps.setter
+    def max_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
 class PipeInsertionParams:
     """
@@ -985,7 +1329,7 @@ class StartState:
     """
     Episode start: outer pipe pose and inner pipe tip position (world).
     """
-    def __init__(self, *, T_world_outer: typing.Any = None, inner_tip_position_m: typing.Any = None) -> None:
+    def __init__(self, *, T_world_outer: numpy.typing.ArrayLike | None = None, inner_tip_position_m: numpy.typing.ArrayLike | None = None) -> None:
         """
         Defaults: identity outer pose, tip at (-0.2, 0.05, 0).
         """
@@ -995,7 +1339,7 @@ class StartState:
         (4, 4)
         """
     @T_world_outer.setter
-    def T_world_outer(self, arg1: typing.Any) -> None:
+    def T_world_outer(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
     def inner_tip_position_m(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1003,11 +1347,11 @@ class StartState:
         (3,), m
         """
     @inner_tip_position_m.setter
-    def inner_tip_position_m(self, arg1: typing.Any) -> None:
+    def inner_tip_position_m(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
 class TaskState:
     """
-    Per-episode state of one environment (read-only from Python).
+    Per-episode state of one environment (read-only from Python). One caller at a time: step() releases the GIL while it updates the state.
     """
     def __init__(self) -> None:
         ...
@@ -1048,6 +1392,11 @@ class TaskState:
         δ_coll at the last tick
         """
     @property
+    def last_tick(self) -> HandleTickOutput:
+        """
+        HandleTickOutput of the last tick
+        """
+    @property
     def pad_contact(self) -> bool:
         ...
     @property
@@ -1079,9 +1428,9 @@ class PipeInsertionTask:
         """
         Start an episode in `state`; returns the first observation (obs_dim,) float64. ValueError if the start is in contact or non-finite.
         """
-    def step(self, state: TaskState, action: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], float, bool, bool, dict]:
+    def step(self, state: TaskState, action: numpy.typing.ArrayLike) -> tuple[numpy.typing.NDArray[numpy.float64], float, bool, bool, StepResult]:
         """
-        One policy step with action (3,) (clipped to [-1, 1]); returns (obs, reward, terminated, truncated, info) with info: success, contact_ticks, max_depth_m, normal_force_n, friction_force_n, applied_force_n. ValueError on NaN/Inf or a wrong shape, RuntimeError if the episode is done.
+        One policy step with action (3,) (clipped to [-1, 1]); returns (obs, reward, terminated, truncated, result), result a StepResult. ValueError on NaN/Inf or a wrong shape, RuntimeError if the episode is done.
         """
     @property
     def obs_dim(self) -> int:
@@ -1091,8 +1440,13 @@ class PipeInsertionTask:
         ...
 class BatchStepper:
     """
-    N environments stepped in one call (GIL released, optional worker threads; results independent of the thread count). No auto-reset.
+    N environments stepped in one call (GIL released, optional worker threads; results independent of the thread count). No auto-reset. One caller at a time: step() releases the GIL while the workers update the states.
     """
+    @staticmethod
+    def max_threads() -> int:
+        """
+        The largest num_threads accepted: max(64, 4 x hardware concurrency).
+        """
     def __init__(self, scene: PipeScene, params: PipeInsertionParams, num_envs: typing.SupportsInt | typing.SupportsIndex, num_threads: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
         ...
     def reset(self, env: typing.SupportsInt | typing.SupportsIndex, start: StartState) -> numpy.typing.NDArray[numpy.float64]:
@@ -1103,9 +1457,9 @@ class BatchStepper:
         """
         A copy of environment `env`'s TaskState. IndexError out of range.
         """
-    def step(self, actions: typing.Any) -> dict:
+    def step(self, actions: numpy.typing.ArrayLike) -> BatchStepResult:
         """
-        Step every environment with actions (num_envs, 3); returns a dict: obs (N, D), reward (N,), terminated, truncated, success (N,) bool, contact_ticks (N,) int32, max_depth_m (N,), normal_force_n, friction_force_n (N, 3). ValueError on a wrong shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.
+        Step every environment with actions (num_envs, 3); returns a BatchStepResult: obs (N, D) and every StepResult field stacked (reward (N,), terminated, truncated, success (N,) bool, contact_ticks (N,) int32, max_depth_m (N,), normal_force_n, friction_force_n, applied_force_n (N, 3)). ValueError on a wrong shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.
         """
     @property
     def num_envs(self) -> int:
@@ -1346,6 +1700,107 @@ class PandaModel:
         """
         (7,) Franka's published joint velocity limits (rad/s).
         """
+class TickStats:
+    """
+    Haptic loop statistics since the last reset_stats (read-only).
+    """
+    _fields: typing.ClassVar[tuple] = ('ticks', 'periods', 'median_period_us', 'p99_period_us', 'max_period_us', 'overruns', 'non_finite_events', 'clamped_ticks', 'rate_limited_ticks', 'max_compute_us')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def clamped_ticks(self) -> int:
+        """
+        ticks whose feedback was clamped to feedback_limit_n
+        """
+    @property
+    def max_compute_us(self) -> float:
+        """
+        longest tick compute (us; real time only)
+        """
+    @property
+    def max_period_us(self) -> float:
+        """
+        longest tick period (us)
+        """
+    @property
+    def median_period_us(self) -> float:
+        """
+        median tick period (us; 0 when none measured)
+        """
+    @property
+    def non_finite_events(self) -> int:
+        """
+        ticks whose feedback was non-finite (rendered zero)
+        """
+    @property
+    def overruns(self) -> int:
+        """
+        real-time ticks whose compute exceeded tick_budget_s
+        """
+    @property
+    def p99_period_us(self) -> float:
+        """
+        99th percentile tick period (us)
+        """
+    @property
+    def periods(self) -> int:
+        """
+        tick periods measured (real time only)
+        """
+    @property
+    def rate_limited_ticks(self) -> int:
+        """
+        ticks whose feedback change was rate-limited
+        """
+    @property
+    def ticks(self) -> int:
+        """
+        ticks run since the last reset_stats
+        """
+class TickEvent:
+    """
+    One logged safety event of the haptic loop (read-only).
+    """
+    _fields: typing.ClassVar[tuple] = ('tick', 'kind', 'value')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def kind(self) -> str:
+        """
+        'overrun' or 'non_finite'
+        """
+    @property
+    def tick(self) -> int:
+        """
+        tick index since the last reset_stats
+        """
+    @property
+    def value(self) -> float:
+        """
+        overrun: compute time (us); non_finite: 0
+        """
+class FeedbackFlags:
+    """
+    What the safety rules did to one tick's feedback (read-only).
+    """
+    _fields: typing.ClassVar[tuple] = ('non_finite', 'clamped', 'rate_limited')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def clamped(self) -> bool:
+        """
+        clamped to feedback_limit_n
+        """
+    @property
+    def non_finite(self) -> bool:
+        """
+        the raw force was non-finite: zero rendered
+        """
+    @property
+    def rate_limited(self) -> bool:
+        """
+        its change was rate-limited
+        """
 class HapticLoopParams:
     """
     Haptic loop options: real-time pacing and the feedback safety limits.
@@ -1390,7 +1845,7 @@ class HapticLoopParams:
         ...
 class HapticLoop:
     """
-    One decision step of a PipeInsertionTask with the operator's force held over its 1 kHz ticks and the safe feedback force of every tick (simulated or real time).
+    One decision step of a PipeInsertionTask with the operator's force held over its 1 kHz ticks and the safe feedback force of every tick (simulated or real time). One caller at a time: step() releases the GIL.
     """
     def __init__(self, task: PipeInsertionTask, params: HapticLoopParams = ...) -> None:
         ...
@@ -1402,14 +1857,14 @@ class HapticLoop:
         """
         Clear statistics, events, the real-time schedule and the feedback history.
         """
-    def step(self, state: TaskState, action: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], float, bool, bool, dict, numpy.typing.NDArray[numpy.float64]]:
+    def step(self, state: TaskState, action: numpy.typing.ArrayLike) -> tuple[numpy.typing.NDArray[numpy.float64], float, bool, bool, StepResult, numpy.typing.NDArray[numpy.float64]]:
         """
-        One decision step with action (3,) held over its ticks; returns (obs, reward, terminated, truncated, info, feedback) with feedback (ticks, 3) the safe force (N, world) rendered at each tick (decision_period_ticks rows, fewer on the success step) and info: success, contact_ticks, max_depth_m, normal_force_n, friction_force_n, applied_force_n, delta_coll, delta_mov (of the last tick). Same errors as PipeInsertionTask.step.
+        One decision step with action (3,) held over its ticks; returns (obs, reward, terminated, truncated, result, feedback): result a StepResult, feedback (ticks, 3) the safe force (N, world) rendered at each tick (decision_period_ticks rows, fewer on the success step). The last tick's contact state is state.last_tick. Same errors as PipeInsertionTask.step.
         """
     @property
-    def events(self) -> list:
+    def events(self) -> list[TickEvent]:
         """
-        Logged safety events (at most 1000): dicts tick, kind ('overrun' | 'non_finite'), value (us).
+        Logged safety events (at most 1000): a list of TickEvent (copies).
         """
     @property
     def last_feedback_n(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -1420,27 +1875,27 @@ class HapticLoop:
     def params(self) -> HapticLoopParams:
         ...
     @property
-    def stats(self) -> dict:
+    def stats(self) -> TickStats:
         """
-        dict: ticks, periods, median_us, p99_us, max_us (tick periods, real time only), overruns, non_finite_events, clamped_ticks, rate_limited_ticks, max_compute_us
+        TickStats (a copy)
         """
-def eq11_reward(params: RewardParams, normal_n: typing.Any, friction_n: typing.Any, previous_normal_n: typing.Any, previous_friction_n: typing.Any) -> float:
+def eq11_reward(params: RewardParams, normal_n: numpy.typing.ArrayLike, friction_n: numpy.typing.ArrayLike, previous_normal_n: numpy.typing.ArrayLike, previous_friction_n: numpy.typing.ArrayLike) -> float:
     """
     Eq. 11: +1/MaxStep if both force norms decrease, 0 if both are equal (within equal_tolerance_n), -1/MaxStep otherwise.
     """
-def handle_velocity(position_m: typing.Any, previous_position_m: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+def handle_velocity(position_m: numpy.typing.ArrayLike, previous_position_m: numpy.typing.ArrayLike, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
     """
     v^t = (x^t - x^{t-1}) / T, a (3,) array in m/s.
     """
-def impedance_force(params: ImpedanceParams, delta_mov: typing.SupportsInt | typing.SupportsIndex, delta_coll: typing.SupportsInt | typing.SupportsIndex, displacement_m: typing.Any, displacement_rate_m_per_s: typing.Any, displacement_accel_m_per_s2: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+def impedance_force(params: ImpedanceParams, delta_mov: typing.SupportsInt | typing.SupportsIndex, delta_coll: typing.SupportsInt | typing.SupportsIndex, displacement_m: numpy.typing.ArrayLike, displacement_rate_m_per_s: numpy.typing.ArrayLike, displacement_accel_m_per_s2: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     Eq. 1 (sign corrected to oppose x_dis): F = -delta_mov delta_coll (M a + B v + K x) + g_c, (3,) in N.
     """
-def impulse_direction(velocity_m_per_s: typing.Any, normal: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+def impulse_direction(velocity_m_per_s: numpy.typing.ArrayLike, normal: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     Eq. 7 (read as a reflection of the unit velocity): d = v_hat - 2 (v_hat . n) n; n for v = 0. normal: unit (3,) pointing out of the outer pipe towards the inner pipe.
     """
-def motion_indicator(previous_position_m: typing.Any, position_m: typing.Any, anchor_m: typing.Any, contact_normal: typing.Any, first_contact_frame: bool = False, tangential_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> int:
+def motion_indicator(previous_position_m: numpy.typing.ArrayLike, position_m: numpy.typing.ArrayLike, anchor_m: numpy.typing.ArrayLike, contact_normal: numpy.typing.ArrayLike, first_contact_frame: bool = False, tangential_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> int:
     """
     Eq. 2 (and Eq. 10): delta_mov = 1 while moving towards/into the contact or holding still, 0 when moving away. On the first contact frame, or when x^{t-1} = x_0, the collision direction is -n.
     """
@@ -1448,39 +1903,39 @@ def observation_dim(mode: ObsMode, distance_obs: DistanceObs = ...) -> int:
     """
     Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).
     """
-def pre_collision_impulse(magnitude_n: typing.SupportsFloat | typing.SupportsIndex, direction: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+def pre_collision_impulse(magnitude_n: typing.SupportsFloat | typing.SupportsIndex, direction: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     Eq. 8: F_pre = F_pre * d, a (3,) array in N.
     """
-def pre_collision_impulse_from_motion(params: ContactForceParams, position_m: typing.Any, previous_position_m: typing.Any, normal: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+def pre_collision_impulse_from_motion(params: ContactForceParams, position_m: numpy.typing.ArrayLike, previous_position_m: numpy.typing.ArrayLike, normal: numpy.typing.ArrayLike, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
     """
     Eq. 3 + 7 + 8 for one frame: the impulse force vector (3,) in N.
     """
-def pre_collision_impulse_magnitude(mass_kg: typing.SupportsFloat | typing.SupportsIndex, velocity_m_per_s: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> float:
+def pre_collision_impulse_magnitude(mass_kg: typing.SupportsFloat | typing.SupportsIndex, velocity_m_per_s: numpy.typing.ArrayLike, dt_s: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """
     Eq. 3: F_pre = m |v| / T (N).
     """
-def project_proxy_anchor(anchor_m: typing.Any, position_m: typing.Any, contact_normal: typing.Any, penetration_depth_m: typing.SupportsFloat | typing.SupportsIndex, friction_coefficient: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+def project_proxy_anchor(anchor_m: numpy.typing.ArrayLike, position_m: numpy.typing.ArrayLike, contact_normal: numpy.typing.ArrayLike, penetration_depth_m: typing.SupportsFloat | typing.SupportsIndex, friction_coefficient: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
     """
     PROXY anchor: x - x_0 gets normal part -depth*n and a tangential part no longer than mu*depth.
     """
-def render_impedance(params: ImpedanceParams, state: ImpedanceState, position_m: typing.Any, in_collision: bool, contact_normal: typing.Any, dt_s: typing.SupportsFloat | typing.SupportsIndex, penetration_depth_m: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> ImpedanceOutput:
+def render_impedance(params: ImpedanceParams, state: ImpedanceState, position_m: numpy.typing.ArrayLike, in_collision: bool, contact_normal: numpy.typing.ArrayLike, dt_s: typing.SupportsFloat | typing.SupportsIndex, penetration_depth_m: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> ImpedanceOutput:
     """
     One control frame: latch x_0 at collision onset, release it on separation, Eq. 2 and Eq. 1. Updates `state` in place (untouched on error) and returns an ImpedanceOutput. contact_normal must be unit while in_collision (finite otherwise). penetration_depth_m (>= 0) is used by AnchorMode.PROXY.
     """
-def run_visual(ray_caster: RayCaster, T_world_outer: typing.Any, T_world_inner: typing.Any, params: VisualSensorParams = ...) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int64]]:
+def run_visual(ray_caster: RayCaster, T_world_outer: numpy.typing.ArrayLike, T_world_inner: numpy.typing.ArrayLike, params: VisualSensorParams = ...) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.int64]]:
     """
     Visual observations (N, 64, 4) along T_world_inner (N, 4, 4), and the C++ nanoseconds of each.
     """
-def safe_feedback(raw_force_n: typing.Any, previous_rendered_n: typing.Any, params: HapticLoopParams) -> tuple[numpy.typing.NDArray[numpy.float64], dict]:
+def safe_feedback(raw_force_n: numpy.typing.ArrayLike, previous_rendered_n: numpy.typing.ArrayLike, params: HapticLoopParams) -> tuple[numpy.typing.NDArray[numpy.float64], FeedbackFlags]:
     """
-    The force (3,) to render given the raw contact force and the previous rendered one: non-finite -> 0, clamped in norm, rate-limited; returns (force, flags dict: non_finite, clamped, rate_limited).
+    The force (3,) to render given the raw contact force and the previous rendered one: non-finite -> 0, clamped in norm, rate-limited; returns (force, FeedbackFlags).
     """
-def split_contact_force(force_n: typing.Any, normal: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+def split_contact_force(force_n: numpy.typing.ArrayLike, normal: numpy.typing.ArrayLike) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
     """
     Eq. 9: (normal_n, friction_n) = ((F . n) n, F - (F . n) n), two (3,) arrays in N.
     """
-def step_reward(params: RewardParams, normal_n: typing.Any, friction_n: typing.Any, previous_normal_n: typing.Any, previous_friction_n: typing.Any, success: bool) -> float:
+def step_reward(params: RewardParams, normal_n: numpy.typing.ArrayLike, friction_n: numpy.typing.ArrayLike, previous_normal_n: numpy.typing.ArrayLike, previous_friction_n: numpy.typing.ArrayLike, success: bool) -> float:
     """
     eq11_reward + task_progress_reward.
     """

@@ -22,7 +22,8 @@ def run_demo(press_mm: float = 0.2, out_csv: Path | None = None) -> dict[str, np
     scene = _core.PipeScene()
     step = _core.HapticStep(scene)
     poses, segments = scripted_insertion(scene, press_m=press_mm * 1e-3)
-    trace = step.run(_core.HapticStepState(), np.eye(4), poses)
+    run = step.run(_core.HapticStepState(), np.eye(4), poses)
+    trace = {key: np.asarray(getattr(run, key)) for key in (*run._fields, "step_ns")}
     # Success (the pad touched) ends the insertion, as it ends an episode: drop the ticks after it.
     if trace["pad_contact"].any():
         end = int(np.argmax(trace["pad_contact"])) + 1

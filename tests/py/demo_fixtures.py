@@ -103,11 +103,11 @@ def record_rollout(condition: int | str = 1, seed: int = 0, max_steps: int | Non
         steps["action"].append(action)
         steps["operator_force_n"].append(action * cfg.max_action_force_n)
         steps["reward"].append(reward)
-        steps["success"].append(int(info["success"]))
-        steps["feedback_peak_n"].append(float(np.linalg.norm(info["normal_force_n"])))
+        steps["success"].append(int(info.success))
+        steps["feedback_peak_n"].append(float(np.linalg.norm(info.normal_force_n)))
         observe((k + 1) * cfg.decision_period_ticks * cfg.dt_s)
         if terminated or truncated:
-            success = bool(info["success"])
+            success = bool(info.success)
             break
     n = len(steps["action"])
     arrays = {k: np.asarray(v, dtype=np.float64) for k, v in {**rows, **steps}.items()}

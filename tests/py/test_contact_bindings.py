@@ -86,14 +86,18 @@ def test_haptic_step_and_run_agree(scene: _core.PipeScene) -> None:
     state = _core.HapticStepState()
     for i, p in enumerate(path):
         out = step.step(state=state, T_world_outer=np.eye(4), T_world_inner=p)
-        assert out["in_collision"] == run["in_collision"][i]
-        np.testing.assert_array_equal(out["rendered_force_n"], run["rendered_force_n"][i])
-        np.testing.assert_array_equal(out["normal_force_n"], run["normal_force_n"][i])
-    assert run["rendered_force_n"].shape == (6, 3)
-    assert run["step_ns"].dtype == np.int64
-    assert run["in_collision"].tolist() == [False, False, True, True, True, True]
+        assert out.in_collision == run.in_collision[i]
+        np.testing.assert_array_equal(out.rendered_force_n, run.rendered_force_n[i])
+        np.testing.assert_array_equal(out.normal_force_n, run.normal_force_n[i])
+        assert out._fields == run._fields
+        for name in out._fields:  # every field of the single result is the trace's row
+            np.testing.assert_array_equal(getattr(out, name), getattr(run, name)[i], err_msg=name)
+    assert run.rendered_force_n.shape == (6, 3)
+    assert len(run) == 6 and repr(run) == "HapticStepTrace(ticks=6)"
+    assert run.step_ns.dtype == np.int64
+    assert run.in_collision.tolist() == [False, False, True, True, True, True]
     # Pressing deeper every tick: the rendered force pushes back along -y.
-    assert run["rendered_force_n"][-1, 1] < 0.0
+    assert run.rendered_force_n[-1, 1] < 0.0
     with pytest.raises(ValueError, match=r"T_world_inner: expected \(N, 4, 4\), got \(4, 4\)"):
         step.run(_core.HapticStepState(), np.eye(4), np.eye(4))
 

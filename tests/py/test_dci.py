@@ -192,7 +192,7 @@ def test_force_is_held_over_the_decision_period() -> None:
         assert feedback.shape == (env.config.decision_period_ticks, 3)
         np.testing.assert_array_equal(obs, ref_obs)
         assert reward == ref_reward
-        np.testing.assert_array_equal(info["applied_force_n"], action * env.config.max_action_force_n)
+        np.testing.assert_array_equal(info.applied_force_n, action * env.config.max_action_force_n)
 
 
 def test_replay_reproduces_the_recorded_observations(contact_demo) -> None:
@@ -241,14 +241,15 @@ def test_feedback_is_clamped_and_rate_limited() -> None:
     params = _core.HapticLoopParams()
     force, flags = _core.safe_feedback(np.array([np.nan, 1.0, 0.0]), np.array([40.0, 0.0, 0.0]), params)
     np.testing.assert_array_equal(force, np.zeros(3))
-    assert flags["non_finite"]
+    assert flags.non_finite
     force, flags = _core.safe_feedback(np.array([300.0, 0.0, 0.0]), np.array([95.0, 0.0, 0.0]), params)
     np.testing.assert_allclose(force, [100.0, 0.0, 0.0])
-    assert flags["clamped"] and not flags["rate_limited"]
+    assert flags.clamped and not flags.rate_limited
     with pytest.raises(ValueError, match="feedback_limit_n"):
         _core.HapticLoopParams(feedback_limit_n=-1.0)
 
 
+@pytest.mark.wallclock
 def test_realtime_loop_runs_at_one_kilohertz() -> None:
     env = PipeInsertionEnv(condition=1, max_episode_steps=25)  # 25 x 20 ms = 0.5 s
     device = SimulatedPandaDevice(env)

@@ -97,10 +97,10 @@ def test_handle_dynamics_tick(scene: core.PipeScene) -> None:
     assert dyn.params.mass_kg == 2.0
     s = core.HandleState()
     s.position_m = [0.2, 0.0, 0.0]
-    out: dict = {}
     for _ in range(300):
         out = dyn.tick(state=s, T_world_outer=np.eye(4), applied_force_n=np.array([0.0, 50.0, 0.0]))
-    assert set(out) == {
+    assert isinstance(out, core.HandleTickOutput)
+    assert set(out._fields) == {
         "in_collision",
         "delta_mov",
         "pad_contact",
@@ -109,12 +109,12 @@ def test_handle_dynamics_tick(scene: core.PipeScene) -> None:
         "detection_normal_world",
         "contact_force_n",
     }
-    assert out["in_collision"] is True
-    assert 0.0 < out["depth_m"] < 0.002
+    assert out.in_collision is True
+    assert 0.0 < out.depth_m < 0.002
     for key in ("contact_point_world_m", "detection_normal_world", "contact_force_n"):
-        assert out[key].shape == (3,)
-        assert out[key].dtype == np.float64
-    np.testing.assert_allclose(out["detection_normal_world"], [0.0, -1.0, 0.0], atol=1e-6)
+        assert getattr(out, key).shape == (3,)
+        assert getattr(out, key).dtype == np.float64
+    np.testing.assert_allclose(out.detection_normal_world, [0.0, -1.0, 0.0], atol=1e-6)
     with pytest.raises(ValueError, match="applied_force_n"):
         dyn.tick(s, np.eye(4), [np.nan, 0.0, 0.0])
     with pytest.raises(ValueError, match=r"applied_force_n: expected \(3,\)"):
@@ -167,7 +167,12 @@ def test_task_reset_step_shapes(scene: core.PipeScene, mode: core.ObsMode, dim: 
     assert isinstance(reward, float)
     assert terminated is False
     assert truncated is False
-    assert set(info) == {
+    assert isinstance(info, core.StepResult)
+    assert (info.reward, info.terminated, info.truncated) == (reward, terminated, truncated)
+    assert set(info._fields) == {
+        "reward",
+        "terminated",
+        "truncated",
         "success",
         "contact_ticks",
         "max_depth_m",
@@ -175,9 +180,9 @@ def test_task_reset_step_shapes(scene: core.PipeScene, mode: core.ObsMode, dim: 
         "friction_force_n",
         "applied_force_n",
     }
-    assert info["success"] is False
-    assert isinstance(info["contact_ticks"], int)
-    np.testing.assert_array_equal(info["applied_force_n"], [50.0, 0.0, 0.0])
+    assert info.success is False
+    assert isinstance(info.contact_ticks, int)
+    np.testing.assert_array_equal(info.applied_force_n, [50.0, 0.0, 0.0])
     np.testing.assert_array_equal(task.observe(state=state), obs)
 
 
@@ -238,7 +243,7 @@ def test_task_bad_input(scene: core.PipeScene) -> None:
     assert state.steps == 0
     # Out-of-range finite actions are clipped.
     _, _, _, _, info = task.step(state, [5.0, -3.0, 0.25])
-    np.testing.assert_array_equal(info["applied_force_n"], [50.0, -50.0, 12.5])
+    np.testing.assert_array_equal(info.applied_force_n, [50.0, -50.0, 12.5])
     _, _, terminated, truncated, _ = task.step(state, [0.0, 0.0, 0.0])
     assert (terminated, truncated) == (False, True)
     assert state.done is True
@@ -259,8 +264,11 @@ def test_batch_shapes_and_dtypes(scene: core.PipeScene) -> None:
         assert row.shape == (8,)
         assert row.dtype == np.float64
     out = batch.step(actions=np.zeros((3, 3)))
-    assert set(out) == {
+    assert isinstance(out, core.BatchStepResult)
+    assert len(out) == 3
+    assert {"obs", *out._fields} == {
         "obs",
+        "applied_force_n",
         "reward",
         "terminated",
         "truncated",
@@ -280,10 +288,11 @@ def test_batch_shapes_and_dtypes(scene: core.PipeScene) -> None:
         "max_depth_m": ((3,), np.float64),
         "normal_force_n": ((3, 3), np.float64),
         "friction_force_n": ((3, 3), np.float64),
+        "applied_force_n": ((3, 3), np.float64),
     }
     for key, (shape, dtype) in expected.items():
-        assert out[key].shape == shape, key
-        assert out[key].dtype == dtype, key
+        assert getattr(out, key).shape == shape, key
+        assert getattr(out, key).dtype == dtype, key
     state = batch.state(env=1)
     assert isinstance(state, core.TaskState)
     assert state.steps == 1
@@ -331,10 +340,46 @@ def test_batch_rows_match_single_tasks(scene: core.PipeScene) -> None:
         out = batch.step(actions)
         for i in range(n):
             obs, reward, terminated, truncated, info = task.step(states[i], actions[i])
-            np.testing.assert_array_equal(out["obs"][i], obs)
-            assert out["reward"][i] == reward
-            assert out["terminated"][i] == terminated
-            assert out["truncated"][i] == truncated
-            np.testing.assert_array_equal(out["normal_force_n"][i], info["normal_force_n"])
+            np.testing.assert_array_equal(out.obs[i], obs)
+            assert out.reward[i] == reward
+            assert out.terminated[i] == terminated
+            assert out.truncated[i] == truncated
+            np.testing.assert_array_equal(out.normal_force_n[i], info.normal_force_n)
             if terminated or truncated:
                 np.testing.assert_array_equal(batch.reset(i, starts[i]), task.reset(states[i], starts[i]))
+
+
+def test_results_are_read_only_typed_classes(scene: core.PipeScene) -> None:
+    task = core.PipeInsertionTask(scene)
+    state = core.TaskState()
+    task.reset(state, start(-0.1))
+    *_, result = task.step(state, [1.0, 0.0, 0.0])
+    with pytest.raises(AttributeError):
+        result.reward = 1.0  # type: ignore[misc]
+    text = repr(result)
+    assert text.startswith("StepResult(reward=") and "applied_force_n=[50, 0, 0]" in text
+    assert isinstance(state.last_tick, core.HandleTickOutput)
+    assert repr(state.last_tick).startswith("HandleTickOutput(in_collision=False, delta_mov=0")
+    batch = core.BatchStepper(scene, core.PipeInsertionParams(), 2)
+    for i in range(2):
+        batch.reset(i, start(-0.1))
+    out = batch.step(np.zeros((2, 3)))
+    assert repr(out) == "BatchStepResult(num_envs=2)"
+    # Columns are built once and cached read-only: the same array on every access, not writable.
+    assert out.contact_ticks is out.contact_ticks
+    for name in ("obs", *out._fields):
+        column = getattr(out, name)
+        assert not column.flags.writeable, name
+        with pytest.raises(ValueError):
+            column[0] = 1
+    with pytest.raises(AttributeError):
+        out.obs = np.zeros((2, 8))  # type: ignore[misc]
+
+
+def test_batch_thread_count_is_capped(scene: core.PipeScene) -> None:
+    cap = core.BatchStepper.max_threads()
+    assert cap >= 64
+    with pytest.raises(ValueError, match=rf"num_threads: must be in \[1, {cap}\].*got {cap + 1}"):
+        core.BatchStepper(scene, core.PipeInsertionParams(), 2, cap + 1)
+    with pytest.raises(ValueError, match="num_threads"):
+        core.BatchStepper(scene, core.PipeInsertionParams(), 2, 0)

@@ -72,3 +72,12 @@ def test_vec_env_trains_with_sb3_ppo() -> None:
     model.learn(total_timesteps=256)
     action, _ = model.predict(vec.reset(), deterministic=True)
     assert action.shape == (4, 3)
+
+
+def test_too_many_threads_is_a_prompt_value_error() -> None:
+    # Checked before any thread starts (uncapped, a failing start used to hang the process).
+    from hapticsim import _core
+
+    n = max(1000, _core.BatchStepper.max_threads() + 1)
+    with pytest.raises(ValueError, match=rf"num_threads: .*got {n}"):
+        PipeInsertionVecEnv(2, num_threads=n)

@@ -60,7 +60,7 @@ void BindCollision(py::module_& m) {
       .def(py::init<const PipeScene&>(), py::arg("scene"))
       .def(
           "query",
-          [](const ContactQuery& q, const py::handle& T_world_outer, const py::handle& T_world_inner,
+          [](const ContactQuery& q, const ArrayLike& T_world_outer, const ArrayLike& T_world_inner,
              const ContactRequest& request) {
             const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
             const Eigen::Isometry3d inner = ToPose(T_world_inner, "T_world_inner");
@@ -145,8 +145,8 @@ void BindCollision(py::module_& m) {
       .def_property_readonly("num_triangles", &RayCaster::num_triangles)
       .def(
           "cast_ray",
-          [](const RayCaster& rc, const py::object& T_world_outer, const py::object& origin_m,
-             const py::object& direction, double max_range_m) {
+          [](const RayCaster& rc, const ArrayLike& T_world_outer, const ArrayLike& origin_m,
+             const ArrayLike& direction, double max_range_m) {
             const Eigen::Isometry3d T = ToPose(T_world_outer, "T_world_outer");
             const Eigen::Vector3d origin = ToVector3(origin_m, "origin_m");
             const Eigen::Vector3d dir = ToVector3(direction, "direction");
@@ -159,8 +159,8 @@ void BindCollision(py::module_& m) {
           "normalised here).")
       .def(
           "estimate_normal",
-          [](const RayCaster& rc, const py::object& T_world_outer, const py::object& contact_point_m,
-             const py::object& approach_direction, const NormalEstimatorParams& params) {
+          [](const RayCaster& rc, const ArrayLike& T_world_outer, const ArrayLike& contact_point_m,
+             const ArrayLike& approach_direction, const NormalEstimatorParams& params) {
             const Eigen::Isometry3d T = ToPose(T_world_outer, "T_world_outer");
             const Eigen::Vector3d contact = ToVector3(contact_point_m, "contact_point_m");
             const Eigen::Vector3d approach = ToVector3(approach_direction, "approach_direction");
@@ -174,7 +174,7 @@ void BindCollision(py::module_& m) {
           "normal points out of the outer pipe, towards the inner pipe.")
       .def(
           "sense_visual",
-          [](const RayCaster& rc, const py::object& T_world_outer, const py::object& T_world_inner,
+          [](const RayCaster& rc, const ArrayLike& T_world_outer, const ArrayLike& T_world_inner,
              const VisualSensorParams& params) {
             const Eigen::Isometry3d To = ToPose(T_world_outer, "T_world_outer");
             const Eigen::Isometry3d Ti = ToPose(T_world_inner, "T_world_inner");
@@ -204,7 +204,7 @@ void BindCollision(py::module_& m) {
 
   m.def(
       "run_visual",
-      [](const RayCaster& rays, const py::handle& T_world_outer, const py::handle& T_world_inner,
+      [](const RayCaster& rays, const ArrayLike& T_world_outer, const ArrayLike& T_world_inner,
          const VisualSensorParams& params) {
         const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
         const std::vector<Eigen::Isometry3d> path = ToPoses(T_world_inner, "T_world_inner");

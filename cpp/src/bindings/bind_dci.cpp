@@ -1,6 +1,6 @@
 // Bindings for hapticsim/dci/haptic_loop.hpp (the 1 kHz haptic loop of the demonstration phase):
 // conversion and shape checks only; the GIL is released around every step (real-time mode sleeps
-// in there).
+// in there), so a HapticLoop and its TaskState must be used by one caller at a time.
 #include <pybind11/stl.h>
 
 #include <optional>
@@ -8,30 +8,16 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
+#include "results.hpp"
 #include "hapticsim/dci/haptic_loop.hpp"
 
 namespace hapticsim::bindings {
 
-namespace {
-
-py::dict StatsDict(const TickStats& s) {
-  py::dict d;
-  d["ticks"] = s.ticks;
-  d["periods"] = s.periods;
-  d["median_us"] = s.median_period_us;
-  d["p99_us"] = s.p99_period_us;
-  d["max_us"] = s.max_period_us;
-  d["overruns"] = s.overruns;
-  d["non_finite_events"] = s.non_finite_events;
-  d["clamped_ticks"] = s.clamped_ticks;
-  d["rate_limited_ticks"] = s.rate_limited_ticks;
-  d["max_compute_us"] = s.max_compute_us;
-  return d;
-}
-
-}  // namespace
-
 void BindDci(py::module_& m) {
+  BindResult<TickStats>(m, "TickStats", "Haptic loop statistics since the last reset_stats (read-only).");
+  BindResult<TickEvent>(m, "TickEvent", "One logged safety event of the haptic loop (read-only).");
+  BindResult<FeedbackFlags>(m, "FeedbackFlags", "What the safety rules did to one tick's feedback (read-only).");
+
   py::class_<HapticLoopParams>(m, "HapticLoopParams",
                                "Haptic loop options: real-time pacing and the feedback safety limits.")
       .def(py::init([](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick,
@@ -58,29 +44,26 @@ void BindDci(py::module_& m) {
 
   m.def(
       "safe_feedback",
-      [](const py::handle& raw, const py::handle& previous, const HapticLoopParams& params) {
+      [](const ArrayLike& raw, const ArrayLike& previous, const HapticLoopParams& params) {
         FeedbackFlags flags;
         const Eigen::Vector3d f =
             SafeFeedback(ToVector3(raw, "raw_force_n"), ToVector3(previous, "previous_rendered_n"), params, &flags);
-        py::dict d;
-        d["non_finite"] = flags.non_finite;
-        d["clamped"] = flags.clamped;
-        d["rate_limited"] = flags.rate_limited;
-        return py::make_tuple(FromVector3(f), d);
+        return py::make_tuple(FromVector3(f), flags);
       },
       py::arg("raw_force_n"), py::arg("previous_rendered_n"), py::arg("params"),
       "The force (3,) to render given the raw contact force and the previous rendered one: non-finite -> 0, "
-      "clamped in norm, rate-limited; returns (force, flags dict: non_finite, clamped, rate_limited).");
+      "clamped in norm, rate-limited; returns (force, FeedbackFlags).");
 
   py::class_<HapticLoop>(m, "HapticLoop",
                          "One decision step of a PipeInsertionTask with the operator's force held over its 1 kHz "
-                         "ticks and the safe feedback force of every tick (simulated or real time).")
+                         "ticks and the safe feedback force of every tick (simulated or real time). One caller "
+                         "at a time: step() releases the GIL.")
       .def(py::init<const PipeInsertionTask&, const HapticLoopParams&>(), py::arg("task"),
            py::arg_v("params", HapticLoopParams(), "HapticLoopParams()"), py::keep_alive<1, 2>())
       .def_property_readonly("params", &HapticLoop::params)
       .def(
           "step",
-          [](HapticLoop& loop, TaskState& state, const py::handle& action) {
+          [](HapticLoop& loop, TaskState& state, const ArrayLike& action) {
             const Eigen::Vector3d a = ToVector3(action, "action");
             py::array_t<double> obs(static_cast<py::ssize_t>(loop.task().obs_dim()));
             double* p = obs.mutable_data();
@@ -95,23 +78,13 @@ void BindDci(py::module_& m) {
             for (Eigen::Index i = 0; i < feedback.rows(); ++i) {
               for (int k = 0; k < 3; ++k) w(i, k) = feedback(i, k);
             }
-            py::dict info;
-            info["success"] = r.success;
-            info["contact_ticks"] = r.contact_ticks;
-            info["max_depth_m"] = r.max_depth_m;
-            info["normal_force_n"] = FromVector3(r.normal_force_n);
-            info["friction_force_n"] = FromVector3(r.friction_force_n);
-            info["applied_force_n"] = FromVector3(r.applied_force_n);
-            info["delta_coll"] = state.last_tick.in_collision;
-            info["delta_mov"] = state.last_tick.delta_mov;
-            return py::make_tuple(obs, r.reward, r.terminated, r.truncated, info, fb);
+            return py::make_tuple(obs, r.reward, r.terminated, r.truncated, r, fb);
           },
           py::arg("state"), py::arg("action"),
           "One decision step with action (3,) held over its ticks; returns (obs, reward, terminated, truncated, "
-          "info, feedback) with feedback (ticks, 3) the safe force (N, world) rendered at each tick "
-          "(decision_period_ticks rows, fewer on the success step) and info: success, contact_ticks, "
-          "max_depth_m, normal_force_n, friction_force_n, applied_force_n, delta_coll, delta_mov (of the last "
-          "tick). Same errors as PipeInsertionTask.step.")
+          "result, feedback): result a StepResult, feedback (ticks, 3) the safe force (N, world) rendered at "
+          "each tick (decision_period_ticks rows, fewer on the success step). The last tick's contact state is "
+          "state.last_tick. Same errors as PipeInsertionTask.step.")
       .def(
           "observe",
           [](const HapticLoop& loop, const TaskState& state, ObsMode mode, std::optional<DistanceObs> distance) {
@@ -131,23 +104,10 @@ void BindDci(py::module_& m) {
           "last_feedback_n", [](const HapticLoop& loop) { return FromVector3(loop.last_feedback_n()); },
           "(3,) force rendered on the last tick (N, world)")
       .def_property_readonly(
-          "stats", [](const HapticLoop& loop) { return StatsDict(loop.stats()); },
-          "dict: ticks, periods, median_us, p99_us, max_us (tick periods, real time only), overruns, "
-          "non_finite_events, clamped_ticks, rate_limited_ticks, max_compute_us")
+          "stats", [](const HapticLoop& loop) { return loop.stats(); }, "TickStats (a copy)")
       .def_property_readonly(
-          "events",
-          [](const HapticLoop& loop) {
-            py::list out;
-            for (const TickEvent& e : loop.events()) {
-              py::dict d;
-              d["tick"] = e.tick;
-              d["kind"] = e.kind;
-              d["value"] = e.value;
-              out.append(d);
-            }
-            return out;
-          },
-          "Logged safety events (at most 1000): dicts tick, kind ('overrun' | 'non_finite'), value (us).")
+          "events", [](const HapticLoop& loop) { return loop.events(); },
+          "Logged safety events (at most 1000): a list of TickEvent (copies).")
       .def("reset_stats", &HapticLoop::ResetStats,
            "Clear statistics, events, the real-time schedule and the feedback history.");
 }

@@ -1,4 +1,6 @@
-// Bindings for hapticsim/dynamics/haptic_step.hpp: the full contact-force step of the haptic loop.
+// Bindings for hapticsim/dynamics/: the handle dynamics and the full contact-force step of the haptic
+// loop, with their results as read-only classes (results.hpp). Conversion and shape checks only; the
+// GIL is released around every physics call, so a state object must be used by one caller at a time.
 #include <pybind11/stl.h>
 
 #include <cstdint>
@@ -7,70 +9,29 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
+#include "results.hpp"
 #include "hapticsim/dynamics/handle_dynamics.hpp"
 #include "hapticsim/dynamics/haptic_step.hpp"
 
 namespace hapticsim::bindings {
 
-namespace {
-
-py::dict TickDict(const HandleTickOutput& o) {
-  py::dict d;
-  d["in_collision"] = o.in_collision;
-  d["delta_mov"] = o.delta_mov;
-  d["pad_contact"] = o.pad_contact;
-  d["depth_m"] = o.depth_m;
-  d["contact_point_world_m"] = FromVector3(o.contact_point_world_m);
-  d["detection_normal_world"] = FromVector3(o.detection_normal_world);
-  d["contact_force_n"] = FromVector3(o.contact_force_n);
-  return d;
-}
-
-py::dict OutputDict(const HapticStepOutput& o) {
-  py::dict d;
-  d["in_collision"] = o.in_collision;
-  d["delta_mov"] = o.delta_mov;
-  d["onset"] = o.onset;
-  d["pad_contact"] = o.pad_contact;
-  d["num_contacts"] = o.num_contacts;
-  d["depth_m"] = o.depth_m;
-  d["contact_point_world_m"] = FromVector3(o.contact_point_world_m);
-  d["contact_normal_world"] = FromVector3(o.contact_normal_world);
-  d["detection_normal_world"] = FromVector3(o.detection_normal_world);
-  d["normal_fallback"] = o.normal_fallback;
-  d["velocity_m_per_s"] = FromVector3(o.velocity_m_per_s);
-  d["impulse_magnitude_n"] = o.impulse_magnitude_n;
-  d["impulse_n"] = FromVector3(o.impulse_n);
-  d["contact_force_n"] = FromVector3(o.contact_force_n);
-  d["normal_force_n"] = FromVector3(o.normal_force_n);
-  d["friction_force_n"] = FromVector3(o.friction_force_n);
-  d["rendered_force_n"] = FromVector3(o.rendered_force_n);
-  return d;
-}
-
-// Stacks one field of every output into an (N,) or (N, 3) array.
-template <typename Get>
-py::array_t<double> StackVectors(const std::vector<HapticStepOutput>& outs, Get get) {
-  py::array_t<double> a({static_cast<py::ssize_t>(outs.size()), py::ssize_t{3}});
-  auto w = a.mutable_unchecked<2>();
-  for (size_t i = 0; i < outs.size(); ++i) {
-    const Eigen::Vector3d v = get(outs[i]);
-    for (int j = 0; j < 3; ++j) w(static_cast<py::ssize_t>(i), j) = v[j];
-  }
-  return a;
-}
-
-template <typename T, typename Get>
-py::array_t<T> StackScalars(const std::vector<HapticStepOutput>& outs, Get get) {
-  py::array_t<T> a(static_cast<py::ssize_t>(outs.size()));
-  auto w = a.template mutable_unchecked<1>();
-  for (size_t i = 0; i < outs.size(); ++i) w(static_cast<py::ssize_t>(i)) = static_cast<T>(get(outs[i]));
-  return a;
-}
-
-}  // namespace
+// HapticStep.run's result: one row per tick, and the C++ wall-clock nanoseconds of each tick.
+struct HapticStepTrace : Rows<HapticStepOutput> {
+  py::array_t<std::int64_t> step_ns;
+};
 
 void BindDynamics(py::module_& m) {
+  BindResult<HandleTickOutput>(m, "HandleTickOutput", "One tick of HandleDynamics (read-only).");
+  BindResult<HapticStepOutput>(m, "HapticStepOutput", "One frame of HapticStep (read-only).");
+  py::class_<HapticStepTrace> trace(m, "HapticStepTrace",
+                                    "HapticStep.run's outputs stacked: one row per tick, one read-only numpy "
+                                    "array per HapticStepOutput field, and step_ns.");
+  DefColumns<HapticStepTrace, HapticStepOutput>(trace, "(one row per tick)");
+  trace.def_readonly("step_ns", &HapticStepTrace::step_ns, "C++ wall-clock nanoseconds of every tick (N,) int64")
+      .def("__repr__", [](const HapticStepTrace& t) {
+        return "HapticStepTrace(ticks=" + std::to_string(t.rows.size()) + ")";
+      });
+
   // ---- handle dynamics -------------------------------------------------------------------------
   py::class_<HandleDynamicsParams>(m, "HandleDynamicsParams",
                                    "Handle (inner pipe carrier) dynamics: apparent mass, damping, haptic tick, "
@@ -83,15 +44,16 @@ void BindDynamics(py::module_& m) {
       .def_readwrite("request", &HandleDynamicsParams::request, "contact query options (ContactRequest)")
       .def("validate", &HandleDynamicsParams::Validate, "Raise ValueError naming the first bad field.");
 
-  py::class_<HandleState>(m, "HandleState", "Mutable handle state: tip position, velocity, impedance state.")
+  py::class_<HandleState>(m, "HandleState", "Mutable handle state: tip position, velocity, impedance state. One caller at a time: tick() "
+                                    "releases the GIL while it updates the state.")
       .def(py::init<>())
       .def_property(
           "position_m", [](const HandleState& s) { return FromVector3(s.position_m); },
-          [](HandleState& s, const py::handle& v) { s.position_m = ToVector3(v, "position_m"); },
+          [](HandleState& s, const ArrayLike& v) { s.position_m = ToVector3(v, "position_m"); },
           "inner pipe tip centre, world (3,), m")
       .def_property(
           "velocity_m_per_s", [](const HandleState& s) { return FromVector3(s.velocity_m_per_s); },
-          [](HandleState& s, const py::handle& v) { s.velocity_m_per_s = ToVector3(v, "velocity_m_per_s"); },
+          [](HandleState& s, const ArrayLike& v) { s.velocity_m_per_s = ToVector3(v, "velocity_m_per_s"); },
           "handle velocity, world (3,), m/s")
       .def_readonly("impedance", &HandleState::impedance, "Eq. 1/2 impedance state (read-only)")
       .def(
@@ -107,8 +69,8 @@ void BindDynamics(py::module_& m) {
       .def_property_readonly("params", &HandleDynamics::params)
       .def(
           "tick",
-          [](const HandleDynamics& d, HandleState& state, const py::handle& T_world_outer,
-             const py::handle& applied_force_n) {
+          [](const HandleDynamics& d, HandleState& state, const ArrayLike& T_world_outer,
+             const ArrayLike& applied_force_n) {
             const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
             const Eigen::Vector3d force = ToVector3(applied_force_n, "applied_force_n");
             HandleTickOutput out;
@@ -116,11 +78,10 @@ void BindDynamics(py::module_& m) {
               py::gil_scoped_release release;
               d.Tick(state, outer, force, &out);
             }
-            return TickDict(out);
+            return out;
           },
           py::arg("state"), py::arg("T_world_outer"), py::arg("applied_force_n"),
-          "Advance `state` one tick under applied_force_n (3,) N; returns a dict: in_collision, delta_mov, "
-          "pad_contact, depth_m, contact_point_world_m, detection_normal_world, contact_force_n.");
+          "Advance `state` one tick under applied_force_n (3,) N; returns a HandleTickOutput.");
 
   py::class_<HapticStepParams>(m, "HapticStepParams", "Haptic tick, contact request, estimator, Eq. 1-9 parameters.")
       .def(py::init<>())
@@ -149,8 +110,8 @@ void BindDynamics(py::module_& m) {
       .def_property_readonly("ray_caster", &HapticStep::ray_caster, py::return_value_policy::reference_internal)
       .def(
           "step",
-          [](const HapticStep& s, HapticStepState& state, const py::handle& T_world_outer,
-             const py::handle& T_world_inner) {
+          [](const HapticStep& s, HapticStepState& state, const ArrayLike& T_world_outer,
+             const ArrayLike& T_world_inner) {
             const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
             const Eigen::Isometry3d inner = ToPose(T_world_inner, "T_world_inner");
             HapticStepOutput out;
@@ -158,50 +119,29 @@ void BindDynamics(py::module_& m) {
               py::gil_scoped_release release;
               s.Step(state, outer, inner, &out);
             }
-            return OutputDict(out);
+            return out;
           },
           py::arg("state"), py::arg("T_world_outer"), py::arg("T_world_inner"),
-          "Advance one haptic tick with the inner pipe at T_world_inner; returns a dict of the outputs.")
+          "Advance one haptic tick with the inner pipe at T_world_inner; returns a HapticStepOutput.")
       .def(
           "run",
-          [](const HapticStep& s, HapticStepState& state, const py::handle& T_world_outer,
-             const py::handle& T_world_inner) {
+          [](const HapticStep& s, HapticStepState& state, const ArrayLike& T_world_outer,
+             const ArrayLike& T_world_inner) {
             const Eigen::Isometry3d outer = ToPose(T_world_outer, "T_world_outer");
             const std::vector<Eigen::Isometry3d> path = ToPoses(T_world_inner, "T_world_inner");
-            std::vector<HapticStepOutput> outs;
+            HapticStepTrace trace;
             std::vector<std::int64_t> ns;
             {
               py::gil_scoped_release release;
-              s.Run(state, outer, path, &outs, &ns);
+              s.Run(state, outer, path, &trace.rows, &ns);
             }
-            py::dict d;
-            d["in_collision"] = StackScalars<bool>(outs, [](const HapticStepOutput& o) { return o.in_collision; });
-            d["delta_mov"] = StackScalars<std::int32_t>(outs, [](const HapticStepOutput& o) { return o.delta_mov; });
-            d["onset"] = StackScalars<bool>(outs, [](const HapticStepOutput& o) { return o.onset; });
-            d["pad_contact"] = StackScalars<bool>(outs, [](const HapticStepOutput& o) { return o.pad_contact; });
-            d["num_contacts"] =
-                StackScalars<std::int32_t>(outs, [](const HapticStepOutput& o) { return o.num_contacts; });
-            d["depth_m"] = StackScalars<double>(outs, [](const HapticStepOutput& o) { return o.depth_m; });
-            d["normal_fallback"] =
-                StackScalars<bool>(outs, [](const HapticStepOutput& o) { return o.normal_fallback; });
-            d["impulse_magnitude_n"] =
-                StackScalars<double>(outs, [](const HapticStepOutput& o) { return o.impulse_magnitude_n; });
-            d["contact_point_world_m"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.contact_point_world_m; });
-            d["contact_normal_world"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.contact_normal_world; });
-            d["detection_normal_world"] =
-                StackVectors(outs, [](const HapticStepOutput& o) { return o.detection_normal_world; });
-            d["velocity_m_per_s"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.velocity_m_per_s; });
-            d["impulse_n"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.impulse_n; });
-            d["contact_force_n"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.contact_force_n; });
-            d["normal_force_n"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.normal_force_n; });
-            d["friction_force_n"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.friction_force_n; });
-            d["rendered_force_n"] = StackVectors(outs, [](const HapticStepOutput& o) { return o.rendered_force_n; });
-            d["step_ns"] = ToArray(ns);
-            return d;
+            trace.step_ns = ToArray(ns);
+            trace.step_ns.attr("flags").attr("writeable") = false;
+            return trace;
           },
           py::arg("state"), py::arg("T_world_outer"), py::arg("T_world_inner"),
-          "Run one tick per pose of T_world_inner (N, 4, 4); returns a dict of stacked arrays, including "
-          "step_ns, the C++ wall-clock nanoseconds of every tick.");
+          "Run one tick per pose of T_world_inner (N, 4, 4); returns a HapticStepTrace (one row per tick, "
+          "including step_ns, the C++ wall-clock nanoseconds of every tick).");
 }
 
 }  // namespace hapticsim::bindings

@@ -1,14 +1,17 @@
-// Bindings for hapticsim/dynamics/handle_dynamics.hpp, pipe_insertion.hpp and batch.hpp: the handle
-// dynamics, one pipe-insertion environment and the batched stepper. Conversion and shape checks
-// only; the GIL is released around every physics call.
+// Bindings for hapticsim/env/: the reward (Eq. 11), one pipe-insertion environment and the batched
+// stepper, with StepResult and the batch's results as read-only classes (results.hpp). Conversion and
+// shape checks only; the GIL is released around every physics call, so a TaskState or a BatchStepper
+// must be used by one caller at a time.
 #include <pybind11/stl.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "bindings.hpp"
 #include "convert.hpp"
+#include "results.hpp"
 #include "hapticsim/env/batch.hpp"
 #include "hapticsim/env/pipe_insertion.hpp"
 #include "hapticsim/env/reward.hpp"
@@ -17,22 +20,25 @@ namespace hapticsim::bindings {
 
 namespace {
 
-py::dict InfoDict(const StepResult& r) {
-  py::dict d;
-  d["success"] = r.success;
-  d["contact_ticks"] = r.contact_ticks;
-  d["max_depth_m"] = r.max_depth_m;
-  d["normal_force_n"] = FromVector3(r.normal_force_n);
-  d["friction_force_n"] = FromVector3(r.friction_force_n);
-  d["applied_force_n"] = FromVector3(r.applied_force_n);
-  return d;
-}
-
 py::array_t<double> NewObs(int dim) { return py::array_t<double>(static_cast<py::ssize_t>(dim)); }
+
+// BatchStepper.step's result: one StepResult per environment and the observations.
+struct BatchStepResult : Rows<StepResult> {
+  py::array_t<double> obs;
+};
 
 }  // namespace
 
 void BindEnv(py::module_& m) {
+  BindResult<StepResult>(m, "StepResult", "One policy step of PipeInsertionTask (read-only).");
+  py::class_<BatchStepResult> batch_result(m, "BatchStepResult",
+                                           "BatchStepper.step's results: obs (N, obs_dim) and one read-only numpy "
+                                           "array per StepResult field, one row per environment.");
+  batch_result.def_readonly("obs", &BatchStepResult::obs, "next observations (N, obs_dim) float64 (read-only)");
+  DefColumns<BatchStepResult, StepResult>(batch_result, "(one row per environment)");
+  batch_result.def("__repr__", [](const BatchStepResult& r) {
+    return "BatchStepResult(num_envs=" + std::to_string(r.rows.size()) + ")";
+  });
   py::enum_<ObsMode>(m, "ObsMode", "Observation mode of the pipe-insertion task (Sec. 4).")
       .value("FORCE", ObsMode::kForce, "8: F_normal (3), F_friction (3), depth, distance")
       .value("VISUAL", ObsMode::kVisual, "258: 64 rays x [outer pipe, pad, nothing, distance], depth, distance")
@@ -44,7 +50,7 @@ void BindEnv(py::module_& m) {
   m.attr("FORCE_OBS_DIM") = kForceObsDim;
   m.attr("VISUAL_OBS_DIM") = kVisualObsDim;
   m.attr("POSITION_OBS_DIM") = kPositionObsDim;
-  m.def("observation_dim", &ObservationDim, py::arg("mode"), py::arg("distance_obs") = DistanceObs::kScalar,
+  m.def("observation_dim", &ObservationDim, py::arg("mode"), py::arg_v("distance_obs", DistanceObs::kScalar, "DistanceObs.SCALAR"),
         "Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).");
 
   // ---- reward: Eq. 11 and the task term ------------------------------------------------------
@@ -58,8 +64,8 @@ void BindEnv(py::module_& m) {
 
   m.def(
       "eq11_reward",
-      [](const RewardParams& params, const py::object& normal_n, const py::object& friction_n,
-         const py::object& previous_normal_n, const py::object& previous_friction_n) {
+      [](const RewardParams& params, const ArrayLike& normal_n, const ArrayLike& friction_n,
+         const ArrayLike& previous_normal_n, const ArrayLike& previous_friction_n) {
         return ForceTrendReward(params, ToVector3(normal_n, "normal_n"), ToVector3(friction_n, "friction_n"),
                                 ToVector3(previous_normal_n, "previous_normal_n"),
                                 ToVector3(previous_friction_n, "previous_friction_n"));
@@ -75,8 +81,8 @@ void BindEnv(py::module_& m) {
 
   m.def(
       "step_reward",
-      [](const RewardParams& params, const py::object& normal_n, const py::object& friction_n,
-         const py::object& previous_normal_n, const py::object& previous_friction_n, bool success) {
+      [](const RewardParams& params, const ArrayLike& normal_n, const ArrayLike& friction_n,
+         const ArrayLike& previous_normal_n, const ArrayLike& previous_friction_n, bool success) {
         return StepReward(params, ToVector3(normal_n, "normal_n"), ToVector3(friction_n, "friction_n"),
                           ToVector3(previous_normal_n, "previous_normal_n"),
                           ToVector3(previous_friction_n, "previous_friction_n"), success);
@@ -105,25 +111,24 @@ void BindEnv(py::module_& m) {
       .def("validate", &PipeInsertionParams::Validate, "Raise ValueError naming the first bad field.");
 
   py::class_<StartState>(m, "StartState", "Episode start: outer pipe pose and inner pipe tip position (world).")
-      .def(py::init([](const py::handle& T_world_outer, const py::handle& inner_tip_position_m) {
+      .def(py::init([](const std::optional<ArrayLike>& T_world_outer, const std::optional<ArrayLike>& inner_tip_position_m) {
              StartState s;
-             if (!T_world_outer.is_none()) s.T_world_outer = ToPose(T_world_outer, "T_world_outer");
-             if (!inner_tip_position_m.is_none()) {
-               s.inner_tip_position_m = ToVector3(inner_tip_position_m, "inner_tip_position_m");
-             }
+             if (T_world_outer) s.T_world_outer = ToPose(*T_world_outer, "T_world_outer");
+             if (inner_tip_position_m) s.inner_tip_position_m = ToVector3(*inner_tip_position_m, "inner_tip_position_m");
              return s;
            }),
            py::kw_only(), py::arg("T_world_outer") = py::none(), py::arg("inner_tip_position_m") = py::none(),
            "Defaults: identity outer pose, tip at (-0.2, 0.05, 0).")
       .def_property(
           "T_world_outer", [](const StartState& s) { return FromPose(s.T_world_outer); },
-          [](StartState& s, const py::handle& v) { s.T_world_outer = ToPose(v, "T_world_outer"); }, "(4, 4)")
+          [](StartState& s, const ArrayLike& v) { s.T_world_outer = ToPose(v, "T_world_outer"); }, "(4, 4)")
       .def_property(
           "inner_tip_position_m", [](const StartState& s) { return FromVector3(s.inner_tip_position_m); },
-          [](StartState& s, const py::handle& v) { s.inner_tip_position_m = ToVector3(v, "inner_tip_position_m"); },
+          [](StartState& s, const ArrayLike& v) { s.inner_tip_position_m = ToVector3(v, "inner_tip_position_m"); },
           "(3,), m");
 
-  py::class_<TaskState>(m, "TaskState", "Per-episode state of one environment (read-only from Python).")
+  py::class_<TaskState>(m, "TaskState", "Per-episode state of one environment (read-only from Python). One caller at a time: "
+                                "step() releases the GIL while it updates the state.")
       .def(py::init<>())
       .def_property_readonly("position_m", [](const TaskState& s) { return FromVector3(s.handle.position_m); })
       .def_property_readonly("velocity_m_per_s",
@@ -149,6 +154,7 @@ void BindEnv(py::module_& m) {
                              [](const TaskState& s) { return FromVector3(s.previous_normal_force_n); })
       .def_property_readonly("previous_friction_force_n",
                              [](const TaskState& s) { return FromVector3(s.previous_friction_force_n); })
+      .def_readonly("last_tick", &TaskState::last_tick, "HandleTickOutput of the last tick")
       .def("copy", [](const TaskState& s) { return TaskState(s); }, "An independent copy.");
 
   py::class_<PipeInsertionTask>(m, "PipeInsertionTask",
@@ -173,7 +179,7 @@ void BindEnv(py::module_& m) {
           "start is in contact or non-finite.")
       .def(
           "step",
-          [](const PipeInsertionTask& t, TaskState& state, const py::handle& action) {
+          [](const PipeInsertionTask& t, TaskState& state, const ArrayLike& action) {
             const Eigen::Vector3d a = ToVector3(action, "action");
             py::array_t<double> obs = NewObs(t.obs_dim());
             double* p = obs.mutable_data();
@@ -182,12 +188,11 @@ void BindEnv(py::module_& m) {
               py::gil_scoped_release release;
               t.Step(state, a.data(), p, &r);
             }
-            return py::make_tuple(obs, r.reward, r.terminated, r.truncated, InfoDict(r));
+            return py::make_tuple(obs, r.reward, r.terminated, r.truncated, r);
           },
           py::arg("state"), py::arg("action"),
           "One policy step with action (3,) (clipped to [-1, 1]); returns (obs, reward, terminated, truncated, "
-          "info) with info: success, contact_ticks, max_depth_m, normal_force_n, friction_force_n, "
-          "applied_force_n. ValueError on NaN/Inf or a wrong shape, RuntimeError if the episode is done.")
+          "result), result a StepResult. ValueError on NaN/Inf or a wrong shape, RuntimeError if the episode is done.")
       .def(
           "observe",
           [](const PipeInsertionTask& t, const TaskState& state) {
@@ -204,9 +209,12 @@ void BindEnv(py::module_& m) {
   // ---- batched stepper -----------------------------------------------------------------------------
   py::class_<BatchStepper>(m, "BatchStepper",
                            "N environments stepped in one call (GIL released, optional worker threads; "
-                           "results independent of the thread count). No auto-reset.")
+                           "results independent of the thread count). No auto-reset. One caller at a time: "
+                           "step() releases the GIL while the workers update the states.")
       .def(py::init<const PipeScene&, const PipeInsertionParams&, int, int>(), py::arg("scene"), py::arg("params"),
            py::arg("num_envs"), py::arg("num_threads") = 1)
+      .def_static("max_threads", &ThreadPool::MaxThreads,
+                  "The largest num_threads accepted: max(64, 4 x hardware concurrency).")
       .def_property_readonly("num_envs", &BatchStepper::num_envs)
       .def_property_readonly("num_threads", &BatchStepper::num_threads)
       .def_property_readonly("obs_dim", &BatchStepper::obs_dim)
@@ -225,56 +233,28 @@ void BindEnv(py::module_& m) {
           "Start environment `env`'s episode; returns its observation row (obs_dim,). IndexError out of range.")
       .def(
           "step",
-          [](BatchStepper& b, const py::handle& actions) {
+          [](BatchStepper& b, const ArrayLike& actions) {
             const py::ssize_t n = b.num_envs();
             const DoubleArray a = AsArray(actions, "actions", {n, 3});
-            py::array_t<double> obs({n, static_cast<py::ssize_t>(b.obs_dim())});
-            py::array_t<double> reward(n);
-            py::array_t<bool> terminated(n);
-            py::array_t<bool> truncated(n);
-            py::array_t<bool> success(n);
-            std::vector<StepResult> results(static_cast<size_t>(n));
-            static_assert(sizeof(bool) == sizeof(std::uint8_t), "bool arrays are written as bytes");
+            BatchStepResult out;
+            out.obs = py::array_t<double>({n, static_cast<py::ssize_t>(b.obs_dim())});
+            out.rows.resize(static_cast<size_t>(n));
+            std::vector<double> reward(static_cast<size_t>(n));
+            std::vector<std::uint8_t> terminated(static_cast<size_t>(n)), truncated(static_cast<size_t>(n)),
+                success(static_cast<size_t>(n));
+            double* obs = out.obs.mutable_data();
             {
               py::gil_scoped_release release;
-              b.Step(a.data(), obs.mutable_data(), reward.mutable_data(),
-                     reinterpret_cast<std::uint8_t*>(terminated.mutable_data()),
-                     reinterpret_cast<std::uint8_t*>(truncated.mutable_data()),
-                     reinterpret_cast<std::uint8_t*>(success.mutable_data()), results.data());
+              b.Step(a.data(), obs, reward.data(), terminated.data(), truncated.data(), success.data(),
+                     out.rows.data());
             }
-            py::array_t<std::int32_t> contact_ticks(n);
-            py::array_t<double> max_depth(n);
-            py::array_t<double> normal({n, py::ssize_t{3}});
-            py::array_t<double> friction({n, py::ssize_t{3}});
-            auto ct = contact_ticks.mutable_unchecked<1>();
-            auto md = max_depth.mutable_unchecked<1>();
-            auto fn = normal.mutable_unchecked<2>();
-            auto ff = friction.mutable_unchecked<2>();
-            for (py::ssize_t i = 0; i < n; ++i) {
-              const StepResult& r = results[static_cast<size_t>(i)];
-              ct(i) = r.contact_ticks;
-              md(i) = r.max_depth_m;
-              for (int k = 0; k < 3; ++k) {
-                fn(i, k) = r.normal_force_n[k];
-                ff(i, k) = r.friction_force_n[k];
-              }
-            }
-            py::dict d;
-            d["obs"] = obs;
-            d["reward"] = reward;
-            d["terminated"] = terminated;
-            d["truncated"] = truncated;
-            d["success"] = success;
-            d["contact_ticks"] = contact_ticks;
-            d["max_depth_m"] = max_depth;
-            d["normal_force_n"] = normal;
-            d["friction_force_n"] = friction;
-            return d;
+            out.obs.attr("flags").attr("writeable") = false;
+            return out;
           },
           py::arg("actions"),
-          "Step every environment with actions (num_envs, 3); returns a dict: obs (N, D), reward (N,), "
-          "terminated, truncated, success (N,) bool, contact_ticks (N,) int32, max_depth_m (N,), "
-          "normal_force_n, friction_force_n (N, 3). ValueError on a wrong shape or NaN/Inf, RuntimeError "
+          "Step every environment with actions (num_envs, 3); returns a BatchStepResult: obs (N, D) and every "
+          "StepResult field stacked (reward (N,), terminated, truncated, success (N,) bool, contact_ticks (N,) "
+          "int32, max_depth_m (N,), normal_force_n, friction_force_n, applied_force_n (N, 3)). ValueError on a wrong shape or NaN/Inf, RuntimeError "
           "naming the env if one is done (reset it first); no state changes on error.")
       .def(
           "state", [](const BatchStepper& b, int env) { return TaskState(b.state(env)); }, py::arg("env"),

@@ -32,7 +32,7 @@ void BindImpedance(py::module_& m) {
       .def_readwrite("inertia_kg", &ImpedanceParams::inertia_kg, "M_c (kg), >= 0.")
       .def_property(
           "gravity_compensation_n", [](const ImpedanceParams& p) { return FromVector3(p.gravity_compensation_n); },
-          [](ImpedanceParams& p, const py::object& v) {
+          [](ImpedanceParams& p, const ArrayLike& v) {
             p.gravity_compensation_n = ToVector3(v, "gravity_compensation_n");
           },
           "g_c, constant (3,) force (N) added to every rendered force.")
@@ -77,7 +77,7 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "handle_velocity",
-      [](const py::object& position_m, const py::object& previous_position_m, double dt_s) {
+      [](const ArrayLike& position_m, const ArrayLike& previous_position_m, double dt_s) {
         return FromVector3(HandleVelocity(ToVector3(position_m, "position_m"),
                                           ToVector3(previous_position_m, "previous_position_m"), dt_s));
       },
@@ -86,14 +86,14 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "pre_collision_impulse_magnitude",
-      [](double mass_kg, const py::object& velocity_m_per_s, double dt_s) {
+      [](double mass_kg, const ArrayLike& velocity_m_per_s, double dt_s) {
         return PreCollisionImpulseMagnitude(mass_kg, ToVector3(velocity_m_per_s, "velocity_m_per_s"), dt_s);
       },
       py::arg("mass_kg"), py::arg("velocity_m_per_s"), py::arg("dt_s"), "Eq. 3: F_pre = m |v| / T (N).");
 
   m.def(
       "impulse_direction",
-      [](const py::object& velocity_m_per_s, const py::object& normal) {
+      [](const ArrayLike& velocity_m_per_s, const ArrayLike& normal) {
         return FromVector3(
             ImpulseDirection(ToVector3(velocity_m_per_s, "velocity_m_per_s"), ToVector3(normal, "normal")));
       },
@@ -103,15 +103,15 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "pre_collision_impulse",
-      [](double magnitude_n, const py::object& direction) {
+      [](double magnitude_n, const ArrayLike& direction) {
         return FromVector3(PreCollisionImpulse(magnitude_n, ToVector3(direction, "direction")));
       },
       py::arg("magnitude_n"), py::arg("direction"), "Eq. 8: F_pre = F_pre * d, a (3,) array in N.");
 
   m.def(
       "pre_collision_impulse_from_motion",
-      [](const ContactForceParams& params, const py::object& position_m, const py::object& previous_position_m,
-         const py::object& normal, double dt_s) {
+      [](const ContactForceParams& params, const ArrayLike& position_m, const ArrayLike& previous_position_m,
+         const ArrayLike& normal, double dt_s) {
         return FromVector3(PreCollisionImpulseFromMotion(params, ToVector3(position_m, "position_m"),
                                                          ToVector3(previous_position_m, "previous_position_m"),
                                                          ToVector3(normal, "normal"), dt_s));
@@ -121,7 +121,7 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "split_contact_force",
-      [](const py::object& force_n, const py::object& normal) {
+      [](const ArrayLike& force_n, const ArrayLike& normal) {
         const ContactForceSplit s = SplitContactForce(ToVector3(force_n, "force_n"), ToVector3(normal, "normal"));
         return py::make_tuple(FromVector3(s.normal_n), FromVector3(s.friction_n));
       },
@@ -132,8 +132,8 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "motion_indicator",
-      [](const py::object& previous_position_m, const py::object& position_m, const py::object& anchor_m,
-         const py::object& contact_normal, bool first_contact_frame, double tangential_tolerance) {
+      [](const ArrayLike& previous_position_m, const ArrayLike& position_m, const ArrayLike& anchor_m,
+         const ArrayLike& contact_normal, bool first_contact_frame, double tangential_tolerance) {
         return MotionIndicator(ToVector3(previous_position_m, "previous_position_m"),
                                ToVector3(position_m, "position_m"), ToVector3(anchor_m, "anchor_m"),
                                ToVector3(contact_normal, "contact_normal"), first_contact_frame,
@@ -146,8 +146,8 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "impedance_force",
-      [](const ImpedanceParams& params, int delta_mov, int delta_coll, const py::object& displacement_m,
-         const py::object& displacement_rate_m_per_s, const py::object& displacement_accel_m_per_s2) {
+      [](const ImpedanceParams& params, int delta_mov, int delta_coll, const ArrayLike& displacement_m,
+         const ArrayLike& displacement_rate_m_per_s, const ArrayLike& displacement_accel_m_per_s2) {
         return FromVector3(ImpedanceForce(params, delta_mov, delta_coll, ToVector3(displacement_m, "displacement_m"),
                                           ToVector3(displacement_rate_m_per_s, "displacement_rate_m_per_s"),
                                           ToVector3(displacement_accel_m_per_s2, "displacement_accel_m_per_s2")));
@@ -158,8 +158,8 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "render_impedance",
-      [](const ImpedanceParams& params, ImpedanceState& state, const py::object& position_m, bool in_collision,
-         const py::object& contact_normal, double dt_s, double penetration_depth_m) {
+      [](const ImpedanceParams& params, ImpedanceState& state, const ArrayLike& position_m, bool in_collision,
+         const ArrayLike& contact_normal, double dt_s, double penetration_depth_m) {
         return RenderImpedance(params, state, ToVector3(position_m, "position_m"), in_collision,
                                ToVector3(contact_normal, "contact_normal"), dt_s, penetration_depth_m);
       },
@@ -171,7 +171,7 @@ void BindImpedance(py::module_& m) {
 
   m.def(
       "project_proxy_anchor",
-      [](const py::object& anchor_m, const py::object& position_m, const py::object& contact_normal,
+      [](const ArrayLike& anchor_m, const ArrayLike& position_m, const ArrayLike& contact_normal,
          double penetration_depth_m, double friction_coefficient) {
         return FromVector3(ProjectProxyAnchor(ToVector3(anchor_m, "anchor_m"), ToVector3(position_m, "position_m"),
                                               ToVector3(contact_normal, "contact_normal"), penetration_depth_m,

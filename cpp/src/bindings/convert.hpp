@@ -19,6 +19,16 @@ namespace py = pybind11;
 
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+inline bool AcceptAnyObject(PyObject* /*unused*/) { return true; }
+
+// An argument that takes any array-like of numbers (a numpy array, a list, a tuple): converted and
+// shape-checked by AsArray, ToVector3, ToPose. Only the type name differs from py::object: the
+// generated stub reads numpy.typing.ArrayLike instead of typing.Any.
+class ArrayLike : public py::object {
+ public:
+  PYBIND11_OBJECT_DEFAULT(ArrayLike, py::object, AcceptAnyObject)
+};
+
 inline std::string ShapeString(const py::array& a) {
   std::string s = "(";
   for (py::ssize_t i = 0; i < a.ndim(); ++i) {
@@ -116,3 +126,10 @@ inline py::array_t<std::int64_t> ToArray(const std::vector<std::int64_t>& ns) {
 }
 
 }  // namespace hapticsim::bindings
+
+namespace pybind11::detail {
+template <>
+struct handle_type_name<hapticsim::bindings::ArrayLike> {
+  static constexpr auto name = const_name("numpy.typing.ArrayLike");
+};
+}  // namespace pybind11::detail

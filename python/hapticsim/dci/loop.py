@@ -119,27 +119,26 @@ def run_demonstration(env: PipeInsertionEnv, operator: SimulatedExpertOperator, 
         action = np.clip(force / max_force, -1.0, 1.0)  # sampled once, held over the step's ticks
         applied = action * max_force
         device.set_operator_force(applied)
-        _, reward, terminated, truncated, info, feedback = loop.step(state, action)
+        _, reward, terminated, truncated, result, feedback = loop.step(state, action)
         feedback = np.asarray(feedback)
         rows["joint_torques_n_m"].append(device.render_step(feedback))
         device.track(state, time_s=(step + 1) * step_time)
         rows["action"].append(action)
         rows["operator_force_n"].append(applied)
         rows["reward"].append(float(reward))
-        rows["success"].append(int(bool(info["success"])))
+        rows["success"].append(int(bool(result.success)))
         rows["feedback_peak_n"].append(float(np.linalg.norm(feedback, axis=1).max()) if len(feedback) else 0.0)
-        force_obs = record_observation(info["delta_coll"], info["delta_mov"])
-        env._last_info = info_from_step(info, terminated, truncated)
+        force_obs = record_observation(state.last_tick.in_collision, state.last_tick.delta_mov)
+        env._last_info = info_from_step(result, terminated, truncated)
         env._last_reward = float(reward)
         if terminated or truncated:
-            success = bool(info["success"])
+            success = bool(result.success)
             break
 
-    stats = dict(loop.stats)
-    stats["realtime"] = bool(params.realtime)
+    stats = tick_stats_meta(loop.stats, bool(params.realtime))
     for event in loop.events:
-        logger.warning("haptic loop: %s at tick %d (%.1f us): rendered zero force", event["kind"], event["tick"],
-                       event["value"])
+        logger.warning("haptic loop: %s at tick %d (%.1f us): rendered zero force", event.kind, event.tick,
+                       event.value)
     arrays = _to_arrays(rows)
     meta: dict[str, Any] = {
         "seed": int(seed),
@@ -154,6 +153,15 @@ def run_demonstration(env: PipeInsertionEnv, operator: SimulatedExpertOperator, 
         "device": device.info(),
     }
     return arrays, meta
+
+
+def tick_stats_meta(stats: _core.TickStats, realtime: bool) -> dict[str, Any]:
+    """The ``tick_stats`` meta of a demonstration file (keys of format version 1: periods as ``*_us``)."""
+    return {"ticks": stats.ticks, "periods": stats.periods, "median_us": stats.median_period_us,
+            "p99_us": stats.p99_period_us, "max_us": stats.max_period_us, "overruns": stats.overruns,
+            "non_finite_events": stats.non_finite_events, "clamped_ticks": stats.clamped_ticks,
+            "rate_limited_ticks": stats.rate_limited_ticks, "max_compute_us": stats.max_compute_us,
+            "realtime": realtime}
 
 
 def _make_params(realtime: bool, params: _core.HapticLoopParams | None) -> _core.HapticLoopParams:

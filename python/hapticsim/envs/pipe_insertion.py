@@ -73,12 +73,12 @@ def scene_geometry(scene: _core.PipeScene) -> Any:
         pad_depth_m=p.pad_depth_m)
 
 
-def info_from_step(info: dict[str, Any], terminated: bool, truncated: bool) -> dict[str, Any]:
+def info_from_step(result: _core.StepResult, terminated: bool, truncated: bool) -> dict[str, Any]:
     out = {
-        "is_success": bool(info["success"]),
-        "contact_ticks": int(info["contact_ticks"]),
-        "max_depth_m": float(info["max_depth_m"]),
-        "applied_force_n": np.asarray(info["applied_force_n"], dtype=np.float64),
+        "is_success": bool(result.success),
+        "contact_ticks": int(result.contact_ticks),
+        "max_depth_m": float(result.max_depth_m),
+        "applied_force_n": np.asarray(result.applied_force_n, dtype=np.float64),
     }
     if truncated and not terminated:
         out["TimeLimit.truncated"] = True
@@ -130,8 +130,8 @@ class PipeInsertionEnv(gym.Env[np.ndarray, np.ndarray]):
         a = check_action(action)
         if self._state.done:
             raise RuntimeError("step() called on a finished episode: call reset() first")
-        obs, reward, terminated, truncated, info = self.task.step(self._state, a)
-        self._last_info = info_from_step(info, terminated, truncated)
+        obs, reward, terminated, truncated, result = self.task.step(self._state, a)
+        self._last_info = info_from_step(result, terminated, truncated)
         self._last_reward = float(reward)
         return obs.astype(np.float32), float(reward), bool(terminated), bool(truncated), dict(self._last_info)
 

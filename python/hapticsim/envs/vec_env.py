@@ -72,17 +72,18 @@ class PipeInsertionVecEnv(VecEnv):
 
     def step_wait(self) -> VecEnvStepReturn:
         out = self.batch.step(self._actions)
-        obs = out["obs"].astype(np.float32)
-        rewards = out["reward"].astype(np.float32)
-        terminated = out["terminated"]
-        truncated = out["truncated"]
+        obs = out.obs.astype(np.float32)
+        rewards = out.reward.astype(np.float32)
+        terminated = out.terminated
+        truncated = out.truncated
+        success, contact_ticks, max_depth_m = out.success, out.contact_ticks, out.max_depth_m
         dones = np.logical_or(terminated, truncated)
         infos: list[dict[str, Any]] = []
         for i in range(self.num_envs):
             info: dict[str, Any] = {
-                "is_success": bool(out["success"][i]),
-                "contact_ticks": int(out["contact_ticks"][i]),
-                "max_depth_m": float(out["max_depth_m"][i]),
+                "is_success": bool(success[i]),
+                "contact_ticks": int(contact_ticks[i]),
+                "max_depth_m": float(max_depth_m[i]),
             }
             if dones[i]:
                 info["terminal_observation"] = obs[i].copy()
