@@ -1,17 +1,30 @@
 #include "hapticsim/dynamics/handle_dynamics.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/format.hpp"
 
 namespace hapticsim {
 void HandleDynamicsParams::Validate() const {
   RequirePositive("mass_kg", mass_kg);
-  RequireNonNegative("damping_n_s_per_m", damping_n_s_per_m);
+  // Zero damping would leave the top speed under a constant force unbounded (tunnelling).
+  RequirePositive("damping_n_s_per_m", damping_n_s_per_m);
   RequirePositive("dt_s", dt_s);
   ValidateNested("contact", contact);
   ValidateNested("request", request);
+  // Semi-implicit Euler on m·x'' = −K·x − B·x' is stable iff K·dt²/m + 2·B·dt/m < 4 (ω·dt < 2
+  // without damping); in contact K = K_c and B = b_h + B_c.
+  const double spring = contact.stiffness_n_per_m * dt_s * dt_s / mass_kg;
+  const double damper = (damping_n_s_per_m + contact.damping_n_s_per_m) * dt_s / mass_kg;
+  if (!(spring + 2.0 * damper < 4.0)) {
+    throw std::invalid_argument(
+        "contact.stiffness_n_per_m, contact.damping_n_s_per_m, damping_n_s_per_m, mass_kg, dt_s: the integrator "
+        "is unstable in contact: K_c·dt²/m + 2·(b_h + B_c)·dt/m = " +
+        Format(spring + 2.0 * damper) + ", must be < 4 (omega·dt = " + Format(std::sqrt(spring)) + ")");
+  }
 }
 
 Eigen::Isometry3d HandleState::T_world_inner() const {

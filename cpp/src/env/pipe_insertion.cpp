@@ -6,6 +6,7 @@
 #include <string>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/common/format.hpp"
 #include "hapticsim/impedance/contact_force.hpp"
 
 namespace hapticsim {
@@ -49,6 +50,19 @@ void PipeInsertionParams::Validate() const {
 PipeInsertionTask::PipeInsertionTask(const PipeScene& scene, const PipeInsertionParams& params)
     : params_(params), dynamics_(scene, params.dynamics), rays_(scene) {
   params_.Validate();
+  // No tunnelling: the largest action (|F| = √3·max_action_force_n) drives the handle at most to
+  // F/b_h against the viscous damping; per tick that must stay below the thinnest wall, or the pipe
+  // could cross a wall between two contact checks.
+  const double top_speed = std::sqrt(3.0) * params_.max_action_force_n / params_.dynamics.damping_n_s_per_m;
+  const double per_tick = top_speed * params_.dynamics.dt_s;
+  const PipeSceneParams& geometry = scene.params();
+  const double wall = std::min(geometry.outer.wall_thickness_m, geometry.inner.wall_thickness_m);
+  if (!(per_tick < wall)) {
+    throw std::invalid_argument(
+        "max_action_force_n, dynamics.damping_n_s_per_m, dynamics.dt_s: the top speed sqrt(3)·max_action_force_n / "
+        "damping_n_s_per_m = " + Format(top_speed) + " m/s moves " + Format(per_tick) +
+        " m per tick, not below the thinnest pipe wall (" + Format(wall) + " m): contacts could tunnel");
+  }
 }
 
 void PipeInsertionTask::Reset(TaskState& state, const StartState& start, double* obs) const {

@@ -92,6 +92,29 @@ TEST_F(HandleDynamicsTest, ParamsValidateNamesFieldAndValue) {
   EXPECT_THROW(HandleDynamics(scene_, p), std::invalid_argument);
 }
 
+TEST_F(HandleDynamicsTest, ValidateRefusesZeroDampingAndAnUnstableIntegrator) {
+  HandleDynamicsParams p;
+  p.damping_n_s_per_m = 0.0;  // unbounded top speed
+  ExpectInvalid([&] { p.Validate(); }, "damping_n_s_per_m: must be > 0, got 0");
+  // The defaults: K_c·dt²/m + 2·(b_h + B_c)·dt/m = 0.1 + 1.2, well inside the limit of 4.
+  p = HandleDynamicsParams();
+  EXPECT_NO_THROW(p.Validate());
+  // omega·dt = sqrt(K_c/m)·dt past 2: a stiffer wall (or a lighter handle, a longer tick) diverges.
+  p.contact.stiffness_n_per_m = 1e7;  // K dt²/m = 5
+  ExpectInvalid([&] { p.Validate(); }, "contact.stiffness_n_per_m");
+  ExpectInvalid([&] { p.Validate(); }, "omega·dt = 2.2360679774997");
+  p = HandleDynamicsParams();
+  p.dt_s = 0.01;  // 10 + 12
+  ExpectInvalid([&] { p.Validate(); }, "dt_s: the integrator is unstable in contact");
+  p = HandleDynamicsParams();
+  p.contact.damping_n_s_per_m = 4000.0;  // 0.1 + 2·2.1 = 4.3: the damper overshoots
+  ExpectInvalid([&] { p.Validate(); }, "contact.damping_n_s_per_m");
+  ExpectInvalid([&] { p.Validate(); }, ", must be < 4 (omega·dt = 0.3162277");
+  p.contact.damping_n_s_per_m = 3600.0;  // 0.1 + 2·1.9 = 3.9: stable
+  EXPECT_NO_THROW(p.Validate());
+  EXPECT_NO_THROW(HandleDynamics(scene_, p));
+}
+
 TEST_F(HandleDynamicsTest, NonFiniteInputsThrowAndLeaveStateUntouched) {
   HandleState s = At(0.2, 0.0, 0.0);
   s.velocity_m_per_s = Eigen::Vector3d(0.1, 0.0, 0.0);

@@ -18,6 +18,7 @@
 namespace hapticsim {
 namespace {
 
+using hapticsim::testing::ExpectInvalid;
 using hapticsim::testing::Translation;
 
 StartState Start(const Eigen::Isometry3d& T_world_outer, double x, double y, double z) {
@@ -85,6 +86,20 @@ TEST_F(PipeInsertionTest, ParamsValidateNamesFieldAndValue) {
   p.obs_mode = static_cast<ObsMode>(5);
   EXPECT_NE(message(p).find("obs_mode"), std::string::npos);
   EXPECT_THROW(PipeInsertionTask(scene_, p), std::invalid_argument);
+}
+
+// The task refuses an action scale whose top speed would cross the thinnest wall (5 mm) in one tick.
+TEST_F(PipeInsertionTest, TunnellingTopSpeedIsRefused) {
+  PipeInsertionParams p;
+  EXPECT_NO_THROW(PipeInsertionTask(scene_, p));  // 0.43 mm per tick
+  p.max_action_force_n = 600.0;                   // sqrt(3)·600/200 = 5.2 m/s: 5.2 mm per tick
+  ExpectInvalid([&] { PipeInsertionTask task(scene_, p); }, "max_action_force_n, dynamics.damping_n_s_per_m");
+  ExpectInvalid([&] { PipeInsertionTask task(scene_, p); }, "thinnest pipe wall (0.0050000000000000001 m)");
+  p.max_action_force_n = 570.0;  // 4.94 mm per tick
+  EXPECT_NO_THROW(PipeInsertionTask(scene_, p));
+  p = PipeInsertionParams();
+  p.dynamics.damping_n_s_per_m = 10.0;  // 8.7 m/s
+  ExpectInvalid([&] { PipeInsertionTask task(scene_, p); }, "m per tick, not below the thinnest pipe wall");
 }
 
 // Depth = tip x in frame O, distance = tip distance from O's axis, for a translated outer pipe.

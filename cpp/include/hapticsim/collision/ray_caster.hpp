@@ -18,9 +18,12 @@
 //   each up to the closest hit found so far (the pad first).
 // No btCollisionWorld, no broadphase: every ray calls btBvhTriangleMeshShape::performRaycast with a
 // btTriangleRaycastCallback that lives on the caller's stack. performRaycast is not declared const in
-// Bullet 3.24, but it only reads the mesh and the BVH (stackless quantized traversal with local
-// variables; btTriangleIndexVertexArray's read-only lock is a const no-op), so concurrent calls are
-// safe. The triangle callback keeps Bullet's unflipped face normal (kF_KeepUnflippedNormal), i.e. the
+// Bullet 3.24; it reads the mesh and the BVH (btTriangleIndexVertexArray's read-only lock is a const
+// no-op), and its stackless quantized traversal (btQuantizedBvh::walkStacklessQuantizedTree...) keeps
+// its walk in local variables except one: it records the longest walk in Bullet's file-scope global
+// `maxIterations` (a debugging statistic nothing reads). Concurrent casts therefore race on that int:
+// formally a data race, harmless in effect (no result depends on it). The TSan job suppresses exactly
+// that race (tests/cpp/tsan.supp). The triangle callback keeps Bullet's unflipped face normal (kF_KeepUnflippedNormal), i.e. the
 // outward normal of the solid that was hit. The BVH is quantized on purpose: quantization rounds node
 // boxes outwards, while the unquantized BVH stores exact triangle boxes and then misses rays that pass
 // exactly through an edge shared by two facets.
@@ -29,7 +32,8 @@
 // the PipeScene (it keeps no reference to it), holds its Bullet data behind a shared_ptr<const …>, so
 // copies are cheap and share the same BVH. Each query takes the outer pipe's pose T_world_outer (and the
 // inner pipe's T_world_inner where needed) and transforms the rays into frame O; one RayCaster therefore
-// serves any number of environments. All query methods are const and thread-safe for concurrent calls.
+// serves any number of environments. All query methods are const and may be called concurrently (up to
+// the Bullet statistic above).
 //
 // Validation: poses with RequireRigid, points and directions with RequireFinite, parameter structs with
 // Validate(); every failure throws std::invalid_argument naming the field and its value (Python

@@ -24,6 +24,11 @@
 // 0.43 mm penetration; B_c = 1000 N·s/m (about 0.8 of critical damping for m_h = 2 kg) keeps the
 // impact overshoot small. ω·dt = sqrt(K_c/m_h)·dt = 0.32 is well inside semi-implicit Euler's
 // stability limit of 2.
+//
+// Both limits are checked: HandleDynamicsParams::Validate refuses zero damping and an unstable
+// integrator (K_c·dt²/m_h + 2·(b_h + B_c)·dt/m_h < 4, the damped form of ω·dt < 2), and
+// PipeInsertionTask's constructor refuses an action scale whose top speed √3·max_action_force_n/b_h
+// moves the handle a pipe wall's thickness or more in one tick (tunnelling).
 #pragma once
 
 #include <Eigen/Core>
@@ -54,11 +59,12 @@ inline ContactRequest HandleContactRequest() {
 
 struct HandleDynamicsParams {
   double mass_kg = 2.0;               // apparent mass m_h of handle + inner pipe, > 0
-  double damping_n_s_per_m = 200.0;   // b_h, viscous damping to ground, >= 0
+  double damping_n_s_per_m = 200.0;   // b_h, viscous damping to ground, > 0
   double dt_s = 0.001;                // haptic tick, > 0
   ImpedanceParams contact = HandleContactDefaults();
   ContactRequest request = HandleContactRequest();
 
+  // Throws std::invalid_argument naming the field(s): the ranges above and the stability limit.
   void Validate() const;
 };
 
