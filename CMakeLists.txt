@@ -23,6 +23,18 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 # Portable code only: no -march=native (wheels and CI machines differ from the build machine).
 
+# Sanitizers for every target of this build (scripts/test.sh uses separate build folders):
+# "address,undefined" (ASan + UBSan) or "thread" (TSan); empty for none. Errors abort (no recovery).
+set(HAPTICSIM_SANITIZE "" CACHE STRING "Sanitizers: address,undefined | thread | empty")
+if(HAPTICSIM_SANITIZE)
+  if(NOT HAPTICSIM_SANITIZE MATCHES "^(address,undefined|undefined,address|address|undefined|thread)$")
+    message(FATAL_ERROR "HAPTICSIM_SANITIZE: expected address,undefined | address | undefined | thread, "
+                        "got '${HAPTICSIM_SANITIZE}'")
+  endif()
+  add_compile_options(-fsanitize=${HAPTICSIM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${HAPTICSIM_SANITIZE})
+endif()
+
 # ---------------------------------------------------------------------------------------------
 # Dependencies (Debian 12: libeigen3-dev libbullet-dev libbullet-extras-dev libfcl-dev libgtest-dev)
 # ---------------------------------------------------------------------------------------------
@@ -77,7 +89,12 @@ if(HAPTICSIM_BUILD_TESTS)
   target_link_libraries(hapticsim_tests PRIVATE hapticsim_core GTest::gtest GTest::gtest_main)
   target_compile_options(hapticsim_tests PRIVATE -Wall -Wextra)
   include(GoogleTest)
-  gtest_discover_tests(hapticsim_tests DISCOVERY_TIMEOUT 120)
+  # Tests whose suite name contains "WallClock" assert on wall-clock time: they get the label
+  # `wallclock` and run serially, so `ctest -LE wallclock -j N` stays free of timing and
+  # `ctest -L wallclock` runs them alone (scripts/test.sh does both).
+  gtest_discover_tests(hapticsim_tests TEST_FILTER "-*WallClock*" DISCOVERY_TIMEOUT 120)
+  gtest_discover_tests(hapticsim_tests TEST_FILTER "*WallClock*" DISCOVERY_TIMEOUT 120
+                       PROPERTIES LABELS wallclock RUN_SERIAL TRUE)
 endif()
 
 # ---------------------------------------------------------------------------------------------

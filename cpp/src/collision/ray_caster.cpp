@@ -87,8 +87,7 @@ struct LocalHit {
 // rings are stitched by merging their vertices in angular order, which keeps the triangles compact
 // (≈ 3.75 mm × 2.9 mm for the default scene, ~2k per face). A fan from the centre would give n long thin
 // triangles whose bounding boxes all overlap near the axis, and Bullet's BVH walk visits many of them for
-// every ray crossing the pad: 64 visual rays from inside the bore cost 2.6× more instructions with a fan
-// than with 16 rings (callgrind). Every triangle is wound so that its normal is `normal_sign`·x.
+// every ray crossing the pad (DEVELOPERS.md, "Ray caster", gives the measured cost). Every triangle is wound so that its normal is `normal_sign`·x.
 constexpr int kPadRings = 16;
 
 void AddPadFace(double x, double radius, int n, double normal_sign, std::vector<btScalar>& vertices,
@@ -346,8 +345,7 @@ TriangleMesh MakePadMesh(const PipeSceneParams& p) {
 // the whole tube the nodes near the root bound large parts of the bore (and Bullet's centroid split
 // first separates the full-length bore triangles by x, which does not separate their boxes), so rays
 // inside the bore walk many nodes. Per-sector trees with tight boxes, each skipped by a slab test unless
-// the ray segment enters it, cut the visual sensor's instructions by ~22% (callgrind; 8, 16 and 32
-// facets per sector within 5% of each other).
+// the ray segment enters it, walk far fewer nodes (DEVELOPERS.md, "Ray caster", gives the measurement).
 constexpr int kFacetsPerSector = 16;
 
 }  // namespace

@@ -255,7 +255,11 @@ TEST_F(HapticLoopTest, SuccessStepHasFewerTicksAndBadCallsThrow) {
   EXPECT_THROW(loop.Step(s, bad, obs.data(), &r, &feedback), std::invalid_argument);
 }
 
-TEST_F(HapticLoopTest, RealTimePacesTicksAtOneKilohertz) {
+// Asserts on wall-clock periods: registered with the CTest label `wallclock` (CMakeLists.txt), which
+// scripts/test.sh runs on its own, serially, after the rest of the suite.
+class HapticLoopWallClockTest : public HapticLoopTest {};
+
+TEST_F(HapticLoopWallClockTest, RealTimePacesTicksAtOneKilohertz) {
   HapticLoopParams p;
   p.realtime = true;
   HapticLoop loop(task_, p);

@@ -1,4 +1,4 @@
-// The 1 kHz haptic loop of the demonstration phase (paper Sec. 3.1-3.4, issue 4 section 3): one
+// The 1 kHz haptic loop of the demonstration phase (paper Sec. 3.1-3.4): one
 // policy (decision) step of the pipe-insertion task with the operator's force held over the step,
 // the contact computed every haptic tick by the task itself, and per tick the feedback force to
 // render on the device, made safe for a person holding a real robot.
