@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,16 @@ namespace hapticsim::bindings {
 namespace py = pybind11;
 
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+inline bool AcceptAnyObject(PyObject* /*unused*/) { return true; }
+
+// An argument that takes any array-like of numbers (a numpy array, a list, a tuple): converted and
+// shape-checked by AsArray, ToVector3, ToPose. Only the type name differs from py::object: the
+// generated stub reads numpy.typing.ArrayLike instead of typing.Any.
+class ArrayLike : public py::object {
+ public:
+  PYBIND11_OBJECT_DEFAULT(ArrayLike, py::object, AcceptAnyObject)
+};
 
 inline std::string ShapeString(const py::array& a) {
   std::string s = "(";
@@ -92,4 +103,33 @@ inline py::array_t<double> FromPose(const Eigen::Isometry3d& pose) {
   return out;
 }
 
+// (N, 4, 4) poses; rigidity and finiteness are checked by the core.
+inline std::vector<Eigen::Isometry3d> ToPoses(const py::handle& obj, const char* name) {
+  const DoubleArray poses = AsArray(obj, name, {-1, 4, 4});
+  std::vector<Eigen::Isometry3d> path(static_cast<size_t>(poses.shape(0)));
+  auto r = poses.unchecked<3>();
+  for (size_t i = 0; i < path.size(); ++i) {
+    Eigen::Matrix4d mat;
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 0; b < 4; ++b) mat(a, b) = r(static_cast<py::ssize_t>(i), a, b);
+    }
+    path[i].matrix() = mat;
+  }
+  return path;
+}
+
+inline py::array_t<std::int64_t> ToArray(const std::vector<std::int64_t>& ns) {
+  py::array_t<std::int64_t> a(static_cast<py::ssize_t>(ns.size()));
+  auto w = a.mutable_unchecked<1>();
+  for (size_t i = 0; i < ns.size(); ++i) w(static_cast<py::ssize_t>(i)) = ns[i];
+  return a;
+}
+
 }  // namespace hapticsim::bindings
+
+namespace pybind11::detail {
+template <>
+struct handle_type_name<hapticsim::bindings::ArrayLike> {
+  static constexpr auto name = const_name("numpy.typing.ArrayLike");
+};
+}  // namespace pybind11::detail

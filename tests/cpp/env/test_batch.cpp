@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "hapticsim/task/batch.hpp"
+#include "hapticsim/env/batch.hpp"
 
 namespace hapticsim {
 namespace {
@@ -181,6 +181,17 @@ TEST(BatchStepperTest, ConstructorValidates) {
   EXPECT_EQ(ok.num_envs(), 4);
   EXPECT_EQ(ok.num_threads(), 8);
   EXPECT_EQ(ok.obs_dim(), 8);
+  // The thread count is capped (ThreadPool::MaxThreads) before any thread starts.
+  const int cap = ThreadPool::MaxThreads();
+  try {
+    BatchStepper too_many(scene, PipeInsertionParams(), 2, cap + 1);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("num_threads"), std::string::npos) << what;
+    EXPECT_NE(what.find(std::to_string(cap)), std::string::npos) << what;
+    EXPECT_NE(what.find("got " + std::to_string(cap + 1)), std::string::npos) << what;
+  }
 }
 
 TEST(BatchStepperTest, ErrorsLeaveEveryStateUntouched) {
