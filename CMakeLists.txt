@@ -63,6 +63,8 @@ target_include_directories(hapticsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp
 target_include_directories(hapticsim_core SYSTEM PUBLIC ${BULLET_INCLUDE_DIRS})
 target_compile_definitions(hapticsim_core PUBLIC BT_USE_DOUBLE_PRECISION)
 target_link_libraries(hapticsim_core PUBLIC Eigen3::Eigen fcl ${BULLET_COLLISION_LIBRARY} ${BULLET_MATH_LIBRARY})
+# Panda kinematics (robot/panda.cpp): Bullet's Featherstone btMultiBody, in BulletDynamics-float64.
+target_link_libraries(hapticsim_core PUBLIC ${BULLET_DYNAMICS_LIBRARY})
 target_compile_options(hapticsim_core PRIVATE -Wall -Wextra)
 
 # ---------------------------------------------------------------------------------------------

@@ -94,6 +94,15 @@ class Bullet:
         p_link = np.array(s[0]) - r_link @ np.array(s[2])
         return (p_link, r_link), (np.array(s[4]), quat_to_matrix(np.array(s[5]) / np.linalg.norm(s[5])))
 
+    def jacobian(self, q: np.ndarray, link: int, local_position: np.ndarray) -> np.ndarray:
+        """(6, 7) pybullet's Jacobian (rows linear; angular) of a point given in the link's COM frame."""
+        full = list(map(float, q)) + [0.0] * (len(self.movable) - 7)
+        zeros = [0.0] * len(self.movable)
+        lin, ang = self.p.calculateJacobian(
+            self.robot, link, list(map(float, local_position)), full, zeros, zeros, physicsClientId=self.client
+        )
+        return np.vstack([np.array(lin)[:, :7], np.array(ang)[:, :7]])
+
     def gravity_torques(self, q: np.ndarray) -> np.ndarray:
         full = list(map(float, q)) + [0.0] * (len(self.movable) - 7)
         zeros = [0.0] * len(self.movable)
@@ -166,6 +175,22 @@ def test_forward_kinematics_matches_pybullet(bullet_arm) -> None:
     assert worst_rot < 1e-6
     assert worst_pos32 < 1e-6
     assert worst_rot32 < 1e-5
+
+
+def test_handle_jacobian_matches_pybullet(bullet_arm) -> None:
+    # panda_link8 (pybullet link 7) is massless with its inertial frame at the link frame, so the
+    # handle point (0.10 m along flange z) is the same local position in pybullet's COM frame.
+    s = bullet_arm.p.getLinkState(bullet_arm.robot, 7, physicsClientId=bullet_arm.client)
+    np.testing.assert_allclose(s[2], [0.0, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(s[3], [0.0, 0.0, 0.0, 1.0], atol=1e-15)
+    model = PandaModel()
+    handle_local = model.params.T_flange_handle[:3, 3]
+    worst = 0.0
+    for q in random_configurations(model, N_CONFIGS, seed=4):
+        bullet_arm.set_q(q)
+        worst = max(worst, float(np.max(np.abs(model.handle_jacobian(q) - bullet_arm.jacobian(q, 7, handle_local)))))
+    print(f"handle Jacobian vs pybullet over {N_CONFIGS} configurations: worst {worst:.3g}")
+    assert worst < 1e-9
 
 
 def test_gravity_torques_match_pybullet_inverse_dynamics(bullet_arm) -> None:

@@ -14,7 +14,9 @@
 //       7      0.088      0         pi/2
 //     flange   0          0.107     0
 //   T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(q_i) TransZ(d_i). This is exactly the joint
-//   chain of panda.urdf (its joint origins are these transforms, with rpy = +-1.57079632679).
+//   chain of panda.urdf (its joint origins are these transforms, with rpy = +-1.57079632679). Each
+//   row becomes one btMultiBody link: the pivot TransX(a) RotX(alpha) TransZ(d) origin in the parent
+//   link frame, the zero-angle rotation RotX(alpha), the joint axis z of its own frame.
 // * Joint position and velocity limits: Franka's published "limits for Panda" (same page):
 //     q_min = (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973) rad
 //     q_max = ( 2.8973,  1.7628,  2.8973, -0.0698,  2.8973,  3.7525,  2.8973) rad
@@ -33,16 +35,20 @@
 //   the end effector by the pipe handle, whose mass is PandaParams::payload_mass_kg.
 #include "hapticsim/robot/panda.hpp"
 
-#include <Eigen/SVD>
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <LinearMath/btAlignedObjectArray.h>
+#include <LinearMath/btMatrix3x3.h>
+#include <LinearMath/btQuaternion.h>
+#include <LinearMath/btTransform.h>
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "hapticsim/common/checks.hpp"
+#include "hapticsim/robot/dls_ik.hpp"
 
 namespace hapticsim {
 namespace {
@@ -78,18 +84,11 @@ constexpr double kCom[7][3] = {
 };
 constexpr double kInertiaDiag = 0.1;  // ixx = iyy = izz = 0.1, products 0 (placeholders in the URDF)
 
+// Bullet bodies: panda_link1..7 (revolute) and the flange panda_link8 (fixed, carrying the payload).
+constexpr int kNumBodies = 8;
+
 // Joint-limit checks accept this much round-off outside the limits.
 constexpr double kLimitSlackRad = 1e-9;
-// IK step cap (rad, Euclidean norm of dq per iteration).
-constexpr double kMaxStepRad = 0.5;
-// An IK run counts as stalled after this many iterations without improving its best error by this
-// relative amount.
-constexpr int kStallIterations = 20;
-constexpr double kStallImprovement = 1e-6;
-// Below this task error (position error in m + orientation error in rad) the nullspace pull is
-// switched off and the last iterations are plain damped Gauss-Newton (quadratic convergence): the
-// pull's second-order effect on the task would otherwise keep the error above a tight tolerance.
-constexpr double kPolishThreshold = 1e-4;
 
 std::string Format(double v) {
   std::ostringstream os;
@@ -98,24 +97,107 @@ std::string Format(double v) {
   return os.str();
 }
 
-Eigen::Isometry3d DhTransform(const DhRow& row, double q) {
-  const double ca = std::cos(row.alpha_rad), sa = std::sin(row.alpha_rad);
-  const double ct = std::cos(q), st = std::sin(q);
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  Eigen::Matrix3d r;
-  r << ct, -st, 0.0, st * ca, ct * ca, -sa, st * sa, ct * sa, ca;
-  t.linear() = r;
-  t.translation() = Eigen::Vector3d(row.a_m, -sa * row.d_m, ca * row.d_m);
-  return t;
-}
+btVector3 ToBullet(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
 
-// Rotation vector w with R_target = exp([w]x) R_current (world frame).
-Eigen::Vector3d RotationError(const Eigen::Matrix3d& target, const Eigen::Matrix3d& current) {
-  const Eigen::AngleAxisd aa(target * current.transpose());
-  return aa.angle() * aa.axis();
+Eigen::Vector3d ToEigen(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
+btTransform ToBullet(const Eigen::Isometry3d& t) {
+  const Eigen::Matrix3d& r = t.linear();
+  const btMatrix3x3 basis(r(0, 0), r(0, 1), r(0, 2), r(1, 0), r(1, 1), r(1, 2), r(2, 0), r(2, 1), r(2, 2));
+  return btTransform(basis, ToBullet(t.translation()));
 }
 
 }  // namespace
+
+// The arm as a fixed-base btMultiBody. Bullet places each body's frame at its centre of mass with
+// the link's axes, so a link frame (the URDF's) is the body frame shifted by -com_link. The joint
+// state lives in the body: every use holds `mutex` from setting q to reading the results.
+struct PandaModel::BulletArm {
+  explicit BulletArm(const PandaParams& params);
+
+  // Sets the joint angles and runs Bullet's forward kinematics (body frames in the world); a no-op
+  // when q is the last one set (the haptic tick's Jacobian and gravity, IK's pose and Jacobian).
+  void SetJointPositions(const Vector7d& q_rad);
+  // World pose of link frame k (0..6: panda_link1..7, 7: the flange) after SetJointPositions.
+  Eigen::Isometry3d LinkFrame(int k) const;
+  // One row of Bullet's Jacobian of the point `point_world` rigidly attached to body k, projected
+  // on the angular direction n_ang and the linear direction n_lin: n_ang . w + n_lin . v (joints only).
+  Eigen::Matrix<double, 1, kDof> JacobianRow(int k, const btVector3& point_world, const btVector3& n_ang,
+                                              const btVector3& n_lin);
+
+  btMultiBody body;
+  std::array<Eigen::Vector3d, kNumBodies> com_link_m;
+  std::array<double, kNumBodies> mass_kg;
+  btAlignedObjectArray<btQuaternion> world_to_local;
+  btAlignedObjectArray<btVector3> local_origin;
+  btAlignedObjectArray<btScalar> scratch_r;
+  btAlignedObjectArray<btVector3> scratch_v;
+  btAlignedObjectArray<btMatrix3x3> scratch_m;
+  btScalar jacobian_row[6 + kDof];  // Bullet's layout: 6 base entries (zero for a fixed base), then the joints
+  bool has_q = false;
+  Vector7d last_q_rad = Vector7d::Zero();
+  std::mutex mutex;
+};
+
+PandaModel::BulletArm::BulletArm(const PandaParams& params)
+    : body(kNumBodies, /*mass=*/0.0, btVector3(0, 0, 0), /*fixedBase=*/true, /*canSleep=*/false) {
+  const auto& inertials = LinkInertials();
+  for (int k = 0; k < kDof; ++k) {
+    com_link_m[k] = inertials[k].com_link_m;
+    mass_kg[k] = inertials[k].mass_kg;
+  }
+  com_link_m[kDof] = params.payload_com_flange_m;
+  mass_kg[kDof] = params.payload_mass_kg;
+
+  // The base body is panda_link0 with its frame origin as its "centre of mass" (massless, fixed).
+  Eigen::Vector3d parent_com = Eigen::Vector3d::Zero();
+  for (int k = 0; k < kNumBodies; ++k) {
+    const DhRow& row = kDh[k];
+    const double ca = std::cos(row.alpha_rad), sa = std::sin(row.alpha_rad);
+    const Eigen::Vector3d pivot_in_parent(row.a_m, -sa * row.d_m, ca * row.d_m);
+    // Bullet's rotation takes parent-frame vectors into this frame: the inverse of RotX(alpha).
+    const btQuaternion parent_to_this(btVector3(1, 0, 0), -row.alpha_rad);
+    const btVector3 parent_com_to_pivot = ToBullet(pivot_in_parent - parent_com);
+    const btVector3 pivot_to_com = ToBullet(com_link_m[k]);
+    if (k < kDof) {
+      const btVector3 inertia(kInertiaDiag, kInertiaDiag, kInertiaDiag);
+      body.setupRevolute(k, mass_kg[k], inertia, k - 1, parent_to_this, btVector3(0, 0, 1), parent_com_to_pivot,
+                         pivot_to_com, /*disableParentCollision=*/true);
+    } else {
+      body.setupFixed(k, mass_kg[k], btVector3(0, 0, 0), k - 1, parent_to_this, parent_com_to_pivot, pivot_to_com);
+    }
+    parent_com = com_link_m[k];
+  }
+  body.finalizeMultiDof();
+  body.setBaseWorldTransform(ToBullet(params.T_world_base));
+}
+
+void PandaModel::BulletArm::SetJointPositions(const Vector7d& q_rad) {
+  if (has_q && q_rad == last_q_rad) return;
+  for (int i = 0; i < kDof; ++i) body.setJointPos(i, q_rad[i]);
+  body.forwardKinematics(world_to_local, local_origin);
+  last_q_rad = q_rad;
+  has_q = true;
+}
+
+Eigen::Isometry3d PandaModel::BulletArm::LinkFrame(int k) const {
+  const btMatrix3x3 r(world_to_local[k + 1].inverse());  // body (= link) axes in the world
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  for (int row = 0; row < 3; ++row) {
+    for (int col = 0; col < 3; ++col) t.linear()(row, col) = r[row][col];
+  }
+  t.translation() = ToEigen(local_origin[k + 1]) - t.linear() * com_link_m[k];
+  return t;
+}
+
+Eigen::Matrix<double, 1, PandaModel::kDof> PandaModel::BulletArm::JacobianRow(int k, const btVector3& point_world,
+                                                                           const btVector3& n_ang,
+                                                                           const btVector3& n_lin) {
+  body.fillConstraintJacobianMultiDof(k, point_world, n_ang, n_lin, jacobian_row, scratch_r, scratch_v, scratch_m);
+  Eigen::Matrix<double, 1, kDof> row;
+  for (int i = 0; i < kDof; ++i) row[i] = jacobian_row[6 + i];
+  return row;
+}
 
 void PandaParams::Validate() const {
   RequireRigid("T_flange_handle", T_flange_handle);
@@ -131,7 +213,23 @@ PandaModel::PandaModel(const PandaParams& params) : params_(params) {
     upper_[i] = kUpper[i];
     velocity_[i] = kVelocity[i];
   }
+  arm_ = std::make_unique<BulletArm>(params_);
 }
+
+PandaModel::PandaModel(const PandaModel& other) : PandaModel(other.params_) {}
+
+PandaModel& PandaModel::operator=(const PandaModel& other) {
+  if (this != &other) {
+    params_ = other.params_;
+    lower_ = other.lower_;
+    upper_ = other.upper_;
+    velocity_ = other.velocity_;
+    arm_ = std::make_unique<BulletArm>(params_);
+  }
+  return *this;
+}
+
+PandaModel::~PandaModel() = default;
 
 PandaModel::Vector7d PandaModel::ReadyConfiguration() {
   Vector7d q;
@@ -169,20 +267,14 @@ void PandaModel::CheckQ(const char* name, const Vector7d& q_rad, bool check_limi
   }
 }
 
-void PandaModel::ChainInBase(const Vector7d& q_rad, std::array<Eigen::Isometry3d, 8>* frames) const {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 8; ++i) {
-    t = t * DhTransform(kDh[i], i < kDof ? q_rad[i] : 0.0);
-    (*frames)[i] = t;
-  }
-}
-
 std::vector<Eigen::Isometry3d> PandaModel::LinkPoses(const Vector7d& q_rad) const {
   CheckQ("q_rad", q_rad, /*check_limits=*/false);
-  std::array<Eigen::Isometry3d, 8> chain;
-  ChainInBase(q_rad, &chain);
   std::vector<Eigen::Isometry3d> out(kNumFrames);
-  for (int i = 0; i < 8; ++i) out[i] = params_.T_world_base * chain[i];
+  {
+    std::lock_guard<std::mutex> lock(arm_->mutex);
+    arm_->SetJointPositions(q_rad);
+    for (int k = 0; k < kNumBodies; ++k) out[k] = arm_->LinkFrame(k);
+  }
   out[kHandleIndex] = out[kFlangeIndex] * params_.T_flange_handle;
   return out;
 }
@@ -193,33 +285,35 @@ Eigen::Isometry3d PandaModel::HandlePose(const Vector7d& q_rad) const { return L
 
 PandaModel::Matrix67d PandaModel::HandleJacobian(const Vector7d& q_rad) const {
   CheckQ("q_rad", q_rad, /*check_limits=*/true);
-  const std::vector<Eigen::Isometry3d> poses = LinkPoses(q_rad);
-  const Eigen::Vector3d p = poses[kHandleIndex].translation();
+  std::lock_guard<std::mutex> lock(arm_->mutex);
+  arm_->SetJointPositions(q_rad);
+  const btVector3 handle = ToBullet(arm_->LinkFrame(kFlangeIndex) * params_.T_flange_handle.translation());
+  const btVector3 zero(0, 0, 0);
+  const btVector3 axes[3] = {btVector3(1, 0, 0), btVector3(0, 1, 0), btVector3(0, 0, 1)};
   Matrix67d j;
-  for (int i = 0; i < kDof; ++i) {
-    const Eigen::Vector3d z = poses[i].linear().col(2);
-    j.block<3, 1>(0, i) = z.cross(p - poses[i].translation());
-    j.block<3, 1>(3, i) = z;
+  for (int a = 0; a < 3; ++a) {
+    j.row(a) = arm_->JacobianRow(kFlangeIndex, handle, zero, axes[a]);
+    j.row(3 + a) = arm_->JacobianRow(kFlangeIndex, handle, axes[a], zero);
   }
   return j;
 }
 
+// Static inverse dynamics (zero velocity and acceleration): g(q) = dV/dq with
+// V = -sum_k m_k g . p_com,k, i.e. g(q) = -sum_k m_k J_v,com_k(q)^T g, with Bullet's linear Jacobian
+// of each body's centre of mass projected on g (one row per body).
 PandaModel::Vector7d PandaModel::GravityTorques(const Vector7d& q_rad,
                                                 const Eigen::Vector3d& gravity_world_m_per_s2) const {
   CheckQ("q_rad", q_rad, /*check_limits=*/true);
   RequireFinite("gravity_world_m_per_s2", gravity_world_m_per_s2);
-  const std::vector<Eigen::Isometry3d> poses = LinkPoses(q_rad);
-  const auto& inertials = LinkInertials();
-  // Backward pass: mass and first mass moment (sum m_k p_k) of the subtree beyond each joint.
-  double subtree_mass = params_.payload_mass_kg;
-  Eigen::Vector3d subtree_moment = params_.payload_mass_kg * (poses[kFlangeIndex] * params_.payload_com_flange_m);
-  Vector7d tau;
-  for (int i = kDof - 1; i >= 0; --i) {
-    subtree_mass += inertials[i].mass_kg;
-    subtree_moment += inertials[i].mass_kg * (poses[i] * inertials[i].com_link_m);
-    // tau_i = dV/dq_i = -z_i . sum_k (p_k - o_i) x m_k g
-    const Eigen::Vector3d r_moment = subtree_moment - subtree_mass * poses[i].translation();
-    tau[i] = -poses[i].linear().col(2).dot(r_moment.cross(gravity_world_m_per_s2));
+  const btVector3 g = ToBullet(gravity_world_m_per_s2);
+  const btVector3 zero(0, 0, 0);
+  Vector7d tau = Vector7d::Zero();
+  std::lock_guard<std::mutex> lock(arm_->mutex);
+  arm_->SetJointPositions(q_rad);
+  for (int k = 0; k < kNumBodies; ++k) {
+    if (arm_->mass_kg[k] == 0.0) continue;
+    const btVector3 com_world = arm_->local_origin[k + 1];  // Bullet's body origin is the centre of mass
+    tau -= arm_->mass_kg[k] * arm_->JacobianRow(k, com_world, zero, g).transpose();
   }
   return tau;
 }
@@ -234,139 +328,33 @@ PandaModel::Vector7d PandaModel::JointTorquesFromHandleWrench(const Vector7d& q_
   return j.transpose() * wrench;
 }
 
-PandaModel::IkResult PandaModel::SolveIk(const IkRequest& request) const {
-  RequireFinite("target_position_world_m", request.target_position_world_m);
-  RequireFinite("q_seed_rad", request.q_seed_rad);
-  if (request.constrain_orientation) {
+void PandaModel::IkRequest::Validate() const {
+  RequireFinite("target_position_world_m", target_position_world_m);
+  RequireFinite("q_seed_rad", q_seed_rad);
+  if (constrain_orientation) {
     Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
-    target.linear() = request.target_rotation_world;
+    target.linear() = target_rotation_world;
     RequireRigid("target_rotation_world", target);
-    RequirePositive("tolerance_rad", request.tolerance_rad);
+    RequirePositive("tolerance_rad", tolerance_rad);
   }
-  RequirePositive("tolerance_m", request.tolerance_m);
-  if (request.max_restarts < 0) {
-    throw std::invalid_argument("max_restarts: must be >= 0, got " + std::to_string(request.max_restarts));
+  RequirePositive("tolerance_m", tolerance_m);
+  if (max_restarts < 0) {
+    throw std::invalid_argument("max_restarts: must be >= 0, got " + std::to_string(max_restarts));
   }
-  if (request.max_iterations <= 0) {
-    throw std::invalid_argument("max_iterations: must be > 0, got " + std::to_string(request.max_iterations));
+  if (max_iterations <= 0) {
+    throw std::invalid_argument("max_iterations: must be > 0, got " + std::to_string(max_iterations));
   }
-  RequireNonNegative("damping", request.damping);
-  RequireNonNegative("nullspace_gain", request.nullspace_gain);
-  if (request.nullspace_gain > 1.0) {
-    throw std::invalid_argument("nullspace_gain: must be in [0, 1], got " + Format(request.nullspace_gain));
+  RequireNonNegative("damping", damping);
+  RequireNonNegative("nullspace_gain", nullspace_gain);
+  if (nullspace_gain > 1.0) {
+    throw std::invalid_argument("nullspace_gain: must be in [0, 1], got " + Format(nullspace_gain));
   }
+}
 
-  const int m = request.constrain_orientation ? 6 : 3;
-  const Vector7d q_mid = mid_range_rad();
-  const double lambda2 = request.damping * request.damping;
-
-  Vector7d q = Clamp(request.q_seed_rad);
-  IkResult best;
-  double best_score = std::numeric_limits<double>::infinity();
-
-  auto evaluate = [&](const Vector7d& qq, Eigen::VectorXd* e, double* pos_err, double* rot_err) {
-    const Eigen::Isometry3d pose = HandlePose(qq);
-    e->resize(m);
-    e->head<3>() = request.target_position_world_m - pose.translation();
-    *pos_err = e->head<3>().norm();
-    *rot_err = 0.0;
-    if (request.constrain_orientation) {
-      e->tail<3>() = RotationError(request.target_rotation_world, pose.linear());
-      *rot_err = e->tail<3>().norm();
-    }
-  };
-
-  // Restart seeds, used in this order when a run stalls (a local minimum at the joint limits, e.g.
-  // the elbow stretched against joint 4's upper limit).
-  const Vector7d restart_seeds[2] = {q_mid, ReadyConfiguration()};
-  int restarts_used = 0;
-  double run_best = std::numeric_limits<double>::infinity();
-  int stalled_iterations = 0;
-  bool pull_on = request.nullspace_gain > 0.0;
-
-  Eigen::VectorXd e;
-  for (int it = 0;; ++it) {
-    double pos_err = 0.0, rot_err = 0.0;
-    evaluate(q, &e, &pos_err, &rot_err);
-    const bool converged =
-        pos_err <= request.tolerance_m && (!request.constrain_orientation || rot_err <= request.tolerance_rad);
-    const double score = pos_err + rot_err;
-    if (converged || score < best_score) {
-      best_score = score;
-      best.q_rad = q;
-      best.position_error_m = pos_err;
-      best.orientation_error_rad = rot_err;
-      best.iterations = it;
-    }
-    if (converged) {
-      best.success = true;
-      best.restarts = restarts_used;
-      return best;
-    }
-    if (it >= request.max_iterations) break;
-    if (score < run_best * (1.0 - kStallImprovement)) {
-      run_best = score;
-      stalled_iterations = 0;
-    } else if (++stalled_iterations >= kStallIterations) {
-      // Stalled: first drop the nullspace pull (it can cycle against a joint limit), then restart.
-      if (pull_on) {
-        pull_on = false;
-        stalled_iterations = 0;
-      } else if (restarts_used < std::min(request.max_restarts, 2)) {
-        q = restart_seeds[restarts_used++];
-        pull_on = request.nullspace_gain > 0.0;
-        run_best = std::numeric_limits<double>::infinity();
-        stalled_iterations = 0;
-        continue;
-      }
-    }
-
-    const Matrix67d j_full = HandleJacobian(q);
-    const Eigen::MatrixXd j_task = j_full.topRows(m);
-    // Active set: a joint at a limit that the step would push further is frozen.
-    std::array<bool, kDof> locked{};
-    Vector7d dq = Vector7d::Zero();
-    for (int pass = 0; pass <= kDof; ++pass) {
-      Eigen::MatrixXd j = j_task;
-      Vector7d pull = request.nullspace_gain * (q_mid - q);
-      for (int i = 0; i < kDof; ++i) {
-        if (locked[i]) {
-          j.col(i).setZero();
-          pull[i] = 0.0;
-        }
-      }
-      const Eigen::MatrixXd jjt = j * j.transpose() + lambda2 * Eigen::MatrixXd::Identity(m, m);
-      dq = j.transpose() * jjt.ldlt().solve(e);
-      if (pull_on && score > kPolishThreshold) {
-        // Exact nullspace projector of the (frozen-column) task Jacobian.
-        const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeFullV);
-        const Eigen::VectorXd& s = svd.singularValues();
-        int rank = 0;
-        while (rank < s.size() && s[rank] > 1e-9 * std::max(1.0, s[0])) ++rank;
-        const Eigen::MatrixXd vr = svd.matrixV().leftCols(rank);
-        dq += pull - vr * (vr.transpose() * pull);
-      }
-      bool new_lock = false;
-      for (int i = 0; i < kDof; ++i) {
-        if (locked[i]) continue;
-        if ((q[i] <= lower_[i] && dq[i] < 0.0) || (q[i] >= upper_[i] && dq[i] > 0.0)) {
-          locked[i] = true;
-          new_lock = true;
-        }
-      }
-      if (!new_lock) break;
-    }
-    for (int i = 0; i < kDof; ++i) {
-      if (locked[i]) dq[i] = 0.0;
-    }
-    const double step = dq.norm();
-    if (step > kMaxStepRad) dq *= kMaxStepRad / step;
-    q = Clamp(q + dq);
-  }
-  best.success = false;
-  best.iterations = request.max_iterations;
-  best.restarts = restarts_used;
-  return best;
+PandaModel::IkResult PandaModel::SolveIk(const IkRequest& request) const {
+  return SolveDlsIk(
+      request, lower_, upper_, [this](const Vector7d& q) { return HandlePose(q); },
+      [this](const Vector7d& q) { return HandleJacobian(q); });
 }
 
 }  // namespace hapticsim

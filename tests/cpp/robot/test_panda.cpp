@@ -174,15 +174,21 @@ TEST(PandaFk, RejectsNonFiniteQ) {
 
 // ----- Jacobian -------------------------------------------------------------------------------------
 
+// Central differences of the FK (truncation ~h^2, round-off ~eps/h), also with an off-centre,
+// rotated handle on a tilted base.
 TEST(PandaJacobian, MatchesCentralFiniteDifferences) {
   PandaParams params;
   params.T_world_base = Eigen::Translation3d(0.1, 0.2, 0.0) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
-  for (const PandaModel& model : {PandaModel(), PandaModel(params)}) {
+  PandaParams tilted;
+  tilted.T_world_base =
+      Eigen::Translation3d(0.3, -0.2, 0.1) * Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized());
+  tilted.T_flange_handle = Eigen::Translation3d(0.01, 0.02, 0.15) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX());
+  for (const PandaModel& model : {PandaModel(), PandaModel(params), PandaModel(tilted)}) {
     std::mt19937_64 rng(3);
-    const double h = 1e-6;
+    const double h = 1e-5;
     double worst = 0.0;
-    for (int trial = 0; trial < 50; ++trial) {
-      const Vector7d q = RandomQ(model, &rng);
+    for (int trial = 0; trial < 100; ++trial) {
+      const Vector7d q = RandomQ(model, &rng, /*margin=*/h);
       const PandaModel::Matrix67d j = model.HandleJacobian(q);
       for (int i = 0; i < 7; ++i) {
         Vector7d qp = q, qm = q;
@@ -195,7 +201,7 @@ TEST(PandaJacobian, MatchesCentralFiniteDifferences) {
         worst = std::max(worst, (w - j.block<3, 1>(3, i)).cwiseAbs().maxCoeff());
       }
     }
-    EXPECT_LT(worst, 1e-6);
+    EXPECT_LT(worst, 1e-8);
   }
 }
 

@@ -5,10 +5,21 @@
 // Drake / Pinocchio style: PandaModel is immutable after construction (every method is const and
 // thread-safe); the caller owns the joint state. SI units throughout (m, rad, kg, N, N·m).
 //
+// Backend: the arm is a Bullet Featherstone articulated body (btMultiBody, BulletDynamics) built
+// from the DH table and the link inertials below; Bullet evaluates the forward kinematics of every
+// link and the Jacobians (btMultiBody::fillConstraintJacobianMultiDof), and the gravity torques are
+// the static inverse dynamics g(q) = -sum_k m_k J_com,k(q)^T g from Bullet's Jacobians at the
+// links' centres of mass. Only the IK iteration (robot/dls_ik.hpp) is ours. The body holds the
+// joint state Bullet works on, so calls on one model take an internal lock (concurrent callers of
+// one model serialise; use one model per thread for parallel work). Debian 12's
+// libbullet-extras-dev ships the BulletInverseDynamics libraries without their headers, so
+// btInverseDynamics::MultiBodyTree cannot be compiled against; btMultiBody is Bullet's other
+// articulated-body implementation and the one pybullet simulates with.
+//
 // Frames (the names of Franka's panda.urdf):
 //   world -> T_world_base -> panda_link0 (base) -> panda_link1 .. panda_link7 (one per joint, z = the
 //   joint axis) -> panda_link8 (the flange, 0.107 m along link7's z) -> T_flange_handle -> handle.
-// Kinematics use Franka's published DH table (Craig's modified convention), which is the same
+// The chain is Franka's published DH table (Craig's modified convention), which is the same
 // transform chain as panda.urdf. The shipped constants and their sources are in panda.cpp.
 //
 // The handle: the paper removes the gripper and mounts a short rigid metal pipe through a custom
@@ -22,6 +33,7 @@
 #include <Eigen/Geometry>
 
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace hapticsim {
@@ -59,6 +71,10 @@ class PandaModel {
   using Matrix67d = Eigen::Matrix<double, 6, 7>;
 
   explicit PandaModel(const PandaParams& params = PandaParams());
+  // A copy builds its own Bullet body from the same parameters.
+  PandaModel(const PandaModel& other);
+  PandaModel& operator=(const PandaModel& other);
+  ~PandaModel();
 
   const PandaParams& params() const { return params_; }
   // Franka's published joint position limits (rad) and velocity limits (rad/s).
@@ -119,6 +135,9 @@ class PandaModel {
     double damping = 1e-3;         // lambda of DLS (m), >= 0
     double nullspace_gain = 0.1;   // k of the mid-range pull per iteration, in [0, 1]
     int max_restarts = 2;          // restarts after a stall, in [0, 2] (larger values act as 2), >= 0
+
+    // Throws std::invalid_argument naming the first bad field and its value (SolveIk calls it).
+    void Validate() const;
   };
   struct IkResult {
     Vector7d q_rad = Vector7d::Zero();
@@ -142,14 +161,15 @@ class PandaModel {
                                         const Eigen::Vector3d& torque_world_n_m = Eigen::Vector3d::Zero()) const;
 
  private:
+  struct BulletArm;  // the btMultiBody, its scratch buffers and the lock (panda.cpp)
+
   void CheckQ(const char* name, const Vector7d& q_rad, bool check_limits) const;
-  // Joint frames 1..7 and the flange in the base frame.
-  void ChainInBase(const Vector7d& q_rad, std::array<Eigen::Isometry3d, 8>* frames) const;
 
   PandaParams params_;
   Vector7d lower_;
   Vector7d upper_;
   Vector7d velocity_;
+  std::unique_ptr<BulletArm> arm_;
 };
 
 }  // namespace hapticsim
