@@ -82,6 +82,15 @@ if(HAPTICSIM_BUILD_TESTS)
   gtest_discover_tests(hapticsim_tests DISCOVERY_TIMEOUT 120)
 endif()
 
+# Panda kinematics benchmark (Bullet model vs the hand-written reference chain), built only when asked.
+option(HAPTICSIM_BUILD_BENCHMARKS "Build benchmarks/bench_robot (C++ Panda kinematics benchmark)" OFF)
+if(HAPTICSIM_BUILD_BENCHMARKS)
+  add_executable(bench_robot benchmarks/bench_robot.cpp tests/cpp/robot/panda_reference.cpp)
+  target_include_directories(bench_robot PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp)
+  target_link_libraries(bench_robot PRIVATE hapticsim_core)
+  target_compile_options(bench_robot PRIVATE -Wall -Wextra)
+endif()
+
 # ---------------------------------------------------------------------------------------------
 # Python extension hapticsim._core (thin bindings only).
 # ---------------------------------------------------------------------------------------------
