@@ -75,6 +75,8 @@ target_include_directories(hapticsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp
 target_include_directories(hapticsim_core SYSTEM PUBLIC ${BULLET_INCLUDE_DIRS})
 target_compile_definitions(hapticsim_core PUBLIC BT_USE_DOUBLE_PRECISION)
 target_link_libraries(hapticsim_core PUBLIC Eigen3::Eigen fcl ${BULLET_COLLISION_LIBRARY} ${BULLET_MATH_LIBRARY})
+# Panda kinematics (robot/panda.cpp): Bullet's Featherstone btMultiBody, in BulletDynamics-float64.
+target_link_libraries(hapticsim_core PUBLIC ${BULLET_DYNAMICS_LIBRARY})
 target_compile_options(hapticsim_core PRIVATE -Wall -Wextra)
 
 # ---------------------------------------------------------------------------------------------
@@ -95,6 +97,15 @@ if(HAPTICSIM_BUILD_TESTS)
   gtest_discover_tests(hapticsim_tests TEST_FILTER "-*WallClock*" DISCOVERY_TIMEOUT 120)
   gtest_discover_tests(hapticsim_tests TEST_FILTER "*WallClock*" DISCOVERY_TIMEOUT 120
                        PROPERTIES LABELS wallclock RUN_SERIAL TRUE)
+endif()
+
+# Panda kinematics benchmark (Bullet model vs the hand-written reference chain), built only when asked.
+option(HAPTICSIM_BUILD_BENCHMARKS "Build benchmarks/bench_robot (C++ Panda kinematics benchmark)" OFF)
+if(HAPTICSIM_BUILD_BENCHMARKS)
+  add_executable(bench_robot benchmarks/bench_robot.cpp tests/cpp/robot/panda_reference.cpp)
+  target_include_directories(bench_robot PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp)
+  target_link_libraries(bench_robot PRIVATE hapticsim_core)
+  target_compile_options(bench_robot PRIVATE -Wall -Wextra)
 endif()
 
 # ---------------------------------------------------------------------------------------------
