@@ -47,9 +47,16 @@ double MaxRadialDistance(const Eigen::Vector3d& c, const Eigen::Matrix3d& r, con
   return std::sqrt(best);
 }
 
-// Separating-axis overlap of two boxes along the six face normals only. Returns a negative value
-// when one of these axes separates them; otherwise the smallest overlap, which bounds the pair's
-// penetration depth from above (the true depth is the minimum over all 15 axes).
+// Plank box axes (TubePlanks): 0 axial, 1 radial, 2 tangential. The axial and radial faces of a
+// plank are surfaces of its tube (bore or outer surface, mouth rim or end face); its two tangential
+// side faces are not: each is glued to the neighbouring plank inside the wall.
+constexpr int kAxial = 0;
+constexpr int kTangential = 2;
+
+// Separating-axis overlap of two planks along the six face normals. Returns a negative value when one
+// of these axes separates them; otherwise the smallest overlap over the tube-surface faces (axial and
+// radial of either plank), which bounds TubePairAxis's depth from above. The side faces only cull:
+// their overlap bounds the boxes' own least penetration, not the depth reported here.
 double FaceAxesOverlap(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, const Eigen::Matrix3d& rb,
                        const Eigen::Vector3d& hb, const Eigen::Vector3d& centre_offset) {
   // Box a's radial axis (column 1 for a plank) separates most non-touching pairs: test it first.
@@ -63,12 +70,183 @@ double FaceAxesOverlap(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, con
   double best = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 3; ++i) {
     const double rb_on_a = hb[0] * std::abs(m(i, 0)) + hb[1] * std::abs(m(i, 1)) + hb[2] * std::abs(m(i, 2));
-    best = std::min(best, ha[i] + rb_on_a - std::abs(da[i]));
+    const double over_a = ha[i] + rb_on_a - std::abs(da[i]);
     const double ra_on_b = ha[0] * std::abs(m(0, i)) + ha[1] * std::abs(m(1, i)) + ha[2] * std::abs(m(2, i));
-    best = std::min(best, hb[i] + ra_on_b - std::abs(db[i]));
-    if (best < 0.0) return best;
+    const double over_b = hb[i] + ra_on_b - std::abs(db[i]);
+    if (over_a < 0.0) return over_a;
+    if (over_b < 0.0) return over_b;
+    if (i != kTangential) best = std::min(best, std::min(over_a, over_b));
   }
   return best;
+}
+
+// The least penetration of a plank pair over the axes that are surface normals of the tubes.
+//
+// Why not FCL's own axis: FCL's box-box (ODE's dBoxBox) minimises over all 15 axes of the two boxes
+// but lets an edge-edge axis win only when its overlap is below 1/1.05 of the best face axis, and a
+// box's faces include the plank's two side faces, which are internal to the tube. With a tilted inner
+// pipe a plank pair one pitch apart then reports a side-face normal (85-89 deg from the wall: issue
+// 13) although the mouth rim edge crossing the inner plank's surface is 3 % shallower. Here the depth
+// and normal are the exact minimum over the axes that belong to the tube surfaces: the axial and
+// radial faces of either plank and the edge pairs tangential x tangential (mouth rim against tip
+// rim), tangential x axial and axial x tangential (a rim edge against the other tube's surface line).
+// Side faces, radial edges (on side faces) and axial x axial (two facet corner lines, whose cross
+// product is tangential for nearly parallel pipes) are used to detect separation only. For planks
+// with parallel axes (the translating 3-DOF pipe) every edge axis repeats a face axis, so the result
+// is the best tube-surface face axis, and the caller keeps FCL's manifold whenever FCL chose it too.
+struct PairAxis {
+  bool separated = true;
+  double depth_m = 0.0;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit, from plank a towards plank b
+  int face_of = -1;  // 0: face `axis_a` of a, 1: face `axis_b` of b, 2: edge a_{axis_a} x b_{axis_b}
+  int axis_a = -1;
+  int axis_b = -1;
+};
+
+PairAxis TubePairAxis(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, const Eigen::Matrix3d& rb,
+                      const Eigen::Vector3d& hb, const Eigen::Vector3d& d) {
+  PairAxis best;
+  best.depth_m = std::numeric_limits<double>::infinity();
+  auto overlap = [&](const Eigen::Vector3d& unit) {
+    double r = -std::abs(unit.dot(d));
+    for (int k = 0; k < 3; ++k) r += ha[k] * std::abs(unit.dot(ra.col(k))) + hb[k] * std::abs(unit.dot(rb.col(k)));
+    return r;
+  };
+  for (int box = 0; box < 2; ++box) {
+    const Eigen::Matrix3d& r = box == 0 ? ra : rb;
+    for (int i = 0; i < 3; ++i) {
+      const double o = overlap(r.col(i));
+      if (o < 0.0) return PairAxis();
+      if (i != kTangential && o < best.depth_m) {
+        best.depth_m = o;
+        best.normal = r.col(i);
+        best.face_of = box;
+        best.axis_a = box == 0 ? i : -1;
+        best.axis_b = box == 1 ? i : -1;
+      }
+    }
+  }
+  // An edge axis must beat the best face axis by more than this to count, so an edge axis that
+  // nearly repeats a face axis never turns a face contact into an edge contact.
+  constexpr double kEdgeMargin_m = 1e-12;
+  constexpr double kMinCrossNorm = 1e-6;  // near-parallel edges: the face axes decide
+  // Parallel planks: every edge axis repeats a face axis (or vanishes), so the faces decide.
+  const bool parallel = std::abs(ra.col(kAxial).dot(rb.col(kAxial))) >= 1.0 - 1e-15;
+  for (int i = 0; i < 3 && !parallel; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const Eigen::Vector3d c = ra.col(i).cross(rb.col(j));
+      const double len = c.norm();
+      if (len < kMinCrossNorm) continue;
+      const Eigen::Vector3d unit = c / len;
+      const double o = overlap(unit);
+      if (o < 0.0) return PairAxis();
+      const bool tube_edge = (i == kTangential && j != 1) || (j == kTangential && i == kAxial);
+      if (tube_edge && o < best.depth_m - kEdgeMargin_m) {
+        best.depth_m = o;
+        best.normal = unit;
+        best.face_of = 2;
+        best.axis_a = i;
+        best.axis_b = j;
+      }
+    }
+  }
+  if (best.normal.dot(d) < 0.0) best.normal = -best.normal;
+  best.separated = false;
+  return best;
+}
+
+// Edge-edge contact of a PairAxis (face_of == 2): the point midway between the closest points of
+// the two supporting edges (each clamped to its edge).
+Eigen::Vector3d EdgeContactPoint(const Eigen::Vector3d& ca, const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha,
+                                 const Eigen::Vector3d& cb, const Eigen::Matrix3d& rb, const Eigen::Vector3d& hb,
+                                 const PairAxis& axis) {
+  Eigen::Vector3d pa = ca;  // centre of a's edge furthest along the normal
+  Eigen::Vector3d pb = cb;  // centre of b's edge furthest against it
+  for (int k = 0; k < 3; ++k) {
+    if (k != axis.axis_a) pa += (ra.col(k).dot(axis.normal) > 0.0 ? ha[k] : -ha[k]) * ra.col(k);
+    if (k != axis.axis_b) pb -= (rb.col(k).dot(axis.normal) > 0.0 ? hb[k] : -hb[k]) * rb.col(k);
+  }
+  const Eigen::Vector3d ua = ra.col(axis.axis_a);
+  const Eigen::Vector3d ub = rb.col(axis.axis_b);
+  const Eigen::Vector3d w = pb - pa;
+  const double uu = ua.dot(ub);
+  const double det = 1.0 - uu * uu;
+  double s = 0.0;
+  double t = 0.0;
+  if (det > 1e-12) {
+    s = (ua.dot(w) - uu * ub.dot(w)) / det;
+    t = (uu * ua.dot(w) - ub.dot(w)) / det;
+  }
+  s = std::clamp(s, -ha[axis.axis_a], ha[axis.axis_a]);
+  t = std::clamp(t, -hb[axis.axis_b], hb[axis.axis_b]);
+  return 0.5 * (pa + s * ua + pb + t * ub);
+}
+
+// Face contact of a PairAxis (face_of 0 or 1): the incident face of the other plank (the one most
+// opposed to the reference face) clipped to the reference face's rectangle; among the clipped points
+// that penetrate, those tied with the deepest, each moved halfway towards the reference face, are
+// averaged (the same merge as for FCL's manifold). Returns false if nothing penetrates.
+bool FaceContactPoint(const Eigen::Vector3d& ca, const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha,
+                      const Eigen::Vector3d& cb, const Eigen::Matrix3d& rb, const Eigen::Vector3d& hb,
+                      const PairAxis& axis, Eigen::Vector3d* point) {
+  const bool ref_is_a = axis.face_of == 0;
+  const Eigen::Vector3d& cr = ref_is_a ? ca : cb;
+  const Eigen::Matrix3d& rr = ref_is_a ? ra : rb;
+  const Eigen::Vector3d& hr = ref_is_a ? ha : hb;
+  const Eigen::Vector3d& ci = ref_is_a ? cb : ca;
+  const Eigen::Matrix3d& ri = ref_is_a ? rb : ra;
+  const Eigen::Vector3d& hi = ref_is_a ? hb : ha;
+  const int f = ref_is_a ? axis.axis_a : axis.axis_b;
+  const Eigen::Vector3d m = ref_is_a ? axis.normal : Eigen::Vector3d(-axis.normal);  // out of the reference face
+  int k = 0;  // incident face: the other plank's face most opposed to m
+  for (int j = 1; j < 3; ++j) {
+    if (std::abs(ri.col(j).dot(m)) > std::abs(ri.col(k).dot(m))) k = j;
+  }
+  const int k1 = (k + 1) % 3;
+  const int k2 = (k + 2) % 3;
+  const Eigen::Vector3d fc = ci - (ri.col(k).dot(m) > 0.0 ? hi[k] : -hi[k]) * ri.col(k);
+  constexpr int kMaxPoints = 8;
+  Eigen::Vector3d poly[kMaxPoints];
+  Eigen::Vector3d next[kMaxPoints];
+  int n = 4;
+  poly[0] = fc + hi[k1] * ri.col(k1) + hi[k2] * ri.col(k2);
+  poly[1] = fc - hi[k1] * ri.col(k1) + hi[k2] * ri.col(k2);
+  poly[2] = fc - hi[k1] * ri.col(k1) - hi[k2] * ri.col(k2);
+  poly[3] = fc + hi[k1] * ri.col(k1) - hi[k2] * ri.col(k2);
+  // Sutherland-Hodgman against the four side planes of the reference face: |u·(p − cr)| <= hr.
+  for (int e = 0; e < 3 && n > 0; ++e) {
+    if (e == f) continue;
+    for (int side = -1; side <= 1; side += 2) {
+      const Eigen::Vector3d u = side * rr.col(e);
+      auto g = [&](const Eigen::Vector3d& p) { return u.dot(p - cr) - hr[e]; };  // <= 0 inside
+      int out = 0;
+      for (int v = 0; v < n; ++v) {
+        const Eigen::Vector3d& p = poly[v];
+        const Eigen::Vector3d& q = poly[(v + 1) % n];
+        const double gp = g(p);
+        const double gq = g(q);
+        if (gp <= 0.0 && out < kMaxPoints) next[out++] = p;
+        if ((gp < 0.0) != (gq < 0.0) && gp != gq && out < kMaxPoints) next[out++] = p + (gp / (gp - gq)) * (q - p);
+      }
+      n = out;
+      std::copy(next, next + n, poly);
+    }
+  }
+  const double s_ref = m.dot(cr) + hr[f];
+  double deepest = -std::numeric_limits<double>::infinity();
+  for (int v = 0; v < n; ++v) deepest = std::max(deepest, s_ref - m.dot(poly[v]));
+  if (!(deepest >= 0.0)) return false;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int tied = 0;
+  for (int v = 0; v < n; ++v) {
+    const double dep = s_ref - m.dot(poly[v]);
+    if (dep >= deepest - kTieTolerance_m) {
+      sum += poly[v] + 0.5 * dep * m;
+      ++tied;
+    }
+  }
+  *point = sum / tied;
+  return true;
 }
 
 double AxialExtent(const Eigen::Matrix3d& r, const Eigen::Vector3d& h) {
@@ -331,35 +509,61 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     std::pop_heap(pairs.begin(), pairs.end(), pair_less);
     const Candidate cand = pairs.back();
     pairs.pop_back();
-    fcl_result.clear();
     ++result->narrow_phase_pairs;
-    // o1 = outer plank, o2 = inner plank: FCL's normal points from o1 to o2, i.e. out of the outer
-    // pipe towards the inner pipe.
-    fcl::collide(shapes_->outer_box.get(), outer.T_pipe_plank[static_cast<size_t>(cand.outer_plank)],
-                 shapes_->inner_box.get(), T_O_inner_planks[static_cast<size_t>(cand.inner_plank)], fcl_request,
-                 fcl_result);
-    if (!fcl_result.isCollision()) continue;
-    fcl_contacts.clear();
-    fcl_result.getContacts(fcl_contacts);
-    // One contact per plank pair: FCL's box-box manifold (up to four clipped points sharing one
-    // normal) is merged into its deepest depth at the centroid of the points tied with it, so a
-    // face-on-face patch is one contact at its middle instead of duplicated corner points.
-    double deepest = -std::numeric_limits<double>::infinity();
-    for (const fcl::Contactd& fc : fcl_contacts) deepest = std::max(deepest, fc.penetration_depth);
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    int tied = 0;
-    for (const fcl::Contactd& fc : fcl_contacts) {
-      if (fc.penetration_depth >= deepest - kTieTolerance_m) {
-        sum += fc.pos;
-        ++tied;
-      }
-    }
+    const Eigen::Isometry3d& T_O_j = outer.T_pipe_plank[static_cast<size_t>(cand.outer_plank)];
+    const fcl::Transform3d& T_O_k = T_O_inner_planks[static_cast<size_t>(cand.inner_plank)];
+    // Depth and normal: the tube-surface SAT (TubePairAxis); a = outer plank, b = inner plank, so
+    // the normal points out of the outer pipe towards the inner pipe.
+    const PairAxis axis = TubePairAxis(T_O_j.linear(), h_out, T_O_k.linear(), h_in,
+                                       T_O_k.translation() - T_O_j.translation());
+    if (axis.separated) continue;
     ContactPoint cp;
-    cp.position_world_m = T_world_outer * (sum / tied);
-    cp.normal_world = T_world_outer.linear() * fcl_contacts.front().normal.normalized();
-    cp.depth_m = deepest;
     cp.outer_plank = cand.outer_plank;
     cp.inner_plank = cand.inner_plank;
+    bool from_fcl = false;
+    if (axis.face_of != 2) {
+      // A face axis: FCL's box-box yields the manifold; it is kept whenever FCL chose the same axis
+      // (always for parallel planks). o1 = outer plank, o2 = inner plank: FCL's normal points from
+      // o1 to o2, i.e. out of the outer pipe towards the inner pipe.
+      fcl_result.clear();
+      fcl::collide(shapes_->outer_box.get(), T_O_j, shapes_->inner_box.get(), T_O_k, fcl_request, fcl_result);
+      if (!fcl_result.isCollision()) continue;
+      fcl_contacts.clear();
+      fcl_result.getContacts(fcl_contacts);
+      const Eigen::Vector3d fcl_normal = fcl_contacts.front().normal.normalized();
+      if (fcl_normal.dot(axis.normal) >= 1.0 - 1e-9) {
+        // One contact per plank pair: FCL's box-box manifold (up to four clipped points sharing one
+        // normal) is merged into its deepest depth at the centroid of the points tied with it, so a
+        // face-on-face patch is one contact at its middle instead of duplicated corner points.
+        double deepest = -std::numeric_limits<double>::infinity();
+        for (const fcl::Contactd& fc : fcl_contacts) deepest = std::max(deepest, fc.penetration_depth);
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        int tied = 0;
+        for (const fcl::Contactd& fc : fcl_contacts) {
+          if (fc.penetration_depth >= deepest - kTieTolerance_m) {
+            sum += fc.pos;
+            ++tied;
+          }
+        }
+        cp.position_world_m = T_world_outer * (sum / tied);
+        cp.normal_world = T_world_outer.linear() * fcl_normal;
+        cp.depth_m = deepest;
+        from_fcl = true;
+      }
+    }
+    if (!from_fcl) {
+      Eigen::Vector3d point_O;
+      if (axis.face_of == 2) {
+        point_O = EdgeContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(), T_O_k.linear(),
+                                   h_in, axis);
+      } else if (!FaceContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(),
+                                   T_O_k.linear(), h_in, axis, &point_O)) {
+        continue;
+      }
+      cp.position_world_m = T_world_outer * point_O;
+      cp.normal_world = T_world_outer.linear() * axis.normal;
+      cp.depth_m = axis.depth_m;
+    }
     out.push_back(cp);
     depths.push_back(cp.depth_m);
     std::push_heap(depths.begin(), depths.end(), std::greater<double>());

@@ -1,8 +1,15 @@
-// Test oracle: exact contact model of two tubes with parallel axes (test code only).
+// Test oracle (test code only): the exact contact model of two tubes with parallel axes, and the
+// mouth-edge contact of a tilted inner pipe (mouth rim on the inner pipe's surface) computed on the
+// true circle and cylinder.
 #pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 
 #include "hapticsim/geometry/pipe.hpp"
 
@@ -34,6 +41,87 @@ inline AnalyticContact AnalyticTubeContact(const PipeScene& scene, double tip_x_
   c.signed_depth_m = std::min(axial, radial);
   c.axial = axial < radial;
   return c;
+}
+
+// One local contact feature of a tilted inner pipe, in frame O.
+struct AnalyticFeature {
+  bool present = false;  // the feature's deepest point lies where the two tubes can meet there
+  double depth_m = -std::numeric_limits<double>::infinity();  // > 0 penetration, < 0 clearance
+  Eigen::Vector3d normal_O = Eigen::Vector3d::Zero();  // direction the inner pipe must move to separate
+  Eigen::Vector3d point_O = Eigen::Vector3d::Zero();   // the deepest point of the rim circle
+};
+
+// Maximises f over one turn: dense sampling, then golden-section search in the best bracket.
+inline double MaximiseOverTurn(const std::function<double(double)>& f) {
+  constexpr int kSamples = 1440;
+  constexpr double kTwoPi = 6.283185307179586;
+  int best = 0;
+  double best_f = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < kSamples; ++i) {
+    const double v = f(kTwoPi * i / kSamples);
+    if (v > best_f) {
+      best_f = v;
+      best = i;
+    }
+  }
+  double a = kTwoPi * (best - 1) / kSamples;
+  double b = kTwoPi * (best + 1) / kSamples;
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int it = 0; it < 60; ++it) {
+    const double c = b - g * (b - a);
+    const double d = a + g * (b - a);
+    if (f(c) > f(d)) {
+      b = d;
+    } else {
+      a = c;
+    }
+  }
+  return 0.5 * (a + b);
+}
+
+// Mouth-edge contact: the outer pipe's mouth rim (the circle of radius R_b in the plane x = 0)
+// against the inner pipe's outer cylinder (radius a_o about its axis). The deepest rim point is the
+// one nearest to the inner axis; the least translation that frees it is perpendicular to that axis,
+// from the point towards its foot on the axis, of length a_o − distance (the cylinder's section is
+// more curved than the rim, so only that point touches after it). Present when the foot lies on the
+// inner pipe with 5 mm to spare (not beyond its tip or its back end) and the point is not in its
+// hollow.
+inline AnalyticFeature AnalyticMouthRimOnInner(const PipeScene& scene, const Eigen::Isometry3d& T_O_I) {
+  const double rb = scene.outer_bore_radius_m();
+  const Eigen::Vector3d c = T_O_I.translation();
+  const Eigen::Vector3d a = T_O_I.linear().col(0);
+  auto point = [&](double phi) { return Eigen::Vector3d(0.0, rb * std::cos(phi), rb * std::sin(phi)); };
+  auto off_axis = [&](double phi) -> Eigen::Vector3d {
+    const Eigen::Vector3d w = point(phi) - c;
+    return w - w.dot(a) * a;  // from the foot on the axis to the rim point
+  };
+  AnalyticFeature f;
+  const double phi = MaximiseOverTurn([&](double t) { return -off_axis(t).norm(); });
+  f.point_O = point(phi);
+  const Eigen::Vector3d e = off_axis(phi);
+  const double dist = e.norm();
+  f.depth_m = scene.inner_outer_radius_m() - dist;
+  f.normal_O = -e / dist;
+  const double s = (f.point_O - c).dot(a);  // the foot's station along the inner axis (tip at 0)
+  f.present = s < -0.005 && s > -scene.params().inner.length_m + 0.005 && dist > scene.inner_hollow_radius_m();
+  return f;
+}
+
+// Distance from p_O to the outer pipe's wall (x in [0, L], radius in [R_b, R_o]); 0 inside it.
+inline double DistanceToOuterWall(const PipeScene& scene, const Eigen::Vector3d& p_O) {
+  const double r = p_O.tail<2>().norm();
+  const double dx = std::max({0.0, -p_O.x(), p_O.x() - scene.params().outer.length_m});
+  const double dr = std::max({0.0, scene.outer_bore_radius_m() - r, r - scene.outer_surface_radius_m()});
+  return std::hypot(dx, dr);
+}
+
+// Distance from p_O to the inner pipe's wall (x_I in [−length, 0], radius in [a_i, a_o]); 0 inside.
+inline double DistanceToInnerWall(const PipeScene& scene, const Eigen::Isometry3d& T_O_I, const Eigen::Vector3d& p_O) {
+  const Eigen::Vector3d q = T_O_I.inverse(Eigen::Isometry) * p_O;
+  const double r = q.tail<2>().norm();
+  const double dx = std::max({0.0, q.x(), -scene.params().inner.length_m - q.x()});
+  const double dr = std::max({0.0, scene.inner_hollow_radius_m() - r, r - scene.inner_outer_radius_m()});
+  return std::hypot(dx, dr);
 }
 
 }  // namespace hapticsim::testing

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -24,6 +26,22 @@ Eigen::Isometry3d RandomRigid(std::mt19937_64& rng) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = q.toRotationMatrix();
   T.translation() = Eigen::Vector3d(g(rng), g(rng), g(rng));
+  return T;
+}
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+}
+
+// Issue 13's reproduction: outer pipe at identity, inner pipe Rz(2 deg)·Rx(0.5 deg), tip at
+// (0.25, −0.007 + 0.25·tan 2 deg, 0): its surface crosses the mouth rim 2 mm deep on the −y side.
+Eigen::Isometry3d Issue13Pose() {
+  const double deg = M_PI / 180.0;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::AngleAxisd(2.0 * deg, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(0.5 * deg, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.25, -0.007 + 0.25 * std::tan(2.0 * deg), 0.0);
   return T;
 }
 
@@ -100,6 +118,39 @@ TEST_F(ContactQueryTest, InsertedPressedOnTwoOppositeWallsWhenTilted) {
   }
   EXPECT_TRUE(plus_side);
   EXPECT_TRUE(minus_side);
+}
+
+// Issue 13 §1: every plank pair's normal is a tube-surface normal, never a plank's side face (FCL's
+// box-box returned the side face of a pair one pitch apart, 85-89 deg from the wall, as the deepest).
+TEST_F(ContactQueryTest, TiltedMouthEdgeContactIsNotASideFace) {
+  const Eigen::Isometry3d T = Issue13Pose();
+  const testing::AnalyticFeature rim = testing::AnalyticMouthRimOnInner(scene_, T);
+  ASSERT_TRUE(rim.present);
+  ASSERT_GT(rim.depth_m, 0.0019);
+  ContactRequest all;
+  all.max_contacts = 64;
+  for (const ContactRequest& req : {ContactRequest(), all}) {
+    const ContactResult r = query_.Query(I_, T, req);
+    ASSERT_TRUE(r.in_collision);
+    EXPECT_NEAR(r.max_depth_m, rim.depth_m, 1e-4);
+    EXPECT_LE(AngleDeg(r.closest_normal_world, rim.normal_O), 3.0);
+    EXPECT_LE(testing::DistanceToOuterWall(scene_, r.closest_point_world_m), r.max_depth_m);
+    EXPECT_LE(testing::DistanceToInnerWall(scene_, T, r.closest_point_world_m), r.max_depth_m);
+    for (const ContactPoint& c : r.contacts) {
+      // Local mouth-edge normal at the contact's azimuth: from the rim point towards the inner axis.
+      const double phi = std::atan2(c.position_world_m.z(), c.position_world_m.y());
+      const Eigen::Vector3d p(0.0, scene_.outer_bore_radius_m() * std::cos(phi),
+                              scene_.outer_bore_radius_m() * std::sin(phi));
+      const Eigen::Vector3d w = p - T.translation();
+      const Eigen::Vector3d local = -(w - w.dot(T.linear().col(0)) * T.linear().col(0)).normalized();
+      // A facet normal is within half a pitch of the radial direction at its plank's angle, and the
+      // contact's azimuth within half a pitch of that angle: one pitch (5.6 deg) plus slack.
+      EXPECT_LE(AngleDeg(c.normal_world, local), 360.0 / 64.0 + 0.4)
+          << "plank pair " << c.outer_plank << "/" << c.inner_plank << " depth " << c.depth_m;
+      EXPECT_LE(testing::DistanceToOuterWall(scene_, c.position_world_m), c.depth_m);
+      EXPECT_LE(testing::DistanceToInnerWall(scene_, T, c.position_world_m), c.depth_m);
+    }
+  }
 }
 
 TEST_F(ContactQueryTest, InsertedAndFreeTestsNoPair) {
