@@ -1,6 +1,6 @@
 // Test oracle (test code only): the exact contact model of two tubes with parallel axes, and the
-// mouth-edge contact of a tilted inner pipe (mouth rim on the inner pipe's surface) computed on the
-// true circle and cylinder.
+// two local contact features of a tilted inner pipe (tip rim on the bore, mouth rim on the inner
+// pipe's surface) computed on the true circles and cylinders.
 #pragma once
 
 #include <Eigen/Core>
@@ -77,6 +77,28 @@ inline double MaximiseOverTurn(const std::function<double(double)>& f) {
     }
   }
   return 0.5 * (a + b);
+}
+
+// Tip contact: the inner pipe's tip rim (the circle of radius a_o around the tip centre, in the plane
+// normal to its axis) against the bore cylinder of radius R_b. The deepest rim point is the one
+// farthest from O's axis; the least translation that frees it is radial there, of length r − R_b
+// (the rim's projection is more curved than the bore, so only that point touches after it; the body
+// behind the tip is shallower when the pipe leans towards that wall). Present when that point lies
+// inside the outer pipe with 5 mm to spare at both ends (no rim-face alternative).
+inline AnalyticFeature AnalyticTipRimOnBore(const PipeScene& scene, const Eigen::Isometry3d& T_O_I) {
+  const double ao = scene.inner_outer_radius_m();
+  const Eigen::Vector3d c = T_O_I.translation();
+  const Eigen::Vector3d u = T_O_I.linear().col(1);
+  const Eigen::Vector3d v = T_O_I.linear().col(2);
+  auto point = [&](double psi) { return Eigen::Vector3d(c + ao * (std::cos(psi) * u + std::sin(psi) * v)); };
+  auto radial = [&](double psi) { return point(psi).tail<2>().norm(); };
+  AnalyticFeature f;
+  f.point_O = point(MaximiseOverTurn(radial));
+  const double r = f.point_O.tail<2>().norm();
+  f.depth_m = r - scene.outer_bore_radius_m();
+  f.normal_O = Eigen::Vector3d(0.0, -f.point_O.y() / r, -f.point_O.z() / r);
+  f.present = f.point_O.x() > 0.005 && f.point_O.x() < scene.params().outer.length_m - 0.005;
+  return f;
 }
 
 // Mouth-edge contact: the outer pipe's mouth rim (the circle of radius R_b in the plane x = 0)

@@ -33,6 +33,19 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
 }
 
+// Inner pipe pose in frame O: its axis tilted by tilt_rad from +x towards the azimuth tilt_dir_rad
+// (0 = +y, pi/2 = +z), rolled about its own axis by roll_rad, tip centre at `tip`.
+Eigen::Isometry3d TiltedPose(const Eigen::Vector3d& tip, double tilt_rad, double tilt_dir_rad, double roll_rad) {
+  const Eigen::Vector3d axis(std::cos(tilt_rad), std::sin(tilt_rad) * std::cos(tilt_dir_rad),
+                             std::sin(tilt_rad) * std::sin(tilt_dir_rad));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitX(), axis) *
+                Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  T.translation() = tip;
+  return T;
+}
+
 // Issue 13's reproduction: outer pipe at identity, inner pipe Rz(2 deg)·Rx(0.5 deg), tip at
 // (0.25, −0.007 + 0.25·tan 2 deg, 0): its surface crosses the mouth rim 2 mm deep on the −y side.
 Eigen::Isometry3d Issue13Pose() {
@@ -307,6 +320,113 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTubesOverRandomPoses) {
   for (int p = 0; p < 6; ++p) EXPECT_GE(phase_counts[p], 100) << "phase " << p;
   std::printf("[oracle] compared %d poses, %d colliding; worst depth error %.1f um, worst normal %.2f deg\n",
               compared, colliding, worst_depth_err * 1e6, worst_normal_deg);
+}
+
+// Tilted inner pipe (issue 13 §1): tilts up to 5 deg, random roll and world pose, against the two
+// local features of analytic_tubes.hpp. Phase 0 leans the pipe towards the wall its tip presses
+// (tip-rim contacts); phase 1 crosses the mouth leaning away from the wall its surface presses on
+// the mouth rim (mouth-edge contacts, the tip often pressing the opposite wall: two-point contact;
+// with a small tilt both features lie on one wall).
+// The deepest contact must match the deeper feature in depth (0.1 mm) and, where one feature is
+// deeper by 0.3 mm, in normal (3 deg); with a larger cap every feature deeper than the band must be
+// matched by a contact; every contact point must lie between the two walls (within its depth plus
+// the tessellation band of both).
+TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
+  constexpr double kBand_m = 2e-4;
+  constexpr double kDepthTol_m = 1e-4;
+  constexpr double kNormalTolDeg = 3.0;
+  constexpr double kMaxTiltRad = 5.0 * M_PI / 180.0;
+  std::mt19937_64 rng(20261215);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double rb = scene_.outer_bore_radius_m();
+  const double ao = scene_.inner_outer_radius_m();
+  ContactRequest all;
+  all.max_contacts = 1024;  // every touching plank pair
+  int counts[2] = {0, 0};
+  int colliding[2] = {0, 0};
+  int two_point = 0;
+  double worst_depth_err = 0.0;
+  double worst_normal_deg = 0.0;
+  double worst_point_m = 0.0;
+  ContactResult r;
+  ContactResult full;
+  for (int i = 0; i < 3000; ++i) {
+    const int phase = i % 2;
+    const double tilt = kMaxTiltRad * u01(rng);
+    const double phi = 2.0 * M_PI * u01(rng);                 // azimuth of the pressed wall
+    const double tilt_dir = phi + (u01(rng) - 0.5);            // +-29 deg around it
+    const double roll = 2.0 * M_PI * u01(rng);
+    const double tip_x = 0.02 + 0.43 * u01(rng);
+    const Eigen::Vector3d radial(0.0, std::cos(phi), std::sin(phi));
+    Eigen::Isometry3d T_O_I;
+    if (phase == 0) {  // tip leads towards phi, its rim from 1 mm clear to 2.5 mm deep
+      const double d = rb - ao * std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
+      T_O_I = TiltedPose(Eigen::Vector3d(tip_x, 0.0, 0.0) + d * radial, tilt, tilt_dir, roll);
+    } else {  // the axis crosses the mouth plane offset towards phi, leaning away from it
+      const double e = rb - ao / std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
+      const Eigen::Isometry3d shape = TiltedPose(Eigen::Vector3d::Zero(), tilt, tilt_dir + M_PI, roll);
+      const Eigen::Vector3d axis = shape.linear().col(0);
+      T_O_I = shape;
+      T_O_I.translation() = e * radial + (tip_x / axis.x()) * axis;
+    }
+    const testing::AnalyticFeature tip = testing::AnalyticTipRimOnBore(scene_, T_O_I);
+    const testing::AnalyticFeature mouth = testing::AnalyticMouthRimOnInner(scene_, T_O_I);
+    if (!tip.present || !mouth.present) continue;
+    if (tip.depth_m > 0.003 || mouth.depth_m > 0.003) continue;  // the covered depth range
+    const testing::AnalyticFeature& deeper = tip.depth_m >= mouth.depth_m ? tip : mouth;
+    const testing::AnalyticFeature& other = tip.depth_m >= mouth.depth_m ? mouth : tip;
+    ++counts[phase];
+    const Eigen::Isometry3d T_W_O = RandomRigid(rng);
+    const Eigen::Isometry3d T_W_I = T_W_O * T_O_I;
+    query_.Query(T_W_O, T_W_I, ContactRequest(), &r);
+    const std::string where = "phase " + std::to_string(phase) + " pose " + std::to_string(i) +
+                              " tip depth " + std::to_string(tip.depth_m) + " mouth depth " +
+                              std::to_string(mouth.depth_m);
+    if (std::abs(deeper.depth_m) <= kBand_m) continue;  // inside the tessellation band
+    const bool expect = deeper.depth_m > 0.0;
+    ASSERT_EQ(r.in_collision, expect) << where;
+    if (!expect) continue;
+    ++colliding[phase];
+    const double err = std::abs(r.max_depth_m - deeper.depth_m);
+    worst_depth_err = std::max(worst_depth_err, err);
+    EXPECT_LE(err, kDepthTol_m) << where;
+    const Eigen::Matrix3d R_O_W = T_W_O.linear().transpose();
+    if (deeper.depth_m - other.depth_m > 3e-4) {
+      const double deg = AngleDeg(R_O_W * r.closest_normal_world, deeper.normal_O);
+      worst_normal_deg = std::max(worst_normal_deg, deg);
+      EXPECT_LE(deg, kNormalTolDeg) << where;
+    }
+    query_.Query(T_W_O, T_W_I, all, &full);
+    for (const ContactPoint& cp : full.contacts) {
+      const Eigen::Vector3d p_O = T_W_O.inverse(Eigen::Isometry) * cp.position_world_m;
+      const double off = std::max(testing::DistanceToOuterWall(scene_, p_O),
+                                  testing::DistanceToInnerWall(scene_, T_O_I, p_O)) - cp.depth_m;
+      worst_point_m = std::max(worst_point_m, off);
+      EXPECT_LE(off, kBand_m) << where << " plank pair " << cp.outer_plank << "/" << cp.inner_plank;
+    }
+    // Two-point contact: the features press opposite walls (on one wall the plank pairs along the
+    // pipe report the deeper one).
+    if (other.depth_m > kBand_m && tip.normal_O.dot(mouth.normal_O) < 0.0) {
+      ++two_point;
+      for (const testing::AnalyticFeature* f : {&tip, &mouth}) {
+        bool matched = false;
+        for (const ContactPoint& cp : full.contacts) {
+          matched = matched || (AngleDeg(R_O_W * cp.normal_world, f->normal_O) <= kNormalTolDeg &&
+                                std::abs(cp.depth_m - f->depth_m) <= kDepthTol_m);
+        }
+        EXPECT_TRUE(matched) << where << (f == &tip ? ": tip" : ": mouth") << " contact not reported";
+      }
+    }
+  }
+  for (int p = 0; p < 2; ++p) {
+    EXPECT_GE(counts[p], 1000) << "phase " << p;
+    EXPECT_GE(colliding[p], 500) << "phase " << p;
+  }
+  EXPECT_GE(two_point, 50);
+  std::printf("[oracle, tilted] %d tip + %d mouth-edge poses, %d + %d colliding, %d two-point; worst depth error "
+              "%.1f um, worst normal %.2f deg, worst contact point %.1f um beyond its depth\n",
+              counts[0], counts[1], colliding[0], colliding[1], two_point, worst_depth_err * 1e6,
+              worst_normal_deg, worst_point_m * 1e6);
 }
 
 }  // namespace
