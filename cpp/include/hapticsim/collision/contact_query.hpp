@@ -2,9 +2,18 @@
 // set PT = {(pt_i, n_i)} with penetration depths, on FCL's narrow phase.
 //
 // Representation (see DEVELOPERS.md, "Contacts"): both tubes are decomposed into
-// PipeSceneParams::collision_segments box planks (PipeScene::outer_planks / inner_planks) and every
-// candidate pair is tested with FCL's dedicated box-box algorithm, which returns the exact least
-// penetration axis of the pair (FCL's GJK/EPA on meshes or on cylinder-box pairs does not: MEASURED.md).
+// PipeSceneParams::collision_segments box planks (PipeScene::outer_planks / inner_planks). A candidate
+// pair's depth and normal come from a separating-axis test over the axes that belong to the tube
+// surfaces: the planks' axial and radial face normals and the cross products of a rim edge
+// (tangential) with the other plank's tangential or axial edges. A plank's side faces are internal
+// to its tube (glued to its neighbours), so they and the other edge pairs only prove separation.
+// FCL's dedicated box-box routine (fcl::collide on two fcl::Boxd) supplies the contact manifold when
+// it chose the same axis (for parallel pipes, unless a side face is the shallowest axis). It is not
+// the depth authority: it takes an edge-edge axis only when the best face axis penetrates more than
+// 1.05 times as deep (so its depth can exceed the pair's least penetration by up to 5 %), and it
+// counts the side faces, which gave a tilted inner pipe sideways normals. Where its axis differs the
+// contact is computed here (edge-edge closest points, or the incident face clipped to the reference
+// face). FCL's GJK/EPA on meshes or on cylinder-box pairs is worse still (MEASURED.md).
 // A two-stage broad phase written for tubes prunes the pairs: (1) whole pipes — no axial overlap,
 // or the inner pipe's material provably inside the bore clear of the wall, or provably outside the
 // outer surface, means no contact without any FCL call; (2) per plank — an inner plank whose
@@ -14,8 +23,9 @@
 //
 // Conventions: contact normals are unit vectors in the world frame pointing OUT of the outer pipe's
 // surface towards the inner pipe (the direction the inner pipe must move to separate); depths are
-// positive penetration distances in metres along that normal. The pairwise depth is the pair's
-// minimum translation distance, so the deepest contact never exceeds the whole-body one.
+// positive penetration distances in metres along that normal. The pairwise depth is the pair's least
+// penetration over the tube-surface axes: the local penetration of the two tube walls, which the
+// analytic oracle in tests/cpp/collision checks for coaxial and tilted pipes.
 #pragma once
 
 #include <Eigen/Core>
@@ -36,8 +46,9 @@ struct ContactRequest {
   void Validate() const;
 };
 
-// One contact per touching plank pair (FCL's manifold of up to four points merged: deepest depth,
-// centroid of the points tied with it).
+// One contact per touching plank pair: the pair's depth and normal (above) at the centroid of the
+// manifold points tied with the deepest one (FCL's up to four points, or the clipped incident face),
+// or at the closest points of two edges.
 struct ContactPoint {
   Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // midway between the two surfaces
   Eigen::Vector3d normal_world = Eigen::Vector3d::UnitX();     // out of the outer pipe, towards inner
@@ -55,7 +66,7 @@ struct ContactResult {
   Eigen::Vector3d closest_point_world_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d closest_normal_world = Eigen::Vector3d::UnitX();
   bool pad_contact = false;             // the inner pipe touches the success pad
-  int narrow_phase_pairs = 0;           // FCL box-box calls made (diagnostics)
+  int narrow_phase_pairs = 0;           // plank pairs tested by the narrow phase (diagnostics)
 
   void Clear();
 };
