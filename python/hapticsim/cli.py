@@ -261,6 +261,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="distance layout of every run: the paper's scalar or its lateral (y, z) components, "
                           "an extension (default: the config's, scalar in configs/paper.yaml)")
     rep.set_defaults(func=_reproduce)
+    from hapticsim.viewer.commands import add_teleop_parser, add_view_parser
+
+    add_view_parser(sub)
+    add_teleop_parser(sub)
     return parser
 
 

@@ -1,0 +1,446 @@
+"""Teleoperation: a person (or a device) drives the handle through a virtual coupling, recorded as a demo.
+
+The operator sets a *target* position for the handle (the inner pipe's tip centre, world frame, m): in the
+browser by dragging a gizmo (:mod:`hapticsim.viewer.teleop_app`), from a physical device through the UDP
+bridge (:mod:`hapticsim.dci.bridge`), or from code (:meth:`TeleopSession.set_target`).
+
+Virtual coupling (:func:`coupling_force`): a spring-damper between target and handle,
+
+    F = g(age) * sat( K (x_target - x_handle) - B v_handle ),   sat: each axis clipped to [-F_max, F_max],
+
+with K = ``stiffness_n_per_m``, B = ``damping_n_s_per_m`` (on top of the handle's own damping), F_max the
+environment's ``max_action_force_n`` (per axis, as the action: F / F_max is the action, inside its box;
+a far target along the pipe's axis does not weaken the lateral pull that keeps the pipe aligned)
+and g the input lease: 1 while the last input (target or keep-alive) is at most ``hold_s`` old, falling
+linearly to 0 at ``hold_s + fade_s``. The force is computed once per decision step and held over its ticks
+(the environment's action contract), so it is exactly zero from the first step starting more than
+``hold_s + fade_s`` after the last input: with the defaults (50 + 25 ms, 20 ms steps) an operator that
+stops sending stops pushing within 100 ms. The haptic loop's feedback clamp, rate limit and overrun
+watchdog act on the rendered force as in :mod:`hapticsim.dci.loop`.
+
+Threading: :meth:`TeleopSession.start` runs the loop in its own thread in real time (the C++
+``HapticLoop`` paces its 1 kHz ticks and releases the GIL while it does); inputs may come from any thread
+at any rate. Without :meth:`start`, :meth:`TeleopSession.step` runs one decision step synchronously (in
+simulated time unless ``realtime``), which the tests use.
+
+Episodes and recording. An episode does not run until its first target arrives (a person may look at the scene
+first; nothing is stepped, so the recording starts when the operator does). :meth:`new_episode` starts a
+practice episode from the condition's start distribution (seeds ``seed + 100000 + k``). :meth:`record` starts
+the episode of the next free file slot i (``demo_{i:03d}.hsdemo`` in ``out_dir``, i = one past the highest
+there) from seed ``seed + i``, the start ``collect`` would give slot i, and records it; the recording stops at
+success, at the step limit or at :meth:`stop`; :meth:`save` writes it with
+:func:`hapticsim.demos.write_demonstration`, :meth:`discard` drops it. A saved file is an ordinary
+demonstration (arrays as :mod:`hapticsim.dci.loop` records them; the action is the coupling force / F_max of
+each step; meta ``operator_style: "human"``, ``input`` the input kind, ``coupling`` the parameters,
+``tick_stats`` of the loop), so it replays exactly, trains like any other, and ``collect --seed S`` in the
+same folder keeps it (same seed, condition) and numbers on after it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import re
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hapticsim import _core
+from hapticsim.dci.device import SimulatedPandaDevice
+from hapticsim.dci.loop import ARRAY_KEYS, _to_arrays, loop_params
+from hapticsim.demos.format import write_demonstration
+from hapticsim.envs.config import EnvConfig
+from hapticsim.envs.pipe_insertion import PipeInsertionEnv, info_from_step
+from hapticsim.envs.start_states import normalize_condition
+from hapticsim.viewer.frames import ViewFrame, field, frame_from_state, tick_stats_dict
+
+PRACTICE_SEED_OFFSET = 100000
+_SLOT = re.compile(r"^demo_(\d+)\.hsdemo$")
+
+
+@dataclass(frozen=True)
+class CouplingParams:
+    """Virtual coupling between the operator's target and the handle (module docstring)."""
+
+    stiffness_n_per_m: float = 2500.0
+    damping_n_s_per_m: float = 0.0
+    hold_s: float = 0.05
+    fade_s: float = 0.025
+
+    def __post_init__(self) -> None:
+        for name in ("stiffness_n_per_m", "damping_n_s_per_m", "hold_s", "fade_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or value < 0:
+                raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
+        if self.stiffness_n_per_m <= 0:
+            raise ValueError(f"stiffness_n_per_m: must be > 0, got {self.stiffness_n_per_m!r}")
+
+    def lease_gain(self, age_s: float) -> float:
+        """g(age): 1 up to hold_s, linear to 0 at hold_s + fade_s, 0 after (and for no input at all)."""
+        if not math.isfinite(age_s) or age_s < 0:
+            return 0.0
+        if age_s <= self.hold_s:
+            return 1.0
+        if self.fade_s <= 0 or age_s >= self.hold_s + self.fade_s:
+            return 0.0
+        return 1.0 - (age_s - self.hold_s) / self.fade_s
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def coupling_force(target_m: np.ndarray, handle_m: np.ndarray, handle_velocity_m_per_s: np.ndarray,
+                   params: CouplingParams, max_force_n: float, gain: float = 1.0) -> np.ndarray:
+    """F = gain * sat(K (target - handle) - B v) (N, world), each axis within +-max_force_n."""
+    f = params.stiffness_n_per_m * (np.asarray(target_m, dtype=np.float64) - np.asarray(handle_m, dtype=np.float64))
+    f = f - params.damping_n_s_per_m * np.asarray(handle_velocity_m_per_s, dtype=np.float64)
+    return np.clip(f, -max_force_n, max_force_n) * float(gain)
+
+
+def next_slot(out_dir: str | os.PathLike[str]) -> int:
+    """One past the highest ``demo_NNN.hsdemo`` index in `out_dir` (0 for none)."""
+    d = Path(out_dir)
+    indices = [int(m.group(1)) for p in d.glob("demo_*.hsdemo") if (m := _SLOT.match(p.name))] if d.is_dir() else []
+    return max(indices) + 1 if indices else 0
+
+
+@dataclass(frozen=True)
+class SessionStatus:
+    """What the page shows besides the scene."""
+
+    episode_seed: int
+    recording: bool
+    pending_steps: int | None   # a finished recording waiting for Save/Discard (its steps), else None
+    saved: int
+    last_saved: str | None
+    success: bool
+    done: bool
+    coupling_force_n: np.ndarray
+    input_age_s: float
+    steps_per_s: float
+
+
+class TeleopSession:
+    """One operator's session: episodes, the virtual coupling, the loop and the recorder (module docstring)."""
+
+    def __init__(self, config: EnvConfig | None = None, condition: str | int | None = None,
+                 out_dir: str | os.PathLike[str] = "demos", seed: int = 0,
+                 coupling: CouplingParams | None = None, loop: _core.HapticLoopParams | None = None,
+                 realtime: bool = False, input_kind: str = "browser-gizmo",
+                 clock: Callable[[], float] = time.monotonic, with_rays: bool = False) -> None:
+        base = config if config is not None else EnvConfig()
+        if condition is not None:
+            base = dataclasses.replace(base, condition=normalize_condition(condition))
+        self.config = dataclasses.replace(base, obs_mode="force", distance_obs="scalar")
+        self.env = PipeInsertionEnv(config=self.config)
+        self.coupling = coupling if coupling is not None else CouplingParams()
+        self.realtime = bool(realtime)
+        self.loop = _core.HapticLoop(self.env.task, loop_params(realtime=self.realtime, params=loop))
+        self.device = SimulatedPandaDevice(self.env)
+        self.out_dir = Path(out_dir)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
+        self.seed = int(seed)
+        self.input_kind = str(input_kind)
+        self.clock = clock
+        self.with_rays = bool(with_rays)
+        self.max_force_n = float(self.config.max_action_force_n)
+        self.step_period_s = float(self.config.decision_period_ticks * self.config.dt_s)
+        self._lock = threading.RLock()       # episode state: held for a whole step
+        self._input_lock = threading.Lock()  # target and lease: held for microseconds
+        self._frame_lock = threading.Lock()
+        self._target = np.zeros(3)
+        self._last_input = -math.inf
+        self._practice = 0
+        self._episode_seed = 0
+        self._recording = False
+        self._rows: dict[str, list[Any]] | None = None
+        self._pending: tuple[dict[str, np.ndarray], dict[str, Any]] | None = None
+        self._start: Any = None
+        self._saved: list[Path] = []
+        self._force = np.zeros(3)
+        self._frame: ViewFrame | None = None
+        self._feedback_ticks: tuple[np.ndarray, float] = (np.zeros((0, 3)), -math.inf)
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._step_times: list[float] = []
+        self.input_to_step_s: list[float] = []  # age of the newest target when a step started using it
+        self._fresh_input_at: float | None = None
+        self._armed = False
+        self.new_episode()
+
+    # ------------------------------------------------------------------------------------ inputs
+    def set_target(self, position_m: Any) -> None:
+        """The operator's target for the handle (tip centre, world, m); renews the input lease."""
+        p = np.asarray(position_m, dtype=np.float64)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"position_m: expected a finite (3,) position, got {position_m!r}")
+        now = self.clock()
+        with self._input_lock:
+            self._target = p.copy()
+            self._last_input = now
+            self._fresh_input_at = now
+            self._armed = True
+
+    def keepalive(self) -> None:
+        """The input is alive (the operator holds the target where it is): renews the lease."""
+        now = self.clock()
+        with self._input_lock:
+            self._last_input = now
+
+    def release(self) -> None:
+        """The input is gone (e.g. the browser disconnected): zero coupling force from the next step."""
+        with self._input_lock:
+            self._last_input = -math.inf
+
+    @property
+    def target_m(self) -> np.ndarray:
+        with self._input_lock:
+            return self._target.copy()
+
+    # ---------------------------------------------------------------------------------- episodes
+    def _reset(self, seed: int) -> None:
+        _, info = self.env.reset(seed=int(seed))
+        self._start = info["start"]
+        self._episode_seed = int(seed)
+        state = self.env._state
+        self.loop.reset_stats()
+        self.device.reset(state, time_s=0.0)
+        self._force = np.zeros(3)
+        with self._frame_lock:
+            self._feedback_ticks = (np.zeros((0, 3)), -math.inf)
+        with self._input_lock:
+            self._armed = False  # the episode's clock starts with the operator's first target
+            self._target = np.asarray(state.position_m, dtype=np.float64).copy()  # no pull at the start
+        self._publish(None, None)
+
+    def new_episode(self) -> int:
+        """A practice episode from the next start of the condition (not recorded); returns its seed."""
+        with self._lock:
+            self._recording = False
+            self._rows = None
+            seed = self.seed + PRACTICE_SEED_OFFSET + self._practice
+            self._practice += 1
+            self._reset(seed)
+            return seed
+
+    def record(self) -> int:
+        """Start recording the next slot's episode (from its start); returns the slot index. A finished
+        recording not saved yet is discarded."""
+        with self._lock:
+            slot = next_slot(self.out_dir)
+            self._pending = None
+            self._reset(self.seed + slot)
+            self._recording = True
+            self._rows = {k: [] for k in ARRAY_KEYS}
+            self._record_observation(False, 0)
+            return slot
+
+    def stop(self) -> int | None:
+        """Stop the recording (the episode so far becomes the pending demonstration); returns its steps."""
+        with self._lock:
+            if self._recording:
+                self._finish_recording()
+            return None if self._pending is None else int(self._pending[1]["length"])
+
+    def save(self) -> Path:
+        """Write the pending demonstration to the next free slot of out_dir; returns the file."""
+        with self._lock:
+            if self._recording:
+                self._finish_recording()
+            if self._pending is None:
+                raise ValueError("save: nothing recorded (press Record, drive, then Save)")
+            arrays, meta = self._pending
+            slot = next_slot(self.out_dir)
+            if slot != meta["demo_index"]:
+                raise ValueError(f"save: slot {meta['demo_index']} of {self.out_dir} was taken meanwhile "
+                                 f"(next free: {slot}); record again")
+            path = write_demonstration(self.out_dir / f"demo_{slot:03d}.hsdemo", arrays, meta)
+            self._pending = None
+            self._saved.append(path)
+            return path
+
+    def discard(self) -> None:
+        with self._lock:
+            self._recording = False
+            self._rows = None
+            self._pending = None
+
+    @property
+    def saved(self) -> list[Path]:
+        return list(self._saved)
+
+    # ------------------------------------------------------------------------------------- steps
+    @property
+    def waiting_for_input(self) -> bool:
+        """True until the episode's first target arrives (the episode does not run before it)."""
+        with self._input_lock:
+            return not self._armed
+
+    def step(self) -> ViewFrame | None:
+        """One decision step with the coupling force of now; None when the episode is over. Before the
+        episode's first target (:meth:`set_target`) nothing is stepped and the current frame is returned."""
+        with self._lock:
+            state = self.env._state
+            if state.done:
+                return None
+            now = self.clock()
+            with self._input_lock:
+                if not self._armed:
+                    return self.frame()
+                target = self._target.copy()
+                age = now - self._last_input
+                fresh = self._fresh_input_at
+                self._fresh_input_at = None
+            if fresh is not None:
+                self.input_to_step_s.append(now - fresh)
+            gain = self.coupling.lease_gain(age)
+            force = coupling_force(target, np.asarray(state.position_m), np.asarray(state.velocity_m_per_s),
+                                   self.coupling, self.max_force_n, gain)
+            action = np.clip(force / self.max_force_n, -1.0, 1.0)
+            applied = action * self.max_force_n
+            self.device.set_operator_force(applied)
+            _, reward, terminated, truncated, info, feedback = self.loop.step(state, action)
+            feedback = np.asarray(feedback)
+            with self._frame_lock:
+                self._feedback_ticks = (feedback.copy(), time.monotonic())
+            self._force = applied
+            step_index = int(state.steps)
+            torques = self.device.render_step(feedback)
+            self.device.track(state, time_s=step_index * self.step_period_s)
+            self.env._last_info = info_from_step(info, terminated, truncated)
+            self.env._last_reward = float(reward)
+            if self._recording and self._rows is not None:
+                rows = self._rows
+                rows["joint_torques_n_m"].append(torques)
+                rows["action"].append(action)
+                rows["operator_force_n"].append(applied)
+                rows["reward"].append(float(reward))
+                rows["success"].append(int(bool(field(info, "success"))))
+                rows["feedback_peak_n"].append(float(np.linalg.norm(feedback, axis=1).max()) if len(feedback)
+                                               else 0.0)
+                self._record_observation(bool(field(info, "delta_coll")), int(field(info, "delta_mov")))
+                if terminated or truncated:
+                    self._finish_recording()
+            self._step_times.append(time.perf_counter())
+            if len(self._step_times) > 100:
+                del self._step_times[:-100]
+            return self._publish(info, feedback[-1] if len(feedback) else None)
+
+    def _record_observation(self, delta_coll: bool, delta_mov: int) -> None:
+        # The same fields and layouts as hapticsim.dci.loop.run_demonstration records.
+        assert self._rows is not None
+        state, rows = self.env._state, self._rows
+        scalar = _core.DistanceObs.SCALAR
+        force_obs = np.asarray(self.loop.observe(state, _core.ObsMode.FORCE, scalar))
+        visual_obs = np.asarray(self.loop.observe(state, _core.ObsMode.VISUAL, scalar))
+        lateral = np.asarray(self.loop.observe(state, _core.ObsMode.POSITION, _core.DistanceObs.LATERAL))
+        reading = self.device.read()
+        rows["time_s"].append(int(state.steps) * self.step_period_s)
+        rows["handle_pose_world"].append(reading.handle_pose_world)
+        rows["handle_velocity_m_per_s"].append(reading.handle_velocity_m_per_s)
+        rows["joint_positions_rad"].append(self.device.joint_positions_rad)
+        rows["normal_force_n"].append(force_obs[0:3])
+        rows["friction_force_n"].append(force_obs[3:6])
+        rows["depth_m"].append(force_obs[6])
+        rows["distance_m"].append(force_obs[7])
+        rows["lateral_offset_m"].append(lateral[1:3])
+        rows["visual"].append(visual_obs[: _core.VISUAL_RAYS * 4].reshape(_core.VISUAL_RAYS, 4))
+        rows["delta_coll"].append(int(bool(delta_coll)))
+        rows["delta_mov"].append(int(delta_mov))
+
+    def _finish_recording(self) -> None:
+        rows, self._rows = self._rows, None
+        self._recording = False
+        if rows is None or not rows["action"]:
+            return  # nothing driven: nothing to save
+        arrays = _to_arrays(rows)
+        stats = tick_stats_dict(self.loop.stats)
+        stats["realtime"] = self.realtime
+        start = self._start
+        meta: dict[str, Any] = {
+            "seed": self._episode_seed,
+            "condition": self.config.condition,
+            "start": {"T_world_outer": np.asarray(start.T_world_outer, dtype=np.float64).tolist(),
+                      "inner_tip_position_m": np.asarray(start.inner_tip_position_m, dtype=np.float64).tolist()},
+            "operator_style": "human",
+            "input": self.input_kind,
+            "coupling": self.coupling.to_dict(),
+            "env_config": self.config.to_dict(),
+            "success": bool(arrays["success"][-1]) if len(arrays["success"]) else False,
+            "length": int(len(arrays["action"])),
+            "tick_stats": stats,
+            "device": self.device.info(),
+            "demo_index": self._episode_seed - self.seed,
+        }
+        self._pending = (arrays, meta)
+
+    def _publish(self, info: Any, feedback: np.ndarray | None) -> ViewFrame:
+        state = self.env._state
+        frame = frame_from_state(state, self.loop, time_s=int(state.steps) * self.step_period_s, info=info,
+                                 feedback_n=feedback, applied_force_n=self._force, with_rays=self.with_rays,
+                                 target_position_m=self.target_m, tick_stats=self.loop.stats,
+                                 label="teleoperation")
+        with self._frame_lock:
+            self._frame = frame
+        return frame
+
+    def frame(self) -> ViewFrame:
+        """The newest frame (never blocks on a running step)."""
+        with self._frame_lock:
+            assert self._frame is not None
+            return self._frame
+
+    def feedback_ticks(self) -> tuple[np.ndarray, float]:
+        """(the newest step's safe feedback per tick (ticks, 3) N, the time.monotonic() it ended)."""
+        with self._frame_lock:
+            return self._feedback_ticks
+
+    def status(self) -> SessionStatus:
+        with self._input_lock:
+            age = self.clock() - self._last_input
+        frame = self.frame()
+        times = self._step_times[-50:]
+        rate = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 and times[-1] > times[0] else 0.0
+        pending = self._pending
+        return SessionStatus(
+            episode_seed=self._episode_seed, recording=self._recording,
+            pending_steps=None if pending is None else int(pending[1]["length"]), saved=len(self._saved),
+            last_saved=self._saved[-1].name if self._saved else None, success=frame.success, done=frame.done,
+            coupling_force_n=self._force.copy(), input_age_s=float(age), steps_per_s=float(rate))
+
+    # ------------------------------------------------------------------------------------ thread
+    def start(self) -> None:
+        """Run the loop in its own thread (real time when the session is realtime)."""
+        if self._thread is not None:
+            return
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name="hapticsim-teleop-loop", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            if self.waiting_for_input or self.step() is None:
+                time.sleep(0.001 if self.realtime else self.step_period_s)  # wait for a target / an episode
+            elif not self.realtime:
+                time.sleep(0)  # simulated time: let input threads in
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        self.env.close()
+
+    def __enter__(self) -> TeleopSession:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()

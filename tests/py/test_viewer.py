@@ -1,0 +1,179 @@
+"""The viewer without a browser: frames, sources, scene geometry, the panel, the server and the CLI wiring."""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+import pytest
+
+from hapticsim.envs import EnvConfig
+from hapticsim.render import ARROW_M_PER_N, ARROW_MAX_M
+from hapticsim.viewer.frames import field, tick_stats_dict
+from hapticsim.viewer.panel import ForceTrace, status_markdown
+from hapticsim.viewer.scene import arrow_vector_m, force_arrows, magnitude_colour, ray_segments, tube_mesh
+from hapticsim.viewer.sources import DemoSource, scripted_source
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def demo_file(tmp_path_factory: pytest.TempPathFactory):
+    from hapticsim.dci.collect import collect
+
+    # seed 3: an operator that touches the rim (3 steps end in contact)
+    return collect(tmp_path_factory.mktemp("demos"), demos=1, condition=1, seed=3, progress=False)[0]
+
+
+def test_field_reads_dicts_and_attribute_results() -> None:
+    class Result:
+        success = True
+
+    assert field({"success": True}, "success") and field(Result(), "success")
+    assert field({}, "missing", 3) == 3 and field(Result(), "missing", 3) == 3
+    assert tick_stats_dict({"ticks": 4, "overruns": 0, "other": 1}) == {"ticks": 4, "overruns": 0}
+
+
+def test_tube_mesh_is_closed_and_spans_its_radii() -> None:
+    v, f = tube_mesh(0.05, 0.06, -0.8, 0.0, segments=16)
+    r = np.linalg.norm(v[:, 1:], axis=1)
+    assert np.allclose(np.sort(np.unique(np.round(r, 6))), [0.05, 0.06])
+    assert v[:, 0].min() == pytest.approx(-0.8) and v[:, 0].max() == 0.0
+    assert f.shape == (16 * 8, 3) and f.max() == len(v) - 1
+    edges: dict[tuple[int, int], int] = {}
+    for tri in f:  # closed, consistently oriented surface: every directed edge once, its reverse once
+        for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+            edges[(int(a), int(b))] = edges.get((int(a), int(b)), 0) + 1
+    assert all(n == 1 for n in edges.values()) and all((b, a) in edges for a, b in edges)
+    with pytest.raises(ValueError, match="tube_mesh"):
+        tube_mesh(0.06, 0.05, 0.0, 1.0)
+
+
+def test_arrows_scale_and_colour_by_magnitude() -> None:
+    np.testing.assert_allclose(arrow_vector_m([3.0, 0.0, 4.0]), [0.6 * 5 * ARROW_M_PER_N, 0, 0.8 * 5 * ARROW_M_PER_N])
+    assert np.linalg.norm(arrow_vector_m([0.0, 500.0, 0.0])) == pytest.approx(ARROW_MAX_M)
+    assert np.all(arrow_vector_m(np.zeros(3)) == 0.0)
+    base = (170, 0, 200)
+    assert magnitude_colour(base, 50.0, 50.0) == base and magnitude_colour(base, 500.0, 50.0) == base
+    pale, mid = magnitude_colour(base, 0.0, 50.0), magnitude_colour(base, 25.0, 50.0)
+    assert all(p >= m >= b for p, m, b in zip(pale, mid, base, strict=True)) and pale != mid
+
+
+def test_demo_source_replays_the_file_exactly_and_seeks(demo_file) -> None:
+    from hapticsim.demos import read_demonstration
+
+    demo = read_demonstration(demo_file)
+    src = DemoSource(demo, with_rays=True)
+    assert src.replay_max_error == 0.0 and src.length == demo.length + 1 and src.seekable
+    a = demo.arrays
+    last = src.seek(src.length - 1)
+    np.testing.assert_array_equal(last.tip_position_m, a["handle_pose_world"][-1][:3, 3])
+    assert last.success == demo.success and last.depth_m == a["depth_m"][-1]
+    assert src.next() is last  # stays on the last frame
+    first = src.reset()
+    assert first.step == 0 and src.index == 0 and first.visual_rays is not None
+    np.testing.assert_array_equal(first.visual_rays, a["visual"][0])
+    contact = [f for f in src.frames if f.in_collision]
+    assert contact and all(len(f.contact_points_world_m) == 1 for f in contact)
+    assert any(np.linalg.norm(f.feedback_force_n) > 0 for f in contact)
+    with pytest.raises(ValueError, match="index"):
+        src.seek(src.length)
+
+
+def test_scripted_source_inserts_and_starts_the_next_episode() -> None:
+    src = scripted_source(EnvConfig(condition=1), seed=2)
+    src.hold_steps = 3
+    frames = [src.reset()]
+    while not frames[-1].done:
+        frames.append(src.next())
+    assert frames[-1].success and len(frames) < 400
+    held = [src.next() for _ in range(3)]
+    assert all(f is frames[-1] for f in held)  # the last frame stays a moment, then the next episode
+    nxt = src.next()
+    assert nxt.step == 0 and src.episode == 1 and not np.array_equal(nxt.tip_position_m, frames[0].tip_position_m)
+
+
+def test_rays_reach_their_hits(demo_file) -> None:
+    import hapticsim._core as core
+    from hapticsim.demos import read_demonstration
+
+    frame = DemoSource(read_demonstration(demo_file), with_rays=True).frames[0]
+    dirs = np.asarray(core.RayCaster.visual_ray_directions(core.VisualSensorParams()))
+    segs, colours = ray_segments(frame, dirs, 1.5)
+    assert segs.shape == (64, 2, 3) and colours.shape == (64, 2, 3)
+    hit = frame.visual_rays[:, 0] > 0.5
+    np.testing.assert_allclose(np.linalg.norm(segs[hit, 1] - segs[hit, 0], axis=1), frame.visual_rays[hit, 3])
+
+
+def test_panel_text_and_force_trace(demo_file) -> None:
+    from hapticsim.demos import read_demonstration
+
+    src = DemoSource(read_demonstration(demo_file))
+    frame = next(f for f in src.frames if f.in_collision)
+    text = status_markdown(frame, {"speed": "2x"})
+    for needle in ("depth", "distance", "**in contact**", "δ_coll / δ_mov", "‖F_normal‖", "overruns", "2x"):
+        assert needle in text
+    trace = ForceTrace(window_s=1.0)
+    for f in src.frames:
+        trace.add(f)
+    t, n, fr = trace.arrays()
+    assert t[-1] - t[0] <= 1.0 + 1e-9 and len(t) == len(n) == len(fr) > 10
+    assert n[-1] == pytest.approx(src.frames[-1].normal_force_magnitude_n)
+    trace.add(src.frames[0])  # back in time: a new trace
+    assert len(trace.arrays()[0]) == 2
+
+
+def test_scene_drawer_and_playback_on_a_real_server(demo_file) -> None:
+    from hapticsim.demos import read_demonstration
+    from hapticsim.viewer.app import PlaybackApp, start_server
+
+    logs: list[str] = []
+    server, url = start_server("127.0.0.1", free_port(), log=logs.append)
+    try:
+        assert url.startswith("http://127.0.0.1:") and not logs
+        src = DemoSource(read_demonstration(demo_file))
+        app = PlaybackApp(server, src, playing=False)
+        assert app.slider is not None and app.slider.max == src.length - 1
+        app.request_step()
+        frame = app.advance(3)
+        assert frame is src.frames[3] and app.slider.value == 3
+        contact = next(i for i, f in enumerate(src.frames) if f.in_collision)
+        app.slider.value = contact  # as the page's slider does
+        app._on_slider(None)
+        assert app.frame is src.frames[contact] and app.drawer.contact.visible
+        assert {k for k, h in app.drawer.arrows.items() if h.visible} >= {"normal", "feedback"}
+        np.testing.assert_allclose(app.drawer.inner.position, src.frames[contact].tip_position_m, atol=1e-6)
+        assert [a.kind for a in force_arrows(src.frames[0])] == []
+    finally:
+        server.stop()
+    logs.clear()
+    server, url = start_server("0.0.0.0", free_port(), log=logs.append)
+    server.stop()
+    assert logs and "anyone who can reach port" in logs[0] and url.startswith("http://127.0.0.1:")
+
+
+def test_cli_registers_view_and_teleop(tmp_path) -> None:
+    from hapticsim.cli import build_parser
+
+    parser = build_parser()
+    args = parser.parse_args(["view", "--demo", "x.hsdemo"])
+    assert args.host == "127.0.0.1" and args.port == 8080 and args.func.__name__ == "run_view"
+    args = parser.parse_args(["teleop", "--condition", "2", "--out", str(tmp_path), "--port", "9000"])
+    assert args.func.__name__ == "run_teleop" and args.condition == "2" and args.port == 9000
+    with pytest.raises(SystemExit):
+        parser.parse_args(["view"])  # one of --demo, --run, --scripted
+    with pytest.raises(SystemExit):
+        parser.parse_args(["view", "--demo", "a", "--scripted"])
+
+
+def test_cli_view_serves_a_demo_for_a_while(demo_file, capsys) -> None:
+    from hapticsim.cli import main
+
+    port = free_port()
+    assert main(["view", "--demo", str(demo_file), "--port", str(port), "--duration", "0.5", "--speed", "8"]) == 0
+    assert f"http://127.0.0.1:{port}" in capsys.readouterr().out
+    assert main(["view", "--scripted", "--speed", "9"]) == 2
