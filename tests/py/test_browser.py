@@ -64,7 +64,7 @@ def driver() -> Iterator[object]:
     options = webdriver.ChromeOptions()
     options.binary_location = CHROMIUM
     for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--use-angle=swiftshader",
-                "--enable-unsafe-swiftshader", "--window-size=1100,750", "--force-device-scale-factor=1"):
+                "--enable-unsafe-swiftshader", "--window-size=900,640", "--force-device-scale-factor=1"):
         options.add_argument(arg)
     d = webdriver.Chrome(options=options, service=webdriver.ChromeService(executable_path=CHROMEDRIVER))
     d.set_page_load_timeout(30)
@@ -120,7 +120,7 @@ class Page:
         button = self.driver.find_element(By.XPATH, f"//button[normalize-space()='{label}']")  # type: ignore[attr-defined]
         button.click()
 
-    def drag(self, start_xy: tuple[float, float], delta_xy: tuple[float, float], steps: int = 8) -> None:
+    def drag(self, start_xy: tuple[float, float], delta_xy: tuple[float, float], steps: int = 4) -> None:
         from selenium.webdriver.common.action_chains import ActionChains
         from selenium.webdriver.common.actions.action_builder import ActionBuilder
         from selenium.webdriver.common.actions.pointer_input import PointerInput
@@ -155,7 +155,7 @@ def teleop(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[object, o
     session = TeleopSession(EnvConfig(max_episode_steps=6000), condition=1,
                             out_dir=tmp_path_factory.mktemp("teleop") / "demos", seed=0, realtime=True)
     server, url = start_server("127.0.0.1", free_port(), log=lambda _: None)
-    app = TeleopApp(server, session)
+    app = TeleopApp(server, session, draw_hz=25.0)  # fewer redraws: SwiftShader renders on the CPU
     session.start()
     app.start()
     try:
@@ -287,14 +287,14 @@ def test_insertion_driven_through_the_page_succeeds_saves_and_replays(driver, te
     # axis from behind the gizmo (y and z are then the screen's axes; drags corrected until within 1 mm),
     # then looks from the side and pushes the target past the pad along x.
     standoff = mouth + np.array([-0.03, 0.0, 0.0])
-    for _ in range(5):
+    for _ in range(4):
         gizmo = np.asarray(app.gizmo.position, dtype=np.float64)
-        look_from(page, gizmo + np.array([-0.45, 0.0, 0.02]), gizmo + np.array([0.3, 0.0, 0.0]))
+        look_from(page, gizmo + np.array([-0.3, 0.0, 0.01]), gizmo + np.array([0.3, 0.0, 0.0]))
         error = standoff - gizmo
         if np.max(np.abs(error[1:])) < 1e-3:
             break
         for ax in (1, 2):
-            if abs(error[ax]) >= 1e-3:
+            if abs(error[ax]) >= 7e-4:  # about a pixel at this distance
                 drag_gizmo_axis(page, app, ax, float(error[ax]))
                 time.sleep(0.2)
     error = standoff - np.asarray(app.gizmo.position)

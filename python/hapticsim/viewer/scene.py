@@ -154,15 +154,19 @@ class SceneDrawer:
         self.ray_directions = np.asarray(_core.RayCaster.visual_ray_directions(params), dtype=np.float64)
         self.ray_range_m = float(params.max_range_m)
         scene = server.scene
+        scene.configure_default_lights(cast_shadow=False)  # shadows say nothing here and cost a lot in software GL
         g = geometry
+        flat = {"cast_shadow": False, "receive_shadow": False}
         v, f = tube_mesh(g.outer_bore_radius_m, g.outer_surface_radius_m, 0.0, g.outer_length_m)
-        self.outer = scene.add_mesh_simple("/outer", v, f, color=OUTER_COLOUR, side="double", opacity=OUTER_OPACITY)
+        self.outer = scene.add_mesh_simple("/outer", v, f, color=OUTER_COLOUR, side="double", opacity=OUTER_OPACITY,
+                                            **flat)
         v, f = disc_mesh(g.outer_bore_radius_m, g.pad_depth_m)
-        self.pad = scene.add_mesh_simple("/outer/pad", v, f, color=PAD_COLOUR, side="double")
+        self.pad = scene.add_mesh_simple("/outer/pad", v, f, color=PAD_COLOUR, side="double", **flat)
         v, f = tube_mesh(g.inner_hollow_radius_m, g.inner_outer_radius_m, -g.inner_length_m, 0.0)
-        self.inner = scene.add_mesh_simple("/inner", v, f, color=INNER_COLOUR, side="double")
-        self.contact = scene.add_icosphere("/contact", radius=0.008, color=CONTACT_COLOUR, visible=False)
-        self.target = scene.add_icosphere("/target_marker", radius=0.01, color=TARGET_COLOUR, visible=False)
+        self.inner = scene.add_mesh_simple("/inner", v, f, color=INNER_COLOUR, side="double", **flat)
+        self.contact = scene.add_icosphere("/contact", radius=0.008, color=CONTACT_COLOUR, visible=False, **flat)
+        self.target = scene.add_icosphere("/target_marker", radius=0.01, color=TARGET_COLOUR, visible=False,
+                                          **flat)
         self.arrows = {kind: scene.add_arrows(f"/forces/{kind}", np.zeros((1, 2, 3)), FORCE_COLOURS[kind],
                                               shaft_radius=0.004, head_radius=0.01, head_length=0.02,
                                               visible=False)
