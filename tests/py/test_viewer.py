@@ -177,3 +177,13 @@ def test_cli_view_serves_a_demo_for_a_while(demo_file, capsys) -> None:
     assert main(["view", "--demo", str(demo_file), "--port", str(port), "--duration", "0.5", "--speed", "8"]) == 0
     assert f"http://127.0.0.1:{port}" in capsys.readouterr().out
     assert main(["view", "--scripted", "--speed", "9"]) == 2
+
+
+def test_cli_teleop_serves_with_a_device_bridge(tmp_path, capsys) -> None:
+    from hapticsim.cli import main
+
+    port, device_port = free_port(), free_port()
+    assert main(["teleop", "--out", str(tmp_path), "--port", str(port), "--device-port", str(device_port),
+                 "--duration", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert f"http://127.0.0.1:{port}" in out and f"udp://127.0.0.1:{device_port}" in out

@@ -55,6 +55,10 @@ def add_teleop_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParse
                         help="episode length limit in 20 ms steps (default: the environment's 1000 = 20 s)")
     teleop.add_argument("--stiffness", type=float, default=None,
                         help="virtual coupling stiffness, N/m (default 2500)")
+    teleop.add_argument("--device-port", type=int, default=None,
+                        help="also accept a physical device through the UDP bridge on this port of --device-host "
+                             "(see hapticsim.dci.bridge; the gizmo still works)")
+    teleop.add_argument("--device-host", default="127.0.0.1", help="bridge address (default 127.0.0.1)")
     _add_server_args(teleop)
     teleop.set_defaults(func=run_teleop)
     return teleop
@@ -130,10 +134,20 @@ def run_teleop(args: argparse.Namespace) -> int:
 
     config = EnvConfig() if args.max_steps is None else EnvConfig(max_episode_steps=args.max_steps)
     session = TeleopSession(config, condition=args.condition, out_dir=args.out, seed=args.seed, coupling=coupling,
-                            realtime=True, input_kind="browser-gizmo", with_rays=args.rays)
+                            realtime=True, input_kind="browser-gizmo" if args.device_port is None else "device-bridge",
+                            with_rays=args.rays)
+    closers: list[Any] = []
+    if args.device_port is not None:
+        from hapticsim.dci.bridge import BridgeParams, BridgeServer
+
+        bridge = BridgeServer(session, BridgeParams(host=args.device_host, port=args.device_port))
+        bridge.start()
+        closers.append(bridge.close)
+        print(f"device bridge listening on udp://{bridge.address[0]}:{bridge.port} (layout: hapticsim.dci.bridge)",
+              flush=True)
     server, url = start_server(args.host, args.port)
     app = TeleopApp(server, session, show_rays=args.rays)
     session.start()
     app.start()
     print(f"demonstrations are saved to {args.out}/ (demo_NNN.hsdemo)", flush=True)
-    return _serve(url, args.duration, [app.close, session.close, server.stop])
+    return _serve(url, args.duration, [app.close, *closers, session.close, server.stop])

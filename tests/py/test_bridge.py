@@ -1,0 +1,170 @@
+"""The device bridge: packet layout, the simulation side's safety rules, and a 1 kHz device in its own process."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from hapticsim.dci.bridge import (
+    FORCE,
+    STATE,
+    BridgeParams,
+    BridgeServer,
+    DeviceClient,
+    pack_force,
+    pack_state,
+    unpack_force,
+    unpack_state,
+)
+from hapticsim.dci.teleop import TeleopSession
+
+
+def wait_for(predicate, timeout_s: float = 10.0, what: str = "condition"):  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.002)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+def test_layout_is_fixed_little_endian_and_versioned() -> None:
+    assert STATE.size == 72 and FORCE.size == 52
+    data = pack_state(7, 123456789, [0.1, -0.2, 0.3], [1.0, 2.0, 3.0], buttons=5)
+    assert data[:8] == b"HSBR\x01\x00\x01\x00" and data[8:12] == (7).to_bytes(4, "little")
+    assert struct.unpack_from("<d", data, 20)[0] == 0.1
+    s = unpack_state(data)
+    assert (s.seq, s.send_time_ns, s.buttons) == (7, 123456789, 5)
+    np.testing.assert_array_equal(s.position_m, [0.1, -0.2, 0.3])
+    r = unpack_force(pack_force(1, 7, 123456789, [4.0, 5.0, 6.0], flags=1))
+    assert (r.echo_seq, r.echo_time_ns, r.flags) == (7, 123456789, 1) and list(r.force_n) == [4.0, 5.0, 6.0]
+    with pytest.raises(ValueError, match="72"):
+        unpack_state(data[:-1])
+    with pytest.raises(ValueError, match="version"):
+        unpack_state(data[:4] + b"\x02\x00" + data[6:])
+
+
+@pytest.fixture()
+def bridge(tmp_path):  # type: ignore[no-untyped-def]
+    session = TeleopSession(condition="fixed", out_dir=tmp_path, realtime=True, input_kind="device-bridge")
+    server = BridgeServer(session, BridgeParams(port=0))
+    session.start()
+    server.start()
+    try:
+        yield session, server
+    finally:
+        server.close()
+        session.close()
+
+
+def test_bad_packets_are_counted_and_dropped_and_never_stop_the_bridge(bridge) -> None:
+    session, server = bridge
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.settimeout(1.0)
+    addr = ("127.0.0.1", server.port)
+    tip = session.frame().tip_position_m
+    t = time.monotonic_ns()
+    bad = [b"", b"x" * 71, b"x" * 72, pack_state(1, t, tip, [0, 0, 0])[:4] + b"\x09\x00" + bytes(66),
+           pack_state(2, t, [math.nan, 0, 0], [0, 0, 0]), pack_state(3, t, tip, [0, math.inf, 0])]
+    for data in bad:
+        sock.sendto(data, addr)
+    for data in (pack_state(4, t, [50.0, 0, 0], [0, 0, 0]), pack_state(5, t, tip, [20.0, 0, 0])):
+        sock.sendto(data, addr)
+    wait_for(lambda: server.counters.received == 8, what="8 datagrams")
+    assert server.counters.malformed == 6 and server.counters.out_of_range == 2 and server.counters.accepted == 0
+    sock.sendto(pack_state(10, time.monotonic_ns(), tip, [0, 0, 0]), addr)
+    reply = unpack_force(sock.recv(100))
+    assert reply.echo_seq == 10 and server.counters.accepted == 1
+    sock.sendto(pack_state(10, time.monotonic_ns(), tip, [0, 0, 0]), addr)  # duplicate
+    sock.sendto(pack_state(9, time.monotonic_ns(), tip, [0, 0, 0]), addr)  # reordered
+    sock.sendto(pack_state(11, time.monotonic_ns() - 50_000_000, tip, [0, 0, 0]), addr)  # 50 ms old
+    wait_for(lambda: server.counters.stale == 3, what="3 stale packets")
+    assert server.counters.accepted == 1
+    sock.sendto(pack_state(12, time.monotonic_ns(), tip, [0, 0, 0]), addr)
+    assert unpack_force(sock.recv(100)).echo_seq == 12
+    sock.close()
+
+
+def _hand(port: int, *extra: str) -> subprocess.Popen[str]:
+    env = dict(os.environ)
+    return subprocess.Popen([sys.executable, "-m", "hapticsim.dci.bridge_hand", "--port", str(port), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def test_a_spring_mass_hand_in_another_process_inserts_the_pipe_through_the_bridge(bridge) -> None:
+    session, server = bridge
+    start = session.frame().tip_position_m
+    session.record()
+    proc = _hand(server.port, "--start", *map(str, start), "--duration", "6")
+    try:
+        wait_for(lambda: session.frame().success, timeout_s=20.0, what="success through the bridge")
+    finally:
+        out, err = proc.communicate(timeout=30)
+    report = json.loads(out.strip().splitlines()[-1])
+    assert report["sent"] >= 3000 and report["received"] >= 0.95 * report["sent"], report
+    assert report["rtt_us_p50"] < 5000, report  # loopback; measured under load, see benchmarks/bench_teleop.py
+    path = session.save()
+    from hapticsim.demos import read_demonstration
+
+    demo = read_demonstration(path)
+    assert demo.success and demo.meta["input"] == "device-bridge"
+    np.testing.assert_array_equal(demo.replay("force"), demo.observations("force", include_final=True))
+    assert server.counters.malformed == server.counters.out_of_range == 0
+
+
+def test_killing_the_device_trips_the_watchdog_and_the_coupling_force_goes_to_zero(bridge) -> None:
+    session, server = bridge
+    start = session.frame().tip_position_m
+    goal = start + np.array([0.0, 0.0, 0.08])
+    proc = _hand(server.port, "--start", *map(str, start), "--hold", *map(str, goal), "--duration", "30")
+    try:
+        wait_for(lambda: np.linalg.norm(session.status().coupling_force_n) > 1.0, what="a coupling force")
+        assert not server.watchdog_tripped
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+        killed = time.monotonic()
+        wait_for(lambda: server.watchdog_tripped, timeout_s=1.0, what="the watchdog")
+        tripped = time.monotonic()
+        assert server.last_trip_delay_s >= server.params.watchdog_s
+        assert server.last_trip_delay_s < server.params.watchdog_s + 0.05  # polling slack, under load
+        wait_for(lambda: np.linalg.norm(session.status().coupling_force_n) == 0.0, timeout_s=1.0,
+                 what="zero coupling force")
+        zero = time.monotonic()
+        assert zero - tripped < 0.1 and tripped - killed < 0.1
+        tip = session.frame().tip_position_m.copy()
+        time.sleep(0.3)  # no force: the handle's own damping stops it
+        assert np.linalg.norm(session.frame().tip_position_m - tip) < 0.02
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_device_client_renders_zero_when_the_simulation_stops_answering() -> None:
+    silent = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    silent.bind(("127.0.0.1", 0))
+    client = DeviceClient("127.0.0.1", silent.getsockname()[1], watchdog_s=0.01)
+    try:
+        assert list(client.exchange([0, 0, 0], [0, 0, 0])) == [0.0, 0.0, 0.0]  # nothing heard yet
+        state, addr = silent.recvfrom(100)
+        silent.sendto(pack_force(1, unpack_state(state).seq, unpack_state(state).send_time_ns, [1.0, 2.0, 3.0]),
+                      addr)
+        time.sleep(0.002)
+        f = client.exchange([0, 0, 0], [0, 0, 0])
+        assert list(f) == [1.0, 2.0, 3.0] and len(client.rtt_s) == 1
+        time.sleep(0.02)
+        assert list(client.exchange([0, 0, 0], [0, 0, 0])) == [0.0, 0.0, 0.0]  # no reply for 10 ms
+    finally:
+        client.close()
+        silent.close()
