@@ -61,6 +61,7 @@ from hapticsim.envs.start_states import normalize_condition
 from hapticsim.viewer.frames import ViewFrame, field, frame_from_state, tick_stats_dict
 
 PRACTICE_SEED_OFFSET = 100000
+STATS_EVERY_STEPS = 10  # the published frame's tick statistics are refreshed every 10 steps (0.2 s)
 _SLOT = re.compile(r"^demo_(\d+)\.hsdemo$")
 
 
@@ -174,6 +175,7 @@ class TeleopSession:
         self.input_to_step_s: list[float] = []  # age of the newest target when a step started using it
         self._fresh_input_at: float | None = None
         self._armed = False
+        self._stats: dict[str, Any] | None = None
         self.new_episode()
 
     # ------------------------------------------------------------------------------------ inputs
@@ -212,6 +214,7 @@ class TeleopSession:
         self._episode_seed = int(seed)
         state = self.env._state
         self.loop.reset_stats()
+        self._stats = None
         self.device.reset(state, time_s=0.0)
         self._force = np.zeros(3)
         with self._frame_lock:
@@ -312,12 +315,12 @@ class TeleopSession:
             with self._frame_lock:
                 self._feedback_ticks = (feedback.copy(), time.monotonic())
             self._force = applied
-            step_index = int(state.steps)
-            torques = self.device.render_step(feedback)
-            self.device.track(state, time_s=step_index * self.step_period_s)
             self.env._last_info = info_from_step(info, terminated, truncated)
             self.env._last_reward = float(reward)
             if self._recording and self._rows is not None:
+                # the simulated Panda (joint torques and IK) only matters for the recording
+                torques = self.device.render_step(feedback)
+                self.device.track(state, time_s=int(state.steps) * self.step_period_s)
                 rows = self._rows
                 rows["joint_torques_n_m"].append(torques)
                 rows["action"].append(action)
@@ -384,9 +387,12 @@ class TeleopSession:
 
     def _publish(self, info: Any, feedback: np.ndarray | None) -> ViewFrame:
         state = self.env._state
-        frame = frame_from_state(state, self.loop, time_s=int(state.steps) * self.step_period_s, info=info,
+        steps = int(state.steps)
+        if steps % STATS_EVERY_STEPS == 0 or state.done or self._stats is None:
+            self._stats = tick_stats_dict(self.loop.stats)  # sorts every tick period: not on every step
+        frame = frame_from_state(state, self.loop, time_s=steps * self.step_period_s, info=info,
                                  feedback_n=feedback, applied_force_n=self._force, with_rays=self.with_rays,
-                                 target_position_m=self.target_m, tick_stats=self.loop.stats,
+                                 target_position_m=self.target_m, tick_stats=self._stats,
                                  label="teleoperation")
         with self._frame_lock:
             self._frame = frame

@@ -17,6 +17,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+# Python hands the GIL between threads every 5 ms by default; the haptic loop's thread waits for it between
+# decision steps, so the teleop process asks for 0.5 ms (the loop, the bridge and the page share one process).
+SWITCH_INTERVAL_S = 0.0005
+
 
 def _add_server_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--host", default="127.0.0.1",
@@ -129,6 +133,7 @@ def run_teleop(args: argparse.Namespace) -> int:
     from hapticsim.viewer.app import start_server
     from hapticsim.viewer.teleop_app import TeleopApp
 
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     coupling = CouplingParams() if args.stiffness is None else CouplingParams(stiffness_n_per_m=args.stiffness)
     from hapticsim.envs import EnvConfig
 

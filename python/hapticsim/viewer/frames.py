@@ -34,7 +34,9 @@ def field(result: Any, name: str, default: Any = None) -> Any:
 
 def tick_stats_dict(stats: Any) -> dict[str, Any]:
     """The loop's tick statistics (dict or attribute class) as a plain dict of TICK_STAT_FIELDS."""
-    return {k: field(stats, k) for k in TICK_STAT_FIELDS if field(stats, k) is not None}
+    if isinstance(stats, dict):
+        return {k: stats[k] for k in TICK_STAT_FIELDS if k in stats}
+    return {k: getattr(stats, k) for k in TICK_STAT_FIELDS if getattr(stats, k, None) is not None}
 
 
 @dataclass(frozen=True)
