@@ -145,6 +145,12 @@ def test_stop_keeps_a_prefix_discard_drops_it_and_numbering_continues_after_coll
     assert [p.name for p in paths] == [f"demo_{i:03d}.hsdemo" for i in range(4)]
     assert read_demonstration(paths[2]).meta["operator_style"] == "human"
     assert isinstance(read_demonstration(paths[3]).meta["operator_style"], dict)
+    # the mixed folder trains like any other: one set of (observation, action) pairs for the environment
+    from hapticsim.demos import load_pairs
+    from hapticsim.envs import EnvConfig
+
+    obs, act = load_pairs(tmp_path, obs_mode="force", env_config=EnvConfig(condition=1))
+    assert obs.shape == (sum(read_demonstration(p).length for p in paths), 8) and act.shape == (len(obs), 3)
 
 
 def test_set_target_rejects_bad_input(tmp_path) -> None:

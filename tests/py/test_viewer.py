@@ -97,6 +97,37 @@ def test_scripted_source_inserts_and_starts_the_next_episode() -> None:
     assert nxt.step == 0 and src.episode == 1 and not np.array_equal(nxt.tip_position_m, frames[0].tip_position_m)
 
 
+def test_policy_source_feeds_the_policy_its_observations_and_noise_when_sampling() -> None:
+    from hapticsim.viewer.sources import PolicySource
+
+    seen: list[tuple[int, ...]] = []
+
+    def mean_policy(obs: np.ndarray) -> np.ndarray:
+        seen.append(obs.shape)
+        return np.array([[1.0, 0.0, 0.0]])
+
+    src = PolicySource(mean_policy, EnvConfig(condition="fixed"), seed=0)
+    first = src.reset()
+    frames = [src.next() for _ in range(5)]
+    assert seen == [(1, 8)] * 5 and frames[-1].tip_position_m[0] > first.tip_position_m[0]
+    noises: list[np.ndarray] = []
+
+    def sampling_policy(obs: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        noises.append(noise)
+        return np.zeros((1, 3))
+
+    sampling_policy.deterministic = False  # type: ignore[attr-defined]
+    src = PolicySource(sampling_policy, EnvConfig(condition=1, obs_mode="visual"), seed=5)
+    src.reset()
+    src.next()
+    src.next()
+    assert len(noises) == 2 and noises[0].shape == (1, 3) and not np.array_equal(noises[0], noises[1])
+    again = PolicySource(sampling_policy, EnvConfig(condition=1, obs_mode="visual"), seed=5)
+    again.reset()
+    again.next()
+    np.testing.assert_array_equal(noises[2], noises[0])  # seeded per episode
+
+
 def test_rays_reach_their_hits(demo_file) -> None:
     import hapticsim._core as core
     from hapticsim.demos import read_demonstration
@@ -187,3 +218,16 @@ def test_cli_teleop_serves_with_a_device_bridge(tmp_path, capsys) -> None:
                  "--duration", "0.5"]) == 0
     out = capsys.readouterr().out
     assert f"http://127.0.0.1:{port}" in out and f"udp://127.0.0.1:{device_port}" in out
+
+
+def test_cli_view_plays_a_saved_policy(tmp_path, capsys) -> None:
+    from stable_baselines3 import PPO
+
+    from hapticsim.cli import main
+    from hapticsim.envs import PipeInsertionEnv
+
+    PPO("MlpPolicy", PipeInsertionEnv(obs_mode="force"), n_steps=64, batch_size=64, seed=0).save(tmp_path / "model")
+    port = free_port()
+    assert main(["view", "--run", str(tmp_path / "model.zip"), "--port", str(port), "--duration", "0.5",
+                 "--deterministic", "--condition", "2"]) == 0
+    assert f"http://127.0.0.1:{port}" in capsys.readouterr().out
