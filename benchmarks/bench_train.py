@@ -1,0 +1,198 @@
+"""Training benchmark (issue 15): env steps/s of the guided learner, its fixed cost, the force baseline and
+stable-baselines3's own PPO on the same environment and network.
+
+Runs, each through the public API on ``--threads`` torch threads (default 1: one core) and one
+environment thread:
+
+* the **guided force group** (``hapticsim.il.train.train_run``, group ``force``, ``--config``, default
+  ``configs/guided.yaml``: GAIL + BC + PPO with its 1000 BC pretraining updates) on one demonstration
+  collected with the simulated expert (``hapticsim.dci.collect``), ``--envs`` environments (default 4), at
+  two budgets (``--steps``, default 40,960 and 81,920). The marginal rate ``(n2 - n1) / (t2 - t1)`` is
+  ``guided_force_steps_per_s``; the fixed cost ``t1 - n1 / rate`` (start-up, the BC pretraining, the final
+  checkpoint) is ``guided_force_fixed_s``; ``guided_force_pretrain_s`` is the pretraining alone (timed
+  around ``GuidedPPO.pretrain_bc``);
+* the **force baseline** (group ``force-baseline``: PPO alone through the same trainer), same budgets;
+* **SB3's plain PPO** (``stable_baselines3.PPO``, its own collection and update) on the same environment
+  (the configuration's ``hapticsim`` section, force observations, the same number of environments,
+  ``VecNormalize`` as the trainer's), the same network (separate actor and critic MLPs of the
+  configuration's hidden_units x num_layers, SiLU) and the same PPO hyperparameters (n_steps = buffer_size
+  / envs, batch_size, num_epoch, learning rate), same budgets.
+
+``speedup_vs_before`` is ``guided_force_steps_per_s`` over the rate measured when issue 15 was filed
+(2,400 steps/s marginal, 24 s fixed, the same run on this 2-core machine); ``speedup_fixed_vs_before``
+the fixed cost's ratio, ``speedup_run_500k_vs_before`` a whole 500k-step run's, ``guided_vs_sb3_cost``
+the guided learner's cost per step relative to SB3's PPO (issue goal: <= 1.5). ``load_average`` is the
+machine's 1-minute load when the benchmark ends: figures taken on a loaded machine are slower. The
+``*_cpu_s`` figures are the same from this process's CPU time (one torch and one environment thread, so
+about one core's time), much less sensitive to other load than the wall-clock ones.
+
+Last line: one JSON object. ``--quick``: a smoke run (short budgets, 20 pretraining updates).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+BEFORE_GUIDED_STEPS_PER_S = 2400.0  # issue 15, measured on this 2-core machine before the speed-up
+BEFORE_GUIDED_FIXED_S = 24.0
+
+
+Clock = tuple[float, float]  # (wall seconds, CPU seconds of this process)
+
+
+def _now() -> Clock:
+    return time.perf_counter(), time.process_time()
+
+
+def _since(start: Clock) -> Clock:
+    wall, cpu = _now()
+    return wall - start[0], cpu - start[1]
+
+
+def _marginal(times: dict[int, Clock], which: int = 0) -> tuple[float, float]:
+    """(marginal steps/s, fixed seconds) from the wall (``which=0``) or CPU (1) times of two budgets."""
+    (n1, c1), (n2, c2) = sorted(times.items())
+    t1, t2 = c1[which], c2[which]
+    rate = (n2 - n1) / max(t2 - t1, 1e-9)
+    return rate, t1 - n1 / rate
+
+
+def _time_train_run(config: Any, group: str, demo: Path | None, steps: int, envs: int, out: Path,
+                    pretrain_times: list[float]) -> Clock:
+    from hapticsim.il.train import train_run
+    from hapticsim.il.trainer import GuidedPPO
+
+    original: Callable[..., dict[str, float]] = GuidedPPO.pretrain_bc
+
+    def timed(self: GuidedPPO, updates: int) -> dict[str, float]:
+        t0 = time.perf_counter()
+        try:
+            return original(self, updates)
+        finally:
+            pretrain_times.append(time.perf_counter() - t0)
+
+    GuidedPPO.pretrain_bc = timed  # type: ignore[method-assign]
+    try:
+        t0 = _now()
+        train_run(config, group, [demo] if demo is not None else None, seed=0, out_dir=out, total_steps=steps,
+                  num_envs=envs, progress=False)
+        return _since(t0)
+    finally:
+        GuidedPPO.pretrain_bc = original  # type: ignore[method-assign]
+
+
+def _time_sb3_ppo(config: Any, steps: int, envs: int) -> Clock:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
+    from stable_baselines3.common.vec_env import VecNormalize
+    from torch import nn
+
+    from hapticsim.envs.vec_env import PipeInsertionVecEnv
+
+    settings = config.group_settings("force-baseline")
+    hp, net = settings.hyperparameters, settings.network_settings
+    env_config = dataclasses.replace(config.hapticsim, obs_mode="force")
+    vec: Any = PipeInsertionVecEnv(envs, config=env_config)
+    if net.normalize:
+        vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=5.0)
+    arch = [net.hidden_units] * net.num_layers
+    t0 = _now()
+    model = PPO("MlpPolicy", vec, n_steps=max(1, hp.buffer_size // envs), batch_size=hp.batch_size,
+                n_epochs=hp.num_epoch, learning_rate=hp.learning_rate, gae_lambda=hp.lambd, ent_coef=hp.beta,
+                clip_range=hp.epsilon, policy_kwargs={"net_arch": {"pi": arch, "vf": arch}, "activation_fn": nn.SiLU},
+                seed=0, device="cpu", verbose=0)
+    model.set_logger(Logger(None, []))  # no output (SB3's default logger would create a $TMPDIR/SB3-* folder)
+    model.learn(total_timesteps=steps)
+    return _since(t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=Path("configs/guided.yaml"))
+    parser.add_argument("--steps", type=int, nargs=2, default=None, metavar=("N1", "N2"),
+                        help="the two budgets (env steps; default 40960 81920, --quick 4096 8192)")
+    parser.add_argument("--envs", type=int, default=4, help="environments per run")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core)")
+    parser.add_argument("--quick", action="store_true", help="smoke run: short budgets, 20 pretraining updates")
+    parser.add_argument("--skip", nargs="*", default=[], choices=["guided", "baseline", "sb3"],
+                        help="runs to leave out (their figures are null)")
+    args = parser.parse_args()
+    steps = args.steps or ([4096, 8192] if args.quick else [40960, 81920])
+    if len(set(steps)) != 2 or min(steps) < 1 or args.envs < 1 or args.threads < 1:
+        parser.error("--steps needs two different positive budgets; --envs and --threads must be >= 1")
+
+    import torch
+
+    from hapticsim.dci.collect import collect
+    from hapticsim.il.config import load_config
+
+    torch.set_num_threads(args.threads)
+    config = load_config(args.config)
+    if args.quick:
+        config = dataclasses.replace(config, guidance=dataclasses.replace(config.guidance, bc_pretrain_updates=20))
+    pretrain = config.guidance.pretrain_updates("force")
+    print(f"{args.config}: {args.envs} envs, {args.threads} torch thread(s), budgets {steps[0]} and {steps[1]} "
+          f"steps, {pretrain} BC pretraining updates (force group)")
+    result: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="bench_train_") as tmp:
+        root = Path(tmp)
+        t0 = time.perf_counter()
+        demo = collect(root / "demos", demos=1, condition=1, seed=0, progress=False)[0]
+        print(f"demonstration collected in {time.perf_counter() - t0:.1f} s")
+        rows: list[tuple[str, dict[int, Clock]]] = []
+        pretrain_times: list[float] = []
+        if "guided" not in args.skip:
+            times = {n: _time_train_run(config, "force", demo, n, args.envs, root / f"force_{n}", pretrain_times)
+                     for n in steps}
+            rows.append(("guided force group", times))
+            rate, fixed = _marginal(times)
+            cpu_rate, cpu_fixed = _marginal(times, 1)
+            result.update(guided_force_steps_per_s=round(rate), guided_force_fixed_s=round(fixed, 2),
+                          guided_force_pretrain_s=round(min(pretrain_times), 2) if pretrain_times else 0.0,
+                          guided_force_steps_per_cpu_s=round(cpu_rate), guided_force_fixed_cpu_s=round(cpu_fixed, 2))
+        if "baseline" not in args.skip:
+            times = {n: _time_train_run(config, "force-baseline", None, n, args.envs, root / f"baseline_{n}", [])
+                     for n in steps}
+            rows.append(("force baseline", times))
+            result["force_baseline_steps_per_s"] = round(_marginal(times)[0])
+            result["force_baseline_steps_per_cpu_s"] = round(_marginal(times, 1)[0])
+        if "sb3" not in args.skip:
+            times = {n: _time_sb3_ppo(config, n, args.envs) for n in steps}
+            rows.append(("SB3 plain PPO", times))
+            result["sb3_plain_ppo_steps_per_s"] = round(_marginal(times)[0])
+            result["sb3_plain_ppo_steps_per_cpu_s"] = round(_marginal(times, 1)[0])
+    print(f"{'run (wall; CPU)':<20} {f'{steps[0]} steps':>16} {f'{steps[1]} steps':>16} {'marginal steps/s':>18} "
+          f"{'fixed s':>12}")
+    for name, times in rows:
+        (rate, fixed), (cpu_rate, cpu_fixed) = _marginal(times), _marginal(times, 1)
+        cells = [f"{times[n][0]:.1f}; {times[n][1]:.1f} s" for n in steps]
+        print(f"{name:<20} {cells[0]:>16} {cells[1]:>16} {f'{rate:.0f}; {cpu_rate:.0f}':>18} "
+              f"{f'{fixed:.1f}; {cpu_fixed:.1f}':>12}")
+    if "guided_force_steps_per_s" in result:
+        rate, fixed = result["guided_force_steps_per_s"], max(result["guided_force_fixed_s"], 1e-3)
+        run = 500_000
+        result["speedup_vs_before"] = round(rate / BEFORE_GUIDED_STEPS_PER_S, 2)
+        result["speedup_fixed_vs_before"] = round(BEFORE_GUIDED_FIXED_S / fixed, 2)
+        result["speedup_run_500k_vs_before"] = round(
+            (BEFORE_GUIDED_FIXED_S + run / BEFORE_GUIDED_STEPS_PER_S) / (fixed + run / rate), 2)
+        if "sb3_plain_ppo_steps_per_s" in result:
+            result["guided_vs_sb3_cost"] = round(result["sb3_plain_ppo_steps_per_s"] / rate, 2)
+        print(f"pretraining ({pretrain} BC updates): {result['guided_force_pretrain_s']:.1f} s")
+    for key in ("guided_force_steps_per_s", "guided_force_fixed_s", "force_baseline_steps_per_s",
+                "sb3_plain_ppo_steps_per_s"):
+        result.setdefault(key, None)
+    result.update(envs=args.envs, torch_threads=args.threads, steps=steps, quick=bool(args.quick),
+                  load_average=round(os.getloadavg()[0], 2))
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
