@@ -119,15 +119,13 @@ def _check_device(text: str) -> str:
 
 
 def _train(args: argparse.Namespace) -> int:
+    from hapticsim.configs import resolve
     from hapticsim.il.config import load_config
     from hapticsim.il.train import train_run
 
-    _check_device(args.device)
-
-    demos = args.demos[0] if args.demos and len(args.demos) == 1 else args.demos  # one directory or file
-    from hapticsim.configs import resolve
-
     config = load_config(resolve(args.config))
+    _check_device(args.device)
+    demos = args.demos[0] if args.demos and len(args.demos) == 1 else args.demos  # one directory or file
     result = train_run(config, args.group, demos, args.seed, args.out, total_steps=args.steps,
                        num_envs=args.envs, resume=args.resume, progress=not args.no_progress, device=args.device)
     print(f"{args.group} (seed {args.seed}): final model {result.final_model_path}, "
