@@ -7,7 +7,7 @@ can print it as it is (and show the traceback only when asked). Every class here
 
 from __future__ import annotations
 
-__all__ = ["ArtifactError", "DeviceError", "HapticsimError"]
+__all__ = ["ArtifactError", "DeviceError", "HapticsimError", "UsageError"]
 
 
 class HapticsimError(Exception):
@@ -17,6 +17,11 @@ class HapticsimError(Exception):
 class ArtifactError(HapticsimError, ValueError):
     """A run's file (model zip, normaliser statistics, checkpoint, manifest) is missing, damaged or refused;
     the message names the file."""
+
+
+class UsageError(HapticsimError, ValueError):
+    """An argument, or a combination of arguments, that cannot be used (an unknown group, a run folder that
+    already holds another run, a resume with other settings); the message names the argument."""
 
 
 class DeviceError(HapticsimError, ValueError):

@@ -403,3 +403,21 @@ def test_shapes_that_claim_more_than_the_file_holds_are_refused(model, tmp_path)
     _rewrite(run / "final_model.zip", {"data": json.dumps(data).encode(), "policy.pth": buf.getvalue()})
     with pytest.raises(ArtifactError, match="is not one of the supported"):
         load_model(run / "final_model.zip")
+
+
+def test_user_errors_are_the_projects_own_types(tmp_path):
+    """What a user can get wrong raises a HapticsimError (still a ValueError), so the CLI prints it as one line."""
+    from hapticsim.errors import UsageError
+    from hapticsim.eval import evaluate_policy
+    from hapticsim.il.config import ConfigError, load_config
+    from hapticsim.il.train import train_run
+
+    config = load_config("behaviors:\n  P: {}\n")
+    with pytest.raises(UsageError, match="group: expected one of"):
+        train_run(config, "nope", None, seed=0, out_dir=tmp_path / "run")
+    with pytest.raises(UsageError, match="trials: expected an integer >= 1"):
+        evaluate_policy(lambda o: np.zeros((len(o), 3)), trials=0)
+    with pytest.raises(ConfigError) as info:
+        load_config("behaviors: 3\n")
+    assert isinstance(info.value, HapticsimError) and isinstance(info.value, ValueError)
+    assert issubclass(ArtifactError, HapticsimError) and issubclass(UsageError, ValueError)

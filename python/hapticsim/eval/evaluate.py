@@ -41,6 +41,7 @@ import numpy as np
 from hapticsim import _core
 from hapticsim.envs.config import DISTANCE_OBS, OBS_MODES, EnvConfig
 from hapticsim.envs.start_states import normalize_condition
+from hapticsim.errors import ArtifactError, UsageError
 from hapticsim.il.artifacts import (
     OBS_RMS_FILE,
     OBS_RMS_FILES,
@@ -120,9 +121,9 @@ def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfi
     from hapticsim.envs.vec_env import PipeInsertionVecEnv
 
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-        raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
+        raise UsageError(f"trials: expected an integer >= 1, got {trials!r}")
     if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
-        raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
+        raise UsageError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
     base = env_config if env_config is not None else EnvConfig()
     config = dataclasses.replace(base, condition=normalize_condition(condition))
     n = min(num_envs, trials)
@@ -131,7 +132,7 @@ def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfi
         env_hook(venv)
     stochastic = not getattr(policy_fn, "deterministic", True)
     if stochastic and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
-        raise ValueError(f"seed: a sampling policy needs an integer seed >= 0, got {seed!r}")
+        raise UsageError(f"seed: a sampling policy needs an integer seed >= 0, got {seed!r}")
     act_shape = venv.action_space.shape
     assert act_shape is not None
     act_dim = int(np.prod(act_shape))
@@ -214,8 +215,8 @@ def load_policy(run_dir_or_model_path: str | os.PathLike[str], device: str = "cp
     if rms is None and Path(run_dir_or_model_path).is_dir():
         rms = load_obs_rms(run_dir_or_model_path)
     if rms is not None and rms.mean.shape != model.observation_space.shape:
-        raise ValueError(f"obs_rms mean has shape {rms.mean.shape}, the model expects "
-                         f"{model.observation_space.shape}")
+        raise ArtifactError(f"{model_path.parent}: normaliser statistics of shape {rms.mean.shape}, the model "
+                            f"{model_path.name} expects {model.observation_space.shape}")
     if deterministic is None:
         deterministic = bool(run_deterministic(model_path))
     return LoadedPolicy(model, rms, model_path, deterministic=deterministic)

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from hapticsim.errors import ArtifactError, UsageError
 from hapticsim.eval.evaluate import EvalResult
 
 TABLES = {  # number -> (group, condition, title)
@@ -53,7 +54,7 @@ def normalize_group(group: str) -> str:
     if g in ("rl_baseline", "rl"):
         return "rl"
     if g not in GROUP_STYLE:
-        raise ValueError(f"group: expected one of {sorted(GROUP_STYLE)}, got {group!r}")
+        raise UsageError(f"group: expected one of {sorted(GROUP_STYLE)}, got {group!r}")
     return g
 
 
@@ -149,7 +150,7 @@ def read_curve(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
     with Path(path).open(newline="") as f:
         reader = csv.DictReader(f)
         if reader.fieldnames is None or not {"step", "reward"} <= set(reader.fieldnames):
-            raise ValueError(f"{path}: expected columns step and reward, got {reader.fieldnames}")
+            raise ArtifactError(f"{path}: expected columns step and reward, got {reader.fieldnames}")
         for row in reader:
             steps.append(float(row["step"]))
             rewards.append(float(row["reward"]))

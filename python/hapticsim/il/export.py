@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from hapticsim.errors import ArtifactError
 from hapticsim.il.artifacts import ObsRMS, find_model, load_model, load_obs_rms
 
 OPSET = 17
@@ -36,7 +37,7 @@ class DeterministicActor(nn.Module):
     def __init__(self, policy: Any, obs_rms: ObsRMS | None = None) -> None:
         super().__init__()
         if getattr(policy, "squash_output", False) or getattr(policy, "use_sde", False):
-            raise ValueError("export supports Gaussian policies without gSDE/squashing only")
+            raise ArtifactError("export supports Gaussian policies without gSDE/squashing only")
         self.features_extractor = policy.pi_features_extractor
         self.mlp_extractor = policy.mlp_extractor
         self.action_net = policy.action_net

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from hapticsim.envs.config import EnvConfig
+from hapticsim.errors import UsageError
 from hapticsim.il.structure import (
     ConfigError,
     at_key,
@@ -390,7 +391,7 @@ class StudyConfig:
         """The behavior name ``group``'s runs use: ``guidance.groups.<group>.behavior`` if given, else the
         first behavior listed (None when only ``default_settings`` are given)."""
         if group not in GROUP_NAMES:
-            raise ValueError(f"group: expected one of {', '.join(GROUP_NAMES)}, got {short_repr(group)}")
+            raise UsageError(f"group: expected one of {', '.join(GROUP_NAMES)}, got {short_repr(group)}")
         name = self.guidance.groups.get(group, GroupGuidance()).behavior
         if name is None and self.behaviors:
             name = next(iter(self.behaviors))

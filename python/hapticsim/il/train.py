@@ -62,7 +62,7 @@ from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import VecNormalize
 
 from hapticsim.envs.vec_env import PipeInsertionVecEnv
-from hapticsim.errors import ArtifactError
+from hapticsim.errors import ArtifactError, UsageError
 from hapticsim.il.artifacts import (
     find_checkpoints,
     load_vec_normalize,
@@ -257,7 +257,7 @@ def _resume(model: GuidedPPO, venv: PipeInsertionVecEnv, checkpoints: list[tuple
             continue
         for key in RESUME_KEYS:
             if ckpt.manifest.get(key) != manifest[key]:
-                raise ValueError(f"--resume: the checkpoint in {path} was made with another {key} "
+                raise UsageError(f"--resume: the checkpoint in {path} was made with another {key} "
                                  f"({str(ckpt.manifest.get(key))[:200]!r}); resume with the run's own settings")
         try:
             start = _apply_checkpoint(model, venv, ckpt)
@@ -419,14 +419,14 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     uninterrupted one would (module docstring: checkpoint boundaries start fresh episodes).
     """
     if group not in GROUPS:
-        raise ValueError(f"group: expected one of {', '.join(GROUPS)}, got {group!r}")
+        raise UsageError(f"group: expected one of {', '.join(GROUPS)}, got {group!r}")
     device = resolve_device(device)  # before anything is built; the manifest records the device really used
     spec = GROUPS[group]
     behavior = config.group_behavior(group) if behavior is None else behavior
     settings: TrainerSettings = config.behavior(behavior)
     total = int(settings.max_steps if total_steps is None else total_steps)
     if total <= 0:
-        raise ValueError(f"total_steps must be positive, got {total}")
+        raise UsageError(f"total_steps must be positive, got {total}")
     out_dir = Path(out_dir)
     env_config = dataclasses.replace(config.hapticsim, obs_mode=spec.obs_mode)
 
@@ -434,18 +434,18 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     if spec.demos:
         demos = _demo_list(demo_paths)
         if demos is None:
-            raise ValueError(f"group {group!r} learns from demonstrations: give demonstration files or a "
+            raise UsageError(f"group {group!r} learns from demonstrations: give demonstration files or a "
                              "directory (--demos)")
         for p in [demos] if isinstance(demos, Path) else demos:
             if not p.exists():
-                raise ValueError(f"group {group!r}: demonstration path {p} does not exist")
+                raise UsageError(f"group {group!r}: demonstration path {p} does not exist")
         from hapticsim.demos.format import load_pairs
 
         demo_obs, demo_actions = load_pairs(demos, obs_mode=spec.obs_mode, env_config=env_config)
 
     existing = find_checkpoints(out_dir)
     if existing and not resume:
-        raise ValueError(f"{out_dir} already holds checkpoints (newest: step {existing[-1][0]}); use --resume to "
+        raise UsageError(f"{out_dir} already holds checkpoints (newest: step {existing[-1][0]}); use --resume to "
                          "continue that run, or another output folder")
     manifest = {"format": CHECKPOINT_FORMAT, "seed": int(seed), "group": group, "num_envs": int(num_envs),
                 "total_steps": total, "device": device, "behavior": behavior, "config": dump_config(config),
@@ -460,7 +460,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
                 continue  # damaged: _resume warns about it
             for key in RESUME_KEYS:
                 if previous.get(key) != manifest[key]:
-                    raise ValueError(f"--resume: the checkpoint in {path} was made with another {key} "
+                    raise UsageError(f"--resume: the checkpoint in {path} was made with another {key} "
                                      f"({str(previous.get(key))[:200]!r}); resume with the run's own settings")
             break
 
