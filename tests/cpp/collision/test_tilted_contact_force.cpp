@@ -9,7 +9,7 @@
 #include "analytic_tubes.hpp"
 #include "hapticsim/collision/contact_query.hpp"
 #include "hapticsim/collision/ray_caster.hpp"
-#include "hapticsim/task/haptic_step.hpp"
+#include "hapticsim/dynamics/haptic_step.hpp"
 
 namespace hapticsim {
 namespace {
