@@ -12,3 +12,7 @@ echo "[test] pytest"
 .venv/bin/python -m pytest -q tests/py
 echo "[test] ruff"
 .venv/bin/ruff check python tests/py benchmarks
+# --- fuzzing (tests/fuzz/, DEVELOPERS.md "Demonstration files"): Hypothesis with more examples, then atheris
+echo "[test] fuzzing: Hypothesis (ci profile), atheris (bounded, seeded from tests/fuzz/corpus)"
+.venv/bin/python -m pytest -q tests/py/test_fuzz_*.py --hypothesis-profile ci
+.venv/bin/python tests/fuzz/run_atheris.py --seconds 60

@@ -6,6 +6,15 @@ import os
 from collections.abc import Iterator
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# Fuzzing (tests/py/test_fuzz_*.py): a few examples per test in a plain run, more in CI's fuzzing block
+# (scripts/test.sh: --hypothesis-profile ci); no example database written into the checkout.
+for _name, _examples in (("dev", 40), ("ci", 600)):
+    settings.register_profile(_name, max_examples=_examples, deadline=5000, database=None, print_blob=True,
+                              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                                     HealthCheck.function_scoped_fixture])
+settings.load_profile("dev")
 
 
 @pytest.fixture(autouse=True, scope="session")
