@@ -55,7 +55,7 @@ class _Progress:
         self.done = 0
         if enabled:
             try:
-                from tqdm import tqdm  # type: ignore[import-untyped, import-not-found, unused-ignore]
+                from tqdm import tqdm
             except ImportError:
                 tqdm = None
             if tqdm is not None:

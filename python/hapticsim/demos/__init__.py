@@ -4,6 +4,8 @@ See :mod:`hapticsim.demos.codec` for the on-disk format, :mod:`hapticsim.demos.d
 loaders, and DEVELOPERS.md, "Demonstration files".
 """
 
+from typing import Any
+
 from hapticsim.demos.codec import FORMAT_VERSION, SUFFIX, DemoFormatError, printable, write_demonstration
 from hapticsim.demos.dataset import Demonstration, load_directory, load_pairs, read_demonstration
 
@@ -11,7 +13,7 @@ __all__ = ["FORMAT_VERSION", "SUFFIX", "DemoFormatError", "Demonstration", "expo
            "load_pairs", "printable", "read_demonstration", "write_demonstration"]
 
 
-def export_minari(*args, **kwargs):  # type: ignore[no-untyped-def]
+def export_minari(*args: Any, **kwargs: Any) -> Any:
     """See :func:`hapticsim.demos.minari_export.export_minari` (imports minari lazily)."""
     from hapticsim.demos.minari_export import export_minari as _export
 

@@ -67,7 +67,7 @@ import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -360,6 +360,16 @@ def _fail(path: Path, problem: str) -> DemoFormatError:
     return DemoFormatError(f"{printable(path)}: {problem}")
 
 
+class _Source(Protocol):
+    """What the reader reads from: an open binary file or an io.BytesIO."""
+
+    def read(self, size: int = -1, /) -> bytes: ...
+
+    def readinto(self, buffer: memoryview, /) -> int | None: ...
+
+    def seek(self, offset: int, whence: int = 0, /) -> int: ...
+
+
 class _Malformed(Exception):
     """A header problem found while reading (turned into a DemoFormatError naming the file)."""
 
@@ -477,21 +487,21 @@ def _check_header(header: dict[str, Any], version: int) -> tuple[list[_Entry], i
     return out, n, header["meta"]
 
 
-def _read_exact(fh: BinaryIO, size: int) -> bytes:
+def _read_exact(fh: _Source, size: int) -> bytes:
     return fh.read(size)
 
 
-def _read_into(fh: BinaryIO, view: memoryview) -> int:
+def _read_into(fh: _Source, view: memoryview) -> int:
     filled = 0
     while filled < len(view):
-        got = fh.readinto(view[filled:])  # type: ignore[attr-defined]
+        got = fh.readinto(view[filled:])
         if not got:
             break
         filled += got
     return filled
 
 
-def _checksum_ok(fh: BinaryIO, size: int) -> bool:
+def _checksum_ok(fh: _Source, size: int) -> bool:
     """Whether the file's last 32 bytes are the SHA-256 of the rest (streamed in 1 MiB chunks)."""
     if size < DIGEST_BYTES:
         return False
@@ -506,7 +516,7 @@ def _checksum_ok(fh: BinaryIO, size: int) -> bool:
     return digest.digest() == fh.read(DIGEST_BYTES)
 
 
-def _decode(fh: BinaryIO, size: int, path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+def _decode(fh: _Source, size: int, path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Validate and decode a file of `size` bytes read from `fh` (at its start). Reads the preamble, then
     the header (bounded), checks every header field, then reads exactly the arrays the header describes
     into their own buffers while hashing: memory stays within the file's size plus the header."""

@@ -25,8 +25,8 @@ DEFAULT_ENV_ID = "hapticsim/PipeInsertion-v0"
 
 def _import_minari() -> Any:
     try:
-        import minari  # type: ignore[import-untyped, import-not-found, unused-ignore]
-        from minari.data_collector import EpisodeBuffer  # type: ignore[import-untyped, import-not-found, unused-ignore]
+        import minari
+        from minari.data_collector import EpisodeBuffer
     except ImportError as err:  # pragma: no cover - exercised only without minari
         raise ImportError("exporting to Minari needs the minari package: pip install \"hapticsim[minari]\" "
                           "(or pip install \"minari[hdf5]>=0.5\")") from err
