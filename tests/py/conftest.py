@@ -9,9 +9,11 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 # Fuzzing (tests/py/test_fuzz_*.py): a few examples per test in a plain run, more in CI's fuzzing block
-# (scripts/test.sh: --hypothesis-profile ci); no example database written into the checkout.
+# (scripts/test.sh: --hypothesis-profile ci); no example database written into the checkout. The
+# per-example deadline is the tests' own (tests/fuzz/properties.py, bounded: an alarm that also stops a
+# hang); Hypothesis' deadline is off, as it fails on timings of a loaded machine.
 for _name, _examples in (("dev", 40), ("ci", 600)):
-    settings.register_profile(_name, max_examples=_examples, deadline=5000, database=None, print_blob=True,
+    settings.register_profile(_name, max_examples=_examples, deadline=None, database=None, print_blob=True,
                               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                                      HealthCheck.function_scoped_fixture])
 settings.load_profile("dev")

@@ -6,6 +6,7 @@ time and memory bounds. Every file of tests/fuzz/corpus/manifest/ is replayed as
 
 from __future__ import annotations
 
+import importlib
 import io
 import json
 import sys
@@ -36,10 +37,12 @@ json_values = st.recursive(
 )
 
 
-def _artifacts() -> Any:
-    from hapticsim.il import artifacts
+# imported here, not in the first example (it imports torch: seconds)
+_ARTIFACTS = importlib.import_module("hapticsim.il.artifacts") if il_loaders_hardened() else None
 
-    return artifacts
+
+def _artifacts() -> Any:
+    return _ARTIFACTS
 
 
 def _check(load: Any, path: Path) -> None:
