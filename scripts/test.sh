@@ -14,3 +14,7 @@ echo "[test] ruff"
 .venv/bin/ruff check python tests/py benchmarks
 echo "[test] mypy (python/hapticsim; modules not yet clean are listed in pyproject.toml)"
 .venv/bin/mypy
+# --- fuzzing (tests/fuzz/, DEVELOPERS.md "Demonstration files"): Hypothesis with more examples, then atheris
+echo "[test] fuzzing: Hypothesis (ci profile), atheris (bounded, seeded from tests/fuzz/corpus)"
+.venv/bin/python -m pytest -q tests/py/test_fuzz_*.py --hypothesis-profile ci
+.venv/bin/python tests/fuzz/run_atheris.py --seconds 60
