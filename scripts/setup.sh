@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 DEBIAN_PACKAGES=(libeigen3-dev libbullet-dev libbullet-extras-dev libfcl-dev liboctomap-dev libccd-dev
-                 libgtest-dev)
+                 libgtest-dev clang-format)
 missing=()
 for pkg in "${DEBIAN_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
