@@ -71,7 +71,8 @@ void BindCollision(py::module_& m) {
             }
             return result;
           },
-          py::arg("T_world_outer"), py::arg("T_world_inner"), py::arg_v("request", ContactRequest(), "ContactRequest()"),
+          py::arg("T_world_outer"), py::arg("T_world_inner"),
+          py::arg_v("request", ContactRequest(), "ContactRequest()"),
           "Contacts between the pipes posed by 4x4 rigid transforms (frames O and I in the world).");
 
   // ---- ray caster: Eq. 4-6 normal estimator, 64-ray visual sensor -----------------------------------
@@ -80,20 +81,22 @@ void BindCollision(py::module_& m) {
   m.attr("VISUAL_AZIMUTHS") = kVisualAzimuths;
   m.attr("MAX_NORMAL_RAYS") = kMaxNormalRays;
 
-  py::enum_<RayHitType>(m, "RayHitType",
-                        "What a ray hit; the value is the one-hot column of the visual observation.")
+  py::enum_<RayHitType>(m, "RayHitType", "What a ray hit; the value is the one-hot column of the visual observation.")
       .value("OUTER_PIPE", RayHitType::kOuterPipe)
       .value("PAD", RayHitType::kPad)
       .value("NOTHING", RayHitType::kNothing);
 
   py::class_<RayHit>(m, "RayHit", "Closest hit of one ray (world frame).")
       .def_property_readonly("type", [](const RayHit& h) { return h.type; })
-      .def_property_readonly("distance_m", [](const RayHit& h) { return h.distance_m; },
-                             "Distance from the origin (m); max_range_m when nothing was hit.")
-      .def_property_readonly("point_m", [](const RayHit& h) { return FromVector3(h.point_world_m); },
-                             "(3,) origin + distance * unit direction (m).")
-      .def_property_readonly("normal", [](const RayHit& h) { return FromVector3(h.normal_world); },
-                             "(3,) outward unit normal of the solid hit; zeros when nothing was hit.")
+      .def_property_readonly(
+          "distance_m", [](const RayHit& h) { return h.distance_m; },
+          "Distance from the origin (m); max_range_m when nothing was hit.")
+      .def_property_readonly(
+          "point_m", [](const RayHit& h) { return FromVector3(h.point_world_m); },
+          "(3,) origin + distance * unit direction (m).")
+      .def_property_readonly(
+          "normal", [](const RayHit& h) { return FromVector3(h.normal_world); },
+          "(3,) outward unit normal of the solid hit; zeros when nothing was hit.")
       .def("__repr__", [](const RayHit& h) {
         return "RayHit(type=" + std::to_string(static_cast<int>(h.type)) +
                ", distance_m=" + std::to_string(h.distance_m) + ")";
@@ -115,13 +118,16 @@ void BindCollision(py::module_& m) {
       .def("validate", &NormalEstimatorParams::Validate, "Raise ValueError naming the first invalid field.");
 
   py::class_<NormalEstimate>(m, "NormalEstimate", "Result of RayCaster.estimate_normal (world frame).")
-      .def_property_readonly("normal", [](const NormalEstimate& e) { return FromVector3(e.normal); },
-                             "(3,) unit normal out of the outer pipe's surface (normal . approach < 0).")
-      .def_property_readonly("centroid_m", [](const NormalEstimate& e) { return FromVector3(e.centroid_m); },
-                             "(3,) Eq. 4 centroid of the valid hits (m); the contact point on fallback.")
+      .def_property_readonly(
+          "normal", [](const NormalEstimate& e) { return FromVector3(e.normal); },
+          "(3,) unit normal out of the outer pipe's surface (normal . approach < 0).")
+      .def_property_readonly(
+          "centroid_m", [](const NormalEstimate& e) { return FromVector3(e.centroid_m); },
+          "(3,) Eq. 4 centroid of the valid hits (m); the contact point on fallback.")
       .def_property_readonly("num_hits", [](const NormalEstimate& e) { return e.num_hits; })
-      .def_property_readonly("used_fallback", [](const NormalEstimate& e) { return e.used_fallback; },
-                             "True when fewer than 3 usable hits: normal = -approach.")
+      .def_property_readonly(
+          "used_fallback", [](const NormalEstimate& e) { return e.used_fallback; },
+          "True when fewer than 3 usable hits: normal = -approach.")
       .def("__repr__", [](const NormalEstimate& e) {
         return "NormalEstimate(num_hits=" + std::to_string(e.num_hits) +
                ", used_fallback=" + (e.used_fallback ? std::string("True") : std::string("False")) + ")";
@@ -145,8 +151,8 @@ void BindCollision(py::module_& m) {
       .def_property_readonly("num_triangles", &RayCaster::num_triangles)
       .def(
           "cast_ray",
-          [](const RayCaster& rc, const ArrayLike& T_world_outer, const ArrayLike& origin_m,
-             const ArrayLike& direction, double max_range_m) {
+          [](const RayCaster& rc, const ArrayLike& T_world_outer, const ArrayLike& origin_m, const ArrayLike& direction,
+             double max_range_m) {
             const Eigen::Isometry3d T = ToPose(T_world_outer, "T_world_outer");
             const Eigen::Vector3d origin = ToVector3(origin_m, "origin_m");
             const Eigen::Vector3d dir = ToVector3(direction, "direction");
@@ -186,7 +192,8 @@ void BindCollision(py::module_& m) {
             }
             return out;
           },
-          py::arg("T_world_outer"), py::arg("T_world_inner"), py::arg_v("params", VisualSensorParams(), "VisualSensorParams()"),
+          py::arg("T_world_outer"), py::arg("T_world_inner"),
+          py::arg_v("params", VisualSensorParams(), "VisualSensorParams()"),
           "(64, 4) float64 visual observation. Row 16*j + k: ring j = 0..3 (innermost first) at polar angle "
           "max_polar_angle_deg*(2j+1)/8 about +x of frame I, azimuth 2*pi*k/16 from +y towards +z, from the "
           "sensor at (-mount_offset_m, 0, 0) in frame I. Columns: one-hot [outer pipe, pad, nothing], then the "

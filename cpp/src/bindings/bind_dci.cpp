@@ -8,8 +8,8 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
-#include "results.hpp"
 #include "hapticsim/dci/haptic_loop.hpp"
+#include "results.hpp"
 
 namespace hapticsim::bindings {
 
@@ -20,16 +20,16 @@ void BindDci(py::module_& m) {
 
   py::class_<HapticLoopParams>(m, "HapticLoopParams",
                                "Haptic loop options: real-time pacing and the feedback safety limits.")
-      .def(py::init([](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick,
-                       double tick_budget_s) {
-             HapticLoopParams p;
-             p.realtime = realtime;
-             p.feedback_limit_n = feedback_limit_n;
-             p.feedback_rate_limit_n_per_tick = feedback_rate_limit_n_per_tick;
-             p.tick_budget_s = tick_budget_s;
-             p.Validate();
-             return p;
-           }),
+      .def(py::init(
+               [](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick, double tick_budget_s) {
+                 HapticLoopParams p;
+                 p.realtime = realtime;
+                 p.feedback_limit_n = feedback_limit_n;
+                 p.feedback_rate_limit_n_per_tick = feedback_rate_limit_n_per_tick;
+                 p.tick_budget_s = tick_budget_s;
+                 p.Validate();
+                 return p;
+               }),
            py::kw_only(), py::arg("realtime") = HapticLoopParams().realtime,
            py::arg("feedback_limit_n") = HapticLoopParams().feedback_limit_n,
            py::arg("feedback_rate_limit_n_per_tick") = HapticLoopParams().feedback_rate_limit_n_per_tick,

@@ -9,9 +9,9 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
-#include "results.hpp"
 #include "hapticsim/dynamics/handle_dynamics.hpp"
 #include "hapticsim/dynamics/haptic_step.hpp"
+#include "results.hpp"
 
 namespace hapticsim::bindings {
 
@@ -28,9 +28,8 @@ void BindDynamics(py::module_& m) {
                                     "array per HapticStepOutput field, and step_ns.");
   DefColumns<HapticStepTrace, HapticStepOutput>(trace, "(one row per tick)");
   trace.def_readonly("step_ns", &HapticStepTrace::step_ns, "C++ wall-clock nanoseconds of every tick (N,) int64")
-      .def("__repr__", [](const HapticStepTrace& t) {
-        return "HapticStepTrace(ticks=" + std::to_string(t.rows.size()) + ")";
-      });
+      .def("__repr__",
+           [](const HapticStepTrace& t) { return "HapticStepTrace(ticks=" + std::to_string(t.rows.size()) + ")"; });
 
   // ---- handle dynamics -------------------------------------------------------------------------
   py::class_<HandleDynamicsParams>(m, "HandleDynamicsParams",
@@ -44,8 +43,9 @@ void BindDynamics(py::module_& m) {
       .def_readwrite("request", &HandleDynamicsParams::request, "contact query options (ContactRequest)")
       .def("validate", &HandleDynamicsParams::Validate, "Raise ValueError naming the first bad field.");
 
-  py::class_<HandleState>(m, "HandleState", "Mutable handle state: tip position, velocity, impedance state. One caller at a time: tick() "
-                                    "releases the GIL while it updates the state.")
+  py::class_<HandleState>(m, "HandleState",
+                          "Mutable handle state: tip position, velocity, impedance state. One caller at a time: tick() "
+                          "releases the GIL while it updates the state.")
       .def(py::init<>())
       .def_property(
           "position_m", [](const HandleState& s) { return FromVector3(s.position_m); },
@@ -59,7 +59,8 @@ void BindDynamics(py::module_& m) {
       .def(
           "T_world_inner", [](const HandleState& s) { return FromPose(s.T_world_inner()); },
           "The inner pipe's pose (4, 4): a pure translation to position_m.")
-      .def("copy", [](const HandleState& s) { return HandleState(s); }, "An independent copy.");
+      .def(
+          "copy", [](const HandleState& s) { return HandleState(s); }, "An independent copy.");
 
   py::class_<HandleDynamics>(m, "HandleDynamics",
                              "Translating handle driven by a commanded force plus the Eq. 1 contact force "

@@ -11,10 +11,10 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
-#include "results.hpp"
 #include "hapticsim/env/batch.hpp"
 #include "hapticsim/env/pipe_insertion.hpp"
 #include "hapticsim/env/reward.hpp"
+#include "results.hpp"
 
 namespace hapticsim::bindings {
 
@@ -50,7 +50,8 @@ void BindEnv(py::module_& m) {
   m.attr("FORCE_OBS_DIM") = kForceObsDim;
   m.attr("VISUAL_OBS_DIM") = kVisualObsDim;
   m.attr("POSITION_OBS_DIM") = kPositionObsDim;
-  m.def("observation_dim", &ObservationDim, py::arg("mode"), py::arg_v("distance_obs", DistanceObs::kScalar, "DistanceObs.SCALAR"),
+  m.def("observation_dim", &ObservationDim, py::arg("mode"),
+        py::arg_v("distance_obs", DistanceObs::kScalar, "DistanceObs.SCALAR"),
         "Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).");
 
   // ---- reward: Eq. 11 and the task term ------------------------------------------------------
@@ -60,7 +61,6 @@ void BindEnv(py::module_& m) {
       .def_readwrite("equal_tolerance_n", &RewardParams::equal_tolerance_n,
                      "Force norms within this (N) count as equal in Eq. 11, >= 0.")
       .def("validate", &RewardParams::Validate, "Raise ValueError naming the first invalid field.");
-
 
   m.def(
       "eq11_reward",
@@ -76,8 +76,9 @@ void BindEnv(py::module_& m) {
       "-1/MaxStep otherwise.");
 
   m.def(
-      "task_progress_reward", [](const RewardParams& params, bool success) { return TaskProgressReward(params, success); },
-      py::arg("params"), py::arg("success"), "+1 on the success step, -1/MaxStep on every step before it.");
+      "task_progress_reward",
+      [](const RewardParams& params, bool success) { return TaskProgressReward(params, success); }, py::arg("params"),
+      py::arg("success"), "+1 on the success step, -1/MaxStep on every step before it.");
 
   m.def(
       "step_reward",
@@ -111,12 +112,14 @@ void BindEnv(py::module_& m) {
       .def("validate", &PipeInsertionParams::Validate, "Raise ValueError naming the first bad field.");
 
   py::class_<StartState>(m, "StartState", "Episode start: outer pipe pose and inner pipe tip position (world).")
-      .def(py::init([](const std::optional<ArrayLike>& T_world_outer, const std::optional<ArrayLike>& inner_tip_position_m) {
-             StartState s;
-             if (T_world_outer) s.T_world_outer = ToPose(*T_world_outer, "T_world_outer");
-             if (inner_tip_position_m) s.inner_tip_position_m = ToVector3(*inner_tip_position_m, "inner_tip_position_m");
-             return s;
-           }),
+      .def(py::init(
+               [](const std::optional<ArrayLike>& T_world_outer, const std::optional<ArrayLike>& inner_tip_position_m) {
+                 StartState s;
+                 if (T_world_outer) s.T_world_outer = ToPose(*T_world_outer, "T_world_outer");
+                 if (inner_tip_position_m)
+                   s.inner_tip_position_m = ToVector3(*inner_tip_position_m, "inner_tip_position_m");
+                 return s;
+               }),
            py::kw_only(), py::arg("T_world_outer") = py::none(), py::arg("inner_tip_position_m") = py::none(),
            "Defaults: identity outer pose, tip at (-0.2, 0.05, 0).")
       .def_property(
@@ -127,8 +130,9 @@ void BindEnv(py::module_& m) {
           [](StartState& s, const ArrayLike& v) { s.inner_tip_position_m = ToVector3(v, "inner_tip_position_m"); },
           "(3,), m");
 
-  py::class_<TaskState>(m, "TaskState", "Per-episode state of one environment (read-only from Python). One caller at a time: "
-                                "step() releases the GIL while it updates the state.")
+  py::class_<TaskState>(m, "TaskState",
+                        "Per-episode state of one environment (read-only from Python). One caller at a time: "
+                        "step() releases the GIL while it updates the state.")
       .def(py::init<>())
       .def_property_readonly("position_m", [](const TaskState& s) { return FromVector3(s.handle.position_m); })
       .def_property_readonly("velocity_m_per_s",
@@ -137,25 +141,26 @@ void BindEnv(py::module_& m) {
       .def_property_readonly("T_world_inner", [](const TaskState& s) { return FromPose(s.handle.T_world_inner()); })
       .def_readonly("steps", &TaskState::steps)
       .def_readonly("done", &TaskState::done)
-      .def_property_readonly("in_collision", [](const TaskState& s) { return s.last_tick.in_collision; },
-                             "δ_coll at the last tick")
+      .def_property_readonly(
+          "in_collision", [](const TaskState& s) { return s.last_tick.in_collision; }, "δ_coll at the last tick")
       .def_property_readonly("pad_contact", [](const TaskState& s) { return s.last_tick.pad_contact; })
-      .def_property_readonly("depth_m", [](const TaskState& s) { return s.last_tick.depth_m; },
-                             "penetration depth at the last tick (m)")
+      .def_property_readonly(
+          "depth_m", [](const TaskState& s) { return s.last_tick.depth_m; }, "penetration depth at the last tick (m)")
       .def_property_readonly("contact_point_world_m",
                              [](const TaskState& s) { return FromVector3(s.last_tick.contact_point_world_m); })
-      .def_property_readonly("contact_force_n",
-                             [](const TaskState& s) { return FromVector3(s.last_tick.contact_force_n); },
-                             "contact force on the handle at the last tick (N)")
-      .def_property_readonly("estimated_normal",
-                             [](const TaskState& s) { return FromVector3(s.last_estimated_normal); },
-                             "Eq. 4-6 normal of the last step (0 without contact)")
+      .def_property_readonly(
+          "contact_force_n", [](const TaskState& s) { return FromVector3(s.last_tick.contact_force_n); },
+          "contact force on the handle at the last tick (N)")
+      .def_property_readonly(
+          "estimated_normal", [](const TaskState& s) { return FromVector3(s.last_estimated_normal); },
+          "Eq. 4-6 normal of the last step (0 without contact)")
       .def_property_readonly("previous_normal_force_n",
                              [](const TaskState& s) { return FromVector3(s.previous_normal_force_n); })
       .def_property_readonly("previous_friction_force_n",
                              [](const TaskState& s) { return FromVector3(s.previous_friction_force_n); })
       .def_readonly("last_tick", &TaskState::last_tick, "HandleTickOutput of the last tick")
-      .def("copy", [](const TaskState& s) { return TaskState(s); }, "An independent copy.");
+      .def(
+          "copy", [](const TaskState& s) { return TaskState(s); }, "An independent copy.");
 
   py::class_<PipeInsertionTask>(m, "PipeInsertionTask",
                                 "One pipe-insertion environment model (immutable; the episode lives in a TaskState).")
@@ -254,7 +259,8 @@ void BindEnv(py::module_& m) {
           py::arg("actions"),
           "Step every environment with actions (num_envs, 3); returns a BatchStepResult: obs (N, D) and every "
           "StepResult field stacked (reward (N,), terminated, truncated, success (N,) bool, contact_ticks (N,) "
-          "int32, max_depth_m (N,), normal_force_n, friction_force_n, applied_force_n (N, 3)). ValueError on a wrong shape or NaN/Inf, RuntimeError "
+          "int32, max_depth_m (N,), normal_force_n, friction_force_n, applied_force_n (N, 3)). ValueError on a wrong "
+          "shape or NaN/Inf, RuntimeError "
           "naming the env if one is done (reset it first); no state changes on error.")
       .def(
           "state", [](const BatchStepper& b, int env) { return TaskState(b.state(env)); }, py::arg("env"),

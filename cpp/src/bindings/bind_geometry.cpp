@@ -25,13 +25,15 @@ py::array_t<double> PlankPoses(const TubePlanks& planks) {
 }  // namespace
 
 void BindGeometry(py::module_& m) {
-  py::class_<OuterPipeParams>(m, "OuterPipeParams", "Outer (fixed) pipe: bore radius, wall thickness, length, in metres.")
+  py::class_<OuterPipeParams>(m, "OuterPipeParams",
+                              "Outer (fixed) pipe: bore radius, wall thickness, length, in metres.")
       .def(py::init<>())
       .def_readwrite("bore_radius_m", &OuterPipeParams::bore_radius_m)
       .def_readwrite("wall_thickness_m", &OuterPipeParams::wall_thickness_m)
       .def_readwrite("length_m", &OuterPipeParams::length_m);
 
-  py::class_<InnerPipeParams>(m, "InnerPipeParams", "Inner (moving) pipe: outer radius, wall thickness, length, in metres.")
+  py::class_<InnerPipeParams>(m, "InnerPipeParams",
+                              "Inner (moving) pipe: outer radius, wall thickness, length, in metres.")
       .def(py::init<>())
       .def_readwrite("outer_radius_m", &InnerPipeParams::outer_radius_m)
       .def_readwrite("wall_thickness_m", &InnerPipeParams::wall_thickness_m)
@@ -64,12 +66,10 @@ void BindGeometry(py::module_& m) {
           "inner_plank_poses", [](const PipeScene& s) { return PlankPoses(s.inner_planks()); },
           "(N, 4, 4) poses of the inner pipe's box planks in frame I.")
       .def(
-          "outer_plank_half_extents_m",
-          [](const PipeScene& s) { return FromVector3(s.outer_planks().half_extents_m); },
+          "outer_plank_half_extents_m", [](const PipeScene& s) { return FromVector3(s.outer_planks().half_extents_m); },
           "(axial, radial, tangential) half extents of an outer plank, metres.")
       .def(
-          "inner_plank_half_extents_m",
-          [](const PipeScene& s) { return FromVector3(s.inner_planks().half_extents_m); },
+          "inner_plank_half_extents_m", [](const PipeScene& s) { return FromVector3(s.inner_planks().half_extents_m); },
           "(axial, radial, tangential) half extents of an inner plank, metres.")
       .def(
           "outer_pipe_mesh",

@@ -47,26 +47,29 @@ void BindImpedance(py::module_& m) {
                              "Per-handle state of render_impedance: contact flag, anchor x_0, previous frame.")
       .def(py::init<>())
       .def_property_readonly("in_contact", [](const ImpedanceState& s) { return s.in_contact; })
-      .def_property_readonly("anchor_m", [](const ImpedanceState& s) { return FromVector3(s.anchor_m); },
-                             "x_0 (m); zeros while not in contact.")
+      .def_property_readonly(
+          "anchor_m", [](const ImpedanceState& s) { return FromVector3(s.anchor_m); },
+          "x_0 (m); zeros while not in contact.")
       .def_property_readonly("has_previous", [](const ImpedanceState& s) { return s.has_previous; })
       .def_property_readonly("previous_position_m",
                              [](const ImpedanceState& s) { return FromVector3(s.previous_position_m); })
       .def_property_readonly("previous_displacement_m",
                              [](const ImpedanceState& s) { return FromVector3(s.previous_displacement_m); })
-      .def_property_readonly(
-          "previous_displacement_rate_m_per_s",
-          [](const ImpedanceState& s) { return FromVector3(s.previous_displacement_rate_m_per_s); })
+      .def_property_readonly("previous_displacement_rate_m_per_s",
+                             [](const ImpedanceState& s) { return FromVector3(s.previous_displacement_rate_m_per_s); })
       .def("reset", &ImpedanceState::Reset, "Back to the initial state (start of an episode).");
 
   py::class_<ImpedanceOutput>(m, "ImpedanceOutput", "One frame of render_impedance.")
-      .def_property_readonly("force_n", [](const ImpedanceOutput& o) { return FromVector3(o.force_n); },
-                             "F of Eq. 1 rendered on the handle (N).")
-      .def_property_readonly("delta_mov", [](const ImpedanceOutput& o) { return o.delta_mov; },
-                             "Eq. 2 indicator (0 or 1); 0 without contact.")
+      .def_property_readonly(
+          "force_n", [](const ImpedanceOutput& o) { return FromVector3(o.force_n); },
+          "F of Eq. 1 rendered on the handle (N).")
+      .def_property_readonly(
+          "delta_mov", [](const ImpedanceOutput& o) { return o.delta_mov; },
+          "Eq. 2 indicator (0 or 1); 0 without contact.")
       .def_property_readonly("delta_coll", [](const ImpedanceOutput& o) { return o.delta_coll; })
-      .def_property_readonly("displacement_m", [](const ImpedanceOutput& o) { return FromVector3(o.displacement_m); },
-                             "x_dis = x^t - x_0 (m).")
+      .def_property_readonly(
+          "displacement_m", [](const ImpedanceOutput& o) { return FromVector3(o.displacement_m); },
+          "x_dis = x^t - x_0 (m).")
       .def_property_readonly("displacement_rate_m_per_s",
                              [](const ImpedanceOutput& o) { return FromVector3(o.displacement_rate_m_per_s); })
       .def_property_readonly("displacement_accel_m_per_s2",
@@ -136,8 +139,7 @@ void BindImpedance(py::module_& m) {
          const ArrayLike& contact_normal, bool first_contact_frame, double tangential_tolerance) {
         return MotionIndicator(ToVector3(previous_position_m, "previous_position_m"),
                                ToVector3(position_m, "position_m"), ToVector3(anchor_m, "anchor_m"),
-                               ToVector3(contact_normal, "contact_normal"), first_contact_frame,
-                               tangential_tolerance);
+                               ToVector3(contact_normal, "contact_normal"), first_contact_frame, tangential_tolerance);
       },
       py::arg("previous_position_m"), py::arg("position_m"), py::arg("anchor_m"), py::arg("contact_normal"),
       py::arg("first_contact_frame") = false, py::arg("tangential_tolerance") = 0.0,

@@ -129,7 +129,9 @@ void BindRobot(py::module_& m) {
            "q_seed_rad None = the ready configuration; target_rotation_world None = identity.")
       .def_property(
           "target_position_world_m", [](const IkRequest& r) { return FromVector3(r.target_position_world_m); },
-          [](IkRequest& r, const py::object& v) { r.target_position_world_m = ToVector3(v, "target_position_world_m"); },
+          [](IkRequest& r, const py::object& v) {
+            r.target_position_world_m = ToVector3(v, "target_position_world_m");
+          },
           "(3,) handle position target (m, world).")
       .def_property(
           "q_seed_rad", [](const IkRequest& r) { return FromMatrix(r.q_seed_rad); },
@@ -151,7 +153,8 @@ void BindRobot(py::module_& m) {
 
   py::class_<IkResult>(m, "IkResult", "IK result: joint angles (always within the limits), success flag, errors.")
       .def(py::init<>())
-      .def_property_readonly("q_rad", [](const IkResult& r) { return FromMatrix(r.q_rad); }, "(7,) joint angles (rad).")
+      .def_property_readonly(
+          "q_rad", [](const IkResult& r) { return FromMatrix(r.q_rad); }, "(7,) joint angles (rad).")
       .def_readonly("success", &IkResult::success)
       .def_readonly("iterations", &IkResult::iterations)
       .def_readonly("position_error_m", &IkResult::position_error_m)
@@ -159,7 +162,8 @@ void BindRobot(py::module_& m) {
       .def_readonly("restarts", &IkResult::restarts)
       .def("__repr__", [](const IkResult& r) {
         return "IkResult(success=" + std::string(r.success ? "True" : "False") +
-               ", iterations=" + std::to_string(r.iterations) + ", position_error_m=" + std::to_string(r.position_error_m) +
+               ", iterations=" + std::to_string(r.iterations) +
+               ", position_error_m=" + std::to_string(r.position_error_m) +
                ", orientation_error_rad=" + std::to_string(r.orientation_error_rad) +
                ", restarts=" + std::to_string(r.restarts) + ")";
       });
@@ -170,16 +174,19 @@ void BindRobot(py::module_& m) {
       .def(py::init<const PandaParams&>(), py::arg_v("params", PandaParams(), "PandaParams()"))
       .def_property_readonly_static("DOF", [](const py::object&) { return PandaModel::kDof; })
       .def_property_readonly("params", &PandaModel::params)
-      .def_property_readonly("lower_limits_rad", [](const PandaModel& p) { return FromMatrix(p.lower_limits_rad()); },
-                             "(7,) Franka's published lower joint limits (rad).")
-      .def_property_readonly("upper_limits_rad", [](const PandaModel& p) { return FromMatrix(p.upper_limits_rad()); },
-                             "(7,) Franka's published upper joint limits (rad).")
-      .def_property_readonly("velocity_limits_rad_per_s",
-                             [](const PandaModel& p) { return FromMatrix(p.velocity_limits_rad_per_s()); },
-                             "(7,) Franka's published joint velocity limits (rad/s).")
+      .def_property_readonly(
+          "lower_limits_rad", [](const PandaModel& p) { return FromMatrix(p.lower_limits_rad()); },
+          "(7,) Franka's published lower joint limits (rad).")
+      .def_property_readonly(
+          "upper_limits_rad", [](const PandaModel& p) { return FromMatrix(p.upper_limits_rad()); },
+          "(7,) Franka's published upper joint limits (rad).")
+      .def_property_readonly(
+          "velocity_limits_rad_per_s", [](const PandaModel& p) { return FromMatrix(p.velocity_limits_rad_per_s()); },
+          "(7,) Franka's published joint velocity limits (rad/s).")
       .def_property_readonly("mid_range_rad", [](const PandaModel& p) { return FromMatrix(p.mid_range_rad()); })
-      .def_static("ready_configuration", [] { return FromMatrix(PandaModel::ReadyConfiguration()); },
-                  "(7,) Franka's ready pose (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4).")
+      .def_static(
+          "ready_configuration", [] { return FromMatrix(PandaModel::ReadyConfiguration()); },
+          "(7,) Franka's ready pose (0, -pi/4, 0, -3pi/4, 0, pi/2, pi/4).")
       .def_static(
           "link_inertials",
           [] {
@@ -195,7 +202,8 @@ void BindRobot(py::module_& m) {
           },
           "Inertial parameters of panda_link1..7 (pybullet_data's panda.urdf values).")
       .def(
-          "within_limits", [](const PandaModel& p, const py::handle& q) { return p.WithinLimits(ToVector7(q, "q_rad")); },
+          "within_limits",
+          [](const PandaModel& p, const py::handle& q) { return p.WithinLimits(ToVector7(q, "q_rad")); },
           py::arg("q_rad"))
       .def(
           "clamp", [](const PandaModel& p, const py::handle& q) { return FromMatrix(p.Clamp(ToVector7(q, "q_rad"))); },
@@ -203,8 +211,7 @@ void BindRobot(py::module_& m) {
       .def(
           "link_poses",
           [](const PandaModel& p, const py::handle& q) { return FromPoses(p.LinkPoses(ToVector7(q, "q_rad"))); },
-          py::arg("q_rad"),
-          "(9, 4, 4) world poses of panda_link1..7, panda_link8 (flange), the handle. Any finite q.")
+          py::arg("q_rad"), "(9, 4, 4) world poses of panda_link1..7, panda_link8 (flange), the handle. Any finite q.")
       .def(
           "flange_pose",
           [](const PandaModel& p, const py::handle& q) { return FromPose(p.FlangePose(ToVector7(q, "q_rad"))); },
@@ -240,7 +247,8 @@ void BindRobot(py::module_& m) {
       .def(
           "joint_torques_from_handle_wrench",
           [](const PandaModel& p, const py::handle& q, const py::handle& f, const py::object& torque) {
-            const Eigen::Vector3d t = torque.is_none() ? Eigen::Vector3d::Zero() : ToVector3(torque, "torque_world_n_m");
+            const Eigen::Vector3d t =
+                torque.is_none() ? Eigen::Vector3d::Zero() : ToVector3(torque, "torque_world_n_m");
             return FromMatrix(p.JointTorquesFromHandleWrench(ToVector7(q, "q_rad"), ToVector3(f, "force_world_n"), t));
           },
           py::arg("q_rad"), py::arg("force_world_n"), py::arg("torque_world_n_m") = py::none(),

@@ -28,7 +28,6 @@ namespace hapticsim::bindings {
 template <typename T>
 struct Fields;
 
-
 // ---- the field lists ----------------------------------------------------------------------------------
 
 template <>
@@ -178,7 +177,8 @@ template <typename T>
 py::class_<T> BindResult(py::module_& m, const char* name, const char* doc) {
   py::class_<T> cls(m, name, doc);
   cls.attr("_fields") = FieldNames<T>();
-  Fields<T>::Visit([&](const char* field, auto member, const char* field_doc) { DefField(cls, field, member, field_doc); });
+  Fields<T>::Visit(
+      [&](const char* field, auto member, const char* field_doc) { DefField(cls, field, member, field_doc); });
   cls.def("__repr__", [name](const T& o) { return Repr(name, o); });
   return cls;
 }
@@ -223,7 +223,8 @@ typename Column<M>::type StackColumn(const std::vector<T>& rows, M T::*member) {
   } else {
     typename Column<M>::type a(n);
     auto w = a.template mutable_unchecked<1>();
-    for (py::ssize_t i = 0; i < n; ++i) w(i) = static_cast<typename Column<M>::type::value_type>(rows[static_cast<size_t>(i)].*member);
+    for (py::ssize_t i = 0; i < n; ++i)
+      w(i) = static_cast<typename Column<M>::type::value_type>(rows[static_cast<size_t>(i)].*member);
     return a;
   }
 }

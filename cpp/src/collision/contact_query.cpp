@@ -5,9 +5,9 @@
 #include <fcl/narrowphase/collision.h>
 
 #include <algorithm>
-#include <limits>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -179,7 +179,7 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     // within a_o of the axis segment's (convex along the segment: extremes at the ends).
     const double r_far = std::max(q0yz.norm(), q1yz.norm());
     const double r_near = SegmentDistanceToOrigin(q0yz, q1yz);
-    if (r_far + a_o < rb - margin) wall_possible = false;  // inside the bore, clear of the wall
+    if (r_far + a_o < rb - margin) wall_possible = false;   // inside the bore, clear of the wall
     if (r_near - a_o > ro + margin) wall_possible = false;  // beside the pipe, clear of it
   }
   const bool pad_possible = request.check_pad && x_max >= p.pad_depth_m - margin;
@@ -196,9 +196,9 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
   struct PlankEntry {
     double depth_bound_m;  // axial overlap with the outer pipe's slab: bounds every pair's depth
     int inner_plank;
-    double rc;             // radial distance of the (clipped) plank centre from O's axis
-    double theta;          // its angle around O's axis
-    double rho;            // cross-section radius of the clipped plank
+    double rc;     // radial distance of the (clipped) plank centre from O's axis
+    double theta;  // its angle around O's axis
+    double rho;    // cross-section radius of the clipped plank
   };
   struct Candidate {
     double depth_bound_m;  // six-face-axis SAT overlap: bounds the pair's depth from above
@@ -237,8 +237,7 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
 
     if (near_pad && c.x() + ex >= p.pad_depth_m - margin) {
       fcl_result.clear();
-      fcl::collide(shapes_->pad.get(), shapes_->T_O_pad, shapes_->inner_box.get(), T_O_k, pad_request,
-                   fcl_result);
+      fcl::collide(shapes_->pad.get(), shapes_->T_O_pad, shapes_->inner_box.get(), T_O_k, pad_request, fcl_result);
       result->pad_contact = fcl_result.isCollision();
     }
     if (!near_wall) continue;
@@ -291,7 +290,7 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
   std::make_heap(planks.begin(), planks.end(), plank_less);
   const size_t cap = static_cast<size_t>(request.max_contacts);
   std::vector<ContactPoint>& out = result->contacts;
-  thread_local std::vector<double> depths;  // min-heap of the `cap` deepest depths found so far
+  thread_local std::vector<double> depths;            // min-heap of the `cap` deepest depths found so far
   const fcl::CollisionRequestd fcl_request(4, true);  // box-box yields at most 4 points
   thread_local std::vector<fcl::Contactd> fcl_contacts;
   depths.clear();
@@ -320,8 +319,8 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
       for (int jj = j_lo; jj <= j_hi; ++jj) {
         const int j = ((jj % n_outer) + n_outer) % n_outer;
         const Eigen::Isometry3d& T_O_j = outer.T_pipe_plank[static_cast<size_t>(j)];
-        const double bound = FaceAxesOverlap(T_O_j.linear(), h_out, T_O_k.linear(), h_in,
-                                             T_O_k.translation() - T_O_j.translation());
+        const double bound =
+            FaceAxesOverlap(T_O_j.linear(), h_out, T_O_k.linear(), h_in, T_O_k.translation() - T_O_j.translation());
         if (bound < -margin) continue;
         pairs.push_back(Candidate{bound, j, e.inner_plank});
         std::push_heap(pairs.begin(), pairs.end(), pair_less);

@@ -87,7 +87,8 @@ struct LocalHit {
 // rings are stitched by merging their vertices in angular order, which keeps the triangles compact
 // (≈ 3.75 mm × 2.9 mm for the default scene, ~2k per face). A fan from the centre would give n long thin
 // triangles whose bounding boxes all overlap near the axis, and Bullet's BVH walk visits many of them for
-// every ray crossing the pad (DEVELOPERS.md, "Ray caster", gives the measured cost). Every triangle is wound so that its normal is `normal_sign`·x.
+// every ray crossing the pad (DEVELOPERS.md, "Ray caster", gives the measured cost). Every triangle is wound so that
+// its normal is `normal_sign`·x.
 constexpr int kPadRings = 16;
 
 void AddPadFace(double x, double radius, int n, double normal_sign, std::vector<btScalar>& vertices,
@@ -337,7 +338,8 @@ TriangleMesh MakePadMesh(const PipeSceneParams& p) {
   for (size_t i = 0; i < vertices.size(); i += 3) {
     mesh.vertices_m.emplace_back(vertices[i], vertices[i + 1], vertices[i + 2]);
   }
-  for (size_t i = 0; i < indices.size(); i += 3) mesh.triangles.emplace_back(indices[i], indices[i + 1], indices[i + 2]);
+  for (size_t i = 0; i < indices.size(); i += 3)
+    mesh.triangles.emplace_back(indices[i], indices[i + 1], indices[i + 2]);
   return mesh;
 }
 
@@ -441,10 +443,9 @@ NormalEstimate RayCaster::EstimateNormal(const Eigen::Isometry3d& T_world_outer,
     const double cos_polar = 1.0 - one_minus_cos_cone * (i + 0.5) / n;
     const double sin_polar = std::sqrt(std::max(0.0, 1.0 - cos_polar * cos_polar));
     const double azimuth = kGoldenAngleRad * i;
-    const Eigen::Vector3d dir =
-        cos_polar * approach + sin_polar * (std::cos(azimuth) * u + std::sin(azimuth) * v);
+    const Eigen::Vector3d dir = cos_polar * approach + sin_polar * (std::cos(azimuth) * u + std::sin(azimuth) * v);
     const LocalHit hit = impl_->Cast(origin, dir, params.ray_length_m, /*include_pad=*/false);
-    if (hit.type == RayHitType::kNothing) continue;    // slipped past an edge (bore, mouth, outside)
+    if (hit.type == RayHitType::kNothing) continue;       // slipped past an edge (bore, mouth, outside)
     if (-dir.dot(hit.normal) < min_facing_cos) continue;  // back face or a surface round an edge
     hits.row(num_hits++) = hit.point.transpose();
   }
@@ -510,8 +511,7 @@ void RayCaster::SenseVisual(const Eigen::Isometry3d& T_world_outer, const Eigen:
   }
 }
 
-VisualObservation RayCaster::SenseVisual(const Eigen::Isometry3d& T_world_outer,
-                                         const Eigen::Isometry3d& T_world_inner,
+VisualObservation RayCaster::SenseVisual(const Eigen::Isometry3d& T_world_outer, const Eigen::Isometry3d& T_world_inner,
                                          const VisualSensorParams& params) const {
   VisualObservation out;
   SenseVisual(T_world_outer, T_world_inner, params, out);

@@ -60,9 +60,8 @@ void HandleDynamics::Tick(HandleState& state, const Eigen::Isometry3d& T_world_o
       (applied_force_n - params_.damping_n_s_per_m * state.velocity_m_per_s) / params_.mass_kg;
   const Eigen::Vector3d predicted_next =
       state.position_m + (state.velocity_m_per_s + free_accel * params_.dt_s) * params_.dt_s;
-  const ImpedanceOutput imp = RenderImpedance(params_.contact, state.impedance, state.position_m,
-                                              contacts.in_collision, normal, params_.dt_s, contacts.max_depth_m,
-                                              &predicted_next);
+  const ImpedanceOutput imp = RenderImpedance(params_.contact, state.impedance, state.position_m, contacts.in_collision,
+                                              normal, params_.dt_s, contacts.max_depth_m, &predicted_next);
   const Eigen::Vector3d contact_force = imp.force_n - params_.contact.gravity_compensation_n;
 
   // Semi-implicit Euler: m·a = F_cmd + F_contact − b·v; v ← v + a·dt; x ← x + v·dt.

@@ -31,8 +31,8 @@ void HapticStep::Step(HapticStepState& state, const Eigen::Isometry3d& T_world_o
   o.in_collision = contacts.in_collision;
   o.pad_contact = contacts.pad_contact;
   o.num_contacts = static_cast<int>(contacts.contacts.size());
-  o.velocity_m_per_s = state.has_previous ? HandleVelocity(x, state.previous_position_m, params_.dt_s)
-                                          : Eigen::Vector3d::Zero().eval();
+  o.velocity_m_per_s =
+      state.has_previous ? HandleVelocity(x, state.previous_position_m, params_.dt_s) : Eigen::Vector3d::Zero().eval();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitX();  // unused by the impedance without contact
   if (contacts.in_collision) {
     o.depth_m = contacts.max_depth_m;
@@ -53,7 +53,7 @@ void HapticStep::Step(HapticStepState& state, const Eigen::Isometry3d& T_world_o
   if (contacts.in_collision) {
     o.onset = !state.previous_in_collision;
     o.impulse_magnitude_n = PreCollisionImpulseMagnitude(params_.contact_force.mass_kg, o.velocity_m_per_s,
-                                                         params_.dt_s);                          // Eq. 3
+                                                         params_.dt_s);                                      // Eq. 3
     o.impulse_n = PreCollisionImpulse(o.impulse_magnitude_n, ImpulseDirection(o.velocity_m_per_s, normal));  // Eq. 7-8
     o.contact_force_n = o.onset ? o.impulse_n : (imp.force_n - params_.impedance.gravity_compensation_n).eval();
     const ContactForceSplit split = SplitContactForce(o.contact_force_n, normal);  // Eq. 9

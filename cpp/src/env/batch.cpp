@@ -33,8 +33,9 @@ void BatchStepper::Step(const double* actions, double* obs, double* rewards, std
                         std::uint8_t* truncated, std::uint8_t* success, StepResult* results) {
   if (actions == nullptr || obs == nullptr || rewards == nullptr || terminated == nullptr || truncated == nullptr ||
       success == nullptr) {
-    throw std::invalid_argument("BatchStepper::Step: actions, obs, rewards, terminated, truncated and success "
-                                "must not be null");
+    throw std::invalid_argument(
+        "BatchStepper::Step: actions, obs, rewards, terminated, truncated and success "
+        "must not be null");
   }
   const int n = num_envs();
   // Everything is checked before any environment is touched, so a throw leaves all states unchanged.

@@ -60,8 +60,9 @@ PipeInsertionTask::PipeInsertionTask(const PipeScene& scene, const PipeInsertion
   if (!(per_tick < wall)) {
     throw std::invalid_argument(
         "max_action_force_n, dynamics.damping_n_s_per_m, dynamics.dt_s: the top speed sqrt(3)·max_action_force_n / "
-        "damping_n_s_per_m = " + Format(top_speed) + " m/s moves " + Format(per_tick) +
-        " m per tick, not below the thinnest pipe wall (" + Format(wall) + " m): contacts could tunnel");
+        "damping_n_s_per_m = " +
+        Format(top_speed) + " m/s moves " + Format(per_tick) + " m per tick, not below the thinnest pipe wall (" +
+        Format(wall) + " m): contacts could tunnel");
   }
 }
 
@@ -76,11 +77,11 @@ void PipeInsertionTask::Reset(TaskState& state, const StartState& start, double*
       dynamics_.contact_query().Query(start.T_world_outer, handle.T_world_inner(), params_.dynamics.request);
   if (contacts.in_collision || contacts.pad_contact) {
     const Eigen::Vector3d p = start.inner_tip_position_m;
-    throw std::invalid_argument(
-        "start: the inner pipe starts in contact with the outer pipe" +
-        std::string(contacts.in_collision ? "" : "'s success pad") + " (tip at [" + std::to_string(p.x()) + ", " +
-        std::to_string(p.y()) + ", " + std::to_string(p.z()) + "] m, depth " +
-        std::to_string(contacts.max_depth_m) + " m); choose a start clear of it");
+    throw std::invalid_argument("start: the inner pipe starts in contact with the outer pipe" +
+                                std::string(contacts.in_collision ? "" : "'s success pad") + " (tip at [" +
+                                std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) +
+                                "] m, depth " + std::to_string(contacts.max_depth_m) +
+                                " m); choose a start clear of it");
   }
 
   TaskState next;

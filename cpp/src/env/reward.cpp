@@ -25,9 +25,8 @@ void RewardParams::Validate() const {
   RequireNonNegative("equal_tolerance_n", equal_tolerance_n);
 }
 
-double ForceTrendReward(const RewardParams& params, const Eigen::Vector3d& normal_n,
-                        const Eigen::Vector3d& friction_n, const Eigen::Vector3d& previous_normal_n,
-                        const Eigen::Vector3d& previous_friction_n) {
+double ForceTrendReward(const RewardParams& params, const Eigen::Vector3d& normal_n, const Eigen::Vector3d& friction_n,
+                        const Eigen::Vector3d& previous_normal_n, const Eigen::Vector3d& previous_friction_n) {
   params.Validate();
   RequireFinite("normal_n", normal_n);
   RequireFinite("friction_n", friction_n);
@@ -47,8 +46,7 @@ double TaskProgressReward(const RewardParams& params, bool success) {
 }
 
 double StepReward(const RewardParams& params, const Eigen::Vector3d& normal_n, const Eigen::Vector3d& friction_n,
-                  const Eigen::Vector3d& previous_normal_n, const Eigen::Vector3d& previous_friction_n,
-                  bool success) {
+                  const Eigen::Vector3d& previous_normal_n, const Eigen::Vector3d& previous_friction_n, bool success) {
   return ForceTrendReward(params, normal_n, friction_n, previous_normal_n, previous_friction_n) +
          TaskProgressReward(params, success);
 }

@@ -10,23 +10,20 @@
 namespace hapticsim {
 namespace {
 
-
 void RequireSegments(const std::string& field, int value) {
   if (value < 8 || value > 4096) {
     throw std::invalid_argument(field + ": must be in [8, 4096], got " + std::to_string(value));
   }
 }
 
-TubePlanks MakePlanks(int count, double inner_radius_m, double outer_radius_m, double x_min_m,
-                      double x_max_m) {
+TubePlanks MakePlanks(int count, double inner_radius_m, double outer_radius_m, double x_min_m, double x_max_m) {
   TubePlanks planks;
   const double half_angle = kPi / count;
   planks.inner_apothem_m = inner_radius_m;
   planks.outer_apothem_m = outer_radius_m;
   // Tangential half width sized on the outer face so the outer faces tile the outer polygon; the
   // inner faces then overlap their neighbours inside the wall material, leaving no gaps.
-  planks.half_extents_m = Eigen::Vector3d(0.5 * (x_max_m - x_min_m),
-                                          0.5 * (outer_radius_m - inner_radius_m),
+  planks.half_extents_m = Eigen::Vector3d(0.5 * (x_max_m - x_min_m), 0.5 * (outer_radius_m - inner_radius_m),
                                           outer_radius_m * std::tan(half_angle));
   const double r_centre = 0.5 * (inner_radius_m + outer_radius_m);
   const double x_centre = 0.5 * (x_min_m + x_max_m);
@@ -69,10 +66,10 @@ void PipeSceneParams::Validate() const {
                                 std::to_string(inner.outer_radius_m));
   }
   if (pad_depth_m + pad_thickness_m > outer.length_m) {
-    throw std::invalid_argument("pad_depth_m: the pad (depth + thickness = " +
-                                std::to_string(pad_depth_m + pad_thickness_m) +
-                                " m) must lie inside the outer pipe (outer.length_m = " +
-                                std::to_string(outer.length_m) + " m), got " + std::to_string(pad_depth_m));
+    throw std::invalid_argument(
+        "pad_depth_m: the pad (depth + thickness = " + std::to_string(pad_depth_m + pad_thickness_m) +
+        " m) must lie inside the outer pipe (outer.length_m = " + std::to_string(outer.length_m) + " m), got " +
+        std::to_string(pad_depth_m));
   }
   if (inner.length_m <= pad_depth_m) {
     throw std::invalid_argument("inner.length_m: must exceed pad_depth_m (" + std::to_string(pad_depth_m) +
@@ -83,10 +80,10 @@ void PipeSceneParams::Validate() const {
 
 PipeScene::PipeScene(const PipeSceneParams& params) : params_(params) {
   params_.Validate();
-  outer_planks_ = MakePlanks(params_.collision_segments, params_.outer.bore_radius_m,
-                             outer_surface_radius_m(), 0.0, params_.outer.length_m);
-  inner_planks_ = MakePlanks(params_.collision_segments, inner_hollow_radius_m(),
-                             params_.inner.outer_radius_m, -params_.inner.length_m, 0.0);
+  outer_planks_ = MakePlanks(params_.collision_segments, params_.outer.bore_radius_m, outer_surface_radius_m(), 0.0,
+                             params_.outer.length_m);
+  inner_planks_ = MakePlanks(params_.collision_segments, inner_hollow_radius_m(), params_.inner.outer_radius_m,
+                             -params_.inner.length_m, 0.0);
 }
 
 TriangleMesh PipeScene::OuterPipeMesh() const {

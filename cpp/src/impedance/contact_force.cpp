@@ -52,8 +52,8 @@ Eigen::Vector3d PreCollisionImpulse(double magnitude_n, const Eigen::Vector3d& d
 }
 
 Eigen::Vector3d PreCollisionImpulseFromMotion(const ContactForceParams& params, const Eigen::Vector3d& position_m,
-                                              const Eigen::Vector3d& previous_position_m,
-                                              const Eigen::Vector3d& normal, double dt_s) {
+                                              const Eigen::Vector3d& previous_position_m, const Eigen::Vector3d& normal,
+                                              double dt_s) {
   params.Validate();
   const Eigen::Vector3d v = HandleVelocity(position_m, previous_position_m, dt_s);
   const double magnitude = PreCollisionImpulseMagnitude(params.mass_kg, v, dt_s);

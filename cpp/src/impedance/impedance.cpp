@@ -52,8 +52,8 @@ Eigen::Vector3d ProjectProxyAnchor(const Eigen::Vector3d& anchor_m, const Eigen:
 }
 
 int MotionIndicator(const Eigen::Vector3d& previous_position_m, const Eigen::Vector3d& position_m,
-                    const Eigen::Vector3d& anchor_m, const Eigen::Vector3d& contact_normal,
-                    bool first_contact_frame, double tangential_tolerance) {
+                    const Eigen::Vector3d& anchor_m, const Eigen::Vector3d& contact_normal, bool first_contact_frame,
+                    double tangential_tolerance) {
   RequireNonNegative("tangential_tolerance", tangential_tolerance);
   RequireFinite("previous_position_m", previous_position_m);
   RequireFinite("position_m", position_m);
@@ -75,8 +75,7 @@ int MotionIndicator(const Eigen::Vector3d& previous_position_m, const Eigen::Vec
 }
 
 Eigen::Vector3d ImpedanceForce(const ImpedanceParams& params, int delta_mov, int delta_coll,
-                               const Eigen::Vector3d& displacement_m,
-                               const Eigen::Vector3d& displacement_rate_m_per_s,
+                               const Eigen::Vector3d& displacement_m, const Eigen::Vector3d& displacement_rate_m_per_s,
                                const Eigen::Vector3d& displacement_accel_m_per_s2) {
   params.Validate();
   RequireIndicator("delta_mov", delta_mov);
@@ -94,9 +93,8 @@ Eigen::Vector3d ImpedanceForce(const ImpedanceParams& params, int delta_mov, int
   return force;
 }
 
-ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& state,
-                                const Eigen::Vector3d& position_m, bool in_collision,
-                                const Eigen::Vector3d& contact_normal, double dt_s,
+ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& state, const Eigen::Vector3d& position_m,
+                                bool in_collision, const Eigen::Vector3d& contact_normal, double dt_s,
                                 double penetration_depth_m, const Eigen::Vector3d* predicted_next_position_m) {
   // Validate the inputs first; the state is committed at the end, so a throw leaves it untouched.
   params.Validate();
@@ -118,8 +116,8 @@ ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& s
   if (!in_collision) {
     // Separation (or free motion): release the anchor, render g_c only.
     out.delta_mov = 0;
-    out.force_n = ImpedanceForce(params, 0, 0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
-                                 Eigen::Vector3d::Zero());
+    out.force_n =
+        ImpedanceForce(params, 0, 0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
     next.in_contact = false;
     next.anchor_m.setZero();
     next.previous_displacement_m.setZero();
@@ -144,15 +142,14 @@ ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& s
     }
     if (predicted_next_position_m != nullptr) {
       // δ_mov on the predicted motion x^t -> x^{t+1} against the current anchor (Eq. 10's form).
-      out.delta_mov = MotionIndicator(position_m, *predicted_next_position_m, next.anchor_m, contact_normal,
-                                      onset && params.anchor_mode == AnchorMode::kLatched,
-                                      params.tangential_motion_tolerance);
+      out.delta_mov =
+          MotionIndicator(position_m, *predicted_next_position_m, next.anchor_m, contact_normal,
+                          onset && params.anchor_mode == AnchorMode::kLatched, params.tangential_motion_tolerance);
     }
     out.anchor_m = next.anchor_m;
     out.displacement_m = position_m - next.anchor_m;
     out.displacement_rate_m_per_s = (out.displacement_m - next.previous_displacement_m) / dt_s;
-    out.displacement_accel_m_per_s2 =
-        (out.displacement_rate_m_per_s - next.previous_displacement_rate_m_per_s) / dt_s;
+    out.displacement_accel_m_per_s2 = (out.displacement_rate_m_per_s - next.previous_displacement_rate_m_per_s) / dt_s;
     out.force_n = ImpedanceForce(params, out.delta_mov, out.delta_coll, out.displacement_m,
                                  out.displacement_rate_m_per_s, out.displacement_accel_m_per_s2);
     next.previous_displacement_m = out.displacement_m;

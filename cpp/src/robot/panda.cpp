@@ -56,14 +56,14 @@ struct DhRow {
   double alpha_rad;
 };
 constexpr DhRow kDh[8] = {
-    {0.0, 0.333, 0.0},          // joint 1
-    {0.0, 0.0, -kHalfPi},       // joint 2
-    {0.0, 0.316, kHalfPi},      // joint 3
-    {0.0825, 0.0, kHalfPi},     // joint 4
-    {-0.0825, 0.384, -kHalfPi}, // joint 5
-    {0.0, 0.0, kHalfPi},        // joint 6
-    {0.088, 0.0, kHalfPi},      // joint 7
-    {0.0, 0.107, 0.0},          // flange (panda_link8), fixed
+    {0.0, 0.333, 0.0},           // joint 1
+    {0.0, 0.0, -kHalfPi},        // joint 2
+    {0.0, 0.316, kHalfPi},       // joint 3
+    {0.0825, 0.0, kHalfPi},      // joint 4
+    {-0.0825, 0.384, -kHalfPi},  // joint 5
+    {0.0, 0.0, kHalfPi},         // joint 6
+    {0.088, 0.0, kHalfPi},       // joint 7
+    {0.0, 0.107, 0.0},           // flange (panda_link8), fixed
 };
 
 constexpr double kLower[7] = {-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973};
@@ -217,7 +217,8 @@ PandaModel::Vector7d PandaModel::GravityTorques(const Vector7d& q_rad,
   return tau;
 }
 
-PandaModel::Vector7d PandaModel::JointTorquesFromHandleWrench(const Vector7d& q_rad, const Eigen::Vector3d& force_world_n,
+PandaModel::Vector7d PandaModel::JointTorquesFromHandleWrench(const Vector7d& q_rad,
+                                                              const Eigen::Vector3d& force_world_n,
                                                               const Eigen::Vector3d& torque_world_n_m) const {
   RequireFinite("force_world_n", force_world_n);
   RequireFinite("torque_world_n_m", torque_world_n_m);

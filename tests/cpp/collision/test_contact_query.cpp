@@ -47,7 +47,7 @@ TEST_F(ContactQueryTest, TipOnRimFace) {
   ASSERT_TRUE(r.in_collision);
   EXPECT_NEAR(r.max_depth_m, 0.002, 1e-9);
   EXPECT_NEAR(r.contacts[0].normal_world.x(), -1.0, 1e-9);  // push back out of the mouth
-  EXPECT_NEAR(r.closest_point_world_m.x(), 0.001, 1e-9);   // midway between tip face and rim face
+  EXPECT_NEAR(r.closest_point_world_m.x(), 0.001, 1e-9);    // midway between tip face and rim face
   const double radius = std::hypot(r.closest_point_world_m.y(), r.closest_point_world_m.z());
   EXPECT_GE(radius, 0.060 - 1e-9);
   EXPECT_LE(radius, 0.070 + 1e-9);
@@ -228,8 +228,8 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTubesOverRandomPoses) {
     ++compared;
     if (std::abs(truth.signed_depth_m) <= kBand_m) continue;  // inside the tessellation band
     const bool expect = truth.signed_depth_m > 0.0;
-    ASSERT_EQ(r.in_collision, expect) << "phase " << phase << " tip " << tip << " offset " << d
-                                      << " analytic depth " << truth.signed_depth_m;
+    ASSERT_EQ(r.in_collision, expect) << "phase " << phase << " tip " << tip << " offset " << d << " analytic depth "
+                                      << truth.signed_depth_m;
     if (!expect) continue;
     ++colliding;
     const double err = std::abs(r.max_depth_m - truth.signed_depth_m);
@@ -254,8 +254,8 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTubesOverRandomPoses) {
   EXPECT_GE(compared, 1000);
   EXPECT_GE(colliding, 300);
   for (int p = 0; p < 6; ++p) EXPECT_GE(phase_counts[p], 100) << "phase " << p;
-  std::printf("[oracle] compared %d poses, %d colliding; worst depth error %.1f um, worst normal %.2f deg\n",
-              compared, colliding, worst_depth_err * 1e6, worst_normal_deg);
+  std::printf("[oracle] compared %d poses, %d colliding; worst depth error %.1f um, worst normal %.2f deg\n", compared,
+              colliding, worst_depth_err * 1e6, worst_normal_deg);
 }
 
 }  // namespace

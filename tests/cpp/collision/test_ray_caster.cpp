@@ -208,11 +208,9 @@ TEST_F(RayCasterTest, RayCasterCastRayPadRimOuterSurfaceAndMiss) {
     EXPECT_TRUE(hit.normal_world.isZero());
   }
   // Out of range: the pad 0.7 m away with a 0.5 m ray.
-  EXPECT_EQ(caster_.CastRay(I, Eigen::Vector3d(-0.2, 0, 0), Eigen::Vector3d::UnitX(), 0.5).type,
-            RayHitType::kNothing);
+  EXPECT_EQ(caster_.CastRay(I, Eigen::Vector3d(-0.2, 0, 0), Eigen::Vector3d::UnitX(), 0.5).type, RayHitType::kNothing);
   // Non-unit direction is normalised.
-  EXPECT_NEAR(caster_.CastRay(I, Eigen::Vector3d(-0.2, 0, 0), Eigen::Vector3d(3, 0, 0), 1.5).distance_m, d + 0.2,
-              1e-9);
+  EXPECT_NEAR(caster_.CastRay(I, Eigen::Vector3d(-0.2, 0, 0), Eigen::Vector3d(3, 0, 0), 1.5).distance_m, d + 0.2, 1e-9);
 }
 
 TEST_F(RayCasterTest, RayCasterCastRayFollowsTheOuterPose) {
@@ -274,11 +272,11 @@ TEST_F(RayCasterTest, RayCasterNormalOnTheBoreWall) {
   const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
   const int n = segments();
   std::vector<double> thetas;
-  for (int i = 0; i < 360; ++i) thetas.push_back(2.0 * kPi * i / 360.0);      // everywhere around
+  for (int i = 0; i < 360; ++i) thetas.push_back(2.0 * kPi * i / 360.0);  // everywhere around
   for (int k = 0; k < n; k += 5) {
-    thetas.push_back(2.0 * kPi * k / n);                                        // facet edges
-    thetas.push_back(2.0 * kPi * (k + 0.5) / n);                                // mid-facet
-    thetas.push_back(2.0 * kPi * (k + 0.25) / n);                               // quarter-facet
+    thetas.push_back(2.0 * kPi * k / n);           // facet edges
+    thetas.push_back(2.0 * kPi * (k + 0.5) / n);   // mid-facet
+    thetas.push_back(2.0 * kPi * (k + 0.25) / n);  // quarter-facet
   }
   double worst_surface = 0.0, worst_inside = 0.0, worst_mid = 0.0, worst_edge = 0.0;
   for (double theta : thetas) {
@@ -303,9 +301,10 @@ TEST_F(RayCasterTest, RayCasterNormalOnTheBoreWall) {
       }
     }
   }
-  std::printf("[ RayCaster ] bore wall worst error: on surface %.3f deg, 0.2-2 mm inside %.3f deg, "
-              "mid-facet %.3f deg, facet edge %.3f deg\n",
-              worst_surface, worst_inside, worst_mid, worst_edge);
+  std::printf(
+      "[ RayCaster ] bore wall worst error: on surface %.3f deg, 0.2-2 mm inside %.3f deg, "
+      "mid-facet %.3f deg, facet edge %.3f deg\n",
+      worst_surface, worst_inside, worst_mid, worst_edge);
 }
 
 TEST_F(RayCasterTest, RayCasterNormalOnTheMouthRim) {

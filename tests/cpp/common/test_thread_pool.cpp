@@ -75,10 +75,10 @@ TEST(ThreadPool, CallerExceptionIsRethrownAfterTheWorkersFinish) {
   ThreadPool pool(3);
   std::atomic<int> workers_done{0};
   EXPECT_THROW(pool.Run([&](int c) {
-                 if (c == 0) throw std::invalid_argument("caller chunk");
-                 std::this_thread::sleep_for(std::chrono::milliseconds(5));
-                 workers_done.fetch_add(1);
-               }),
+    if (c == 0) throw std::invalid_argument("caller chunk");
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    workers_done.fetch_add(1);
+  }),
                std::invalid_argument);
   EXPECT_EQ(workers_done.load(), 2);
 }
@@ -107,8 +107,8 @@ TEST(ThreadPool, DestructionRightAfterARunDoesNotHangOrLoseWork) {
 TEST(ThreadPool, DestructionAfterAFailedRunJoinsEveryWorker) {
   auto pool = std::make_unique<ThreadPool>(4);
   EXPECT_THROW(pool->Run([](int c) {
-                 if (c != 0) throw std::runtime_error("worker");
-               }),
+    if (c != 0) throw std::runtime_error("worker");
+  }),
                std::runtime_error);
   pool.reset();  // must return
 }

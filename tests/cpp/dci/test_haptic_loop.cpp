@@ -86,9 +86,9 @@ TEST(HapticLoopSafety, RateLimitsTheChangePerTick) {
 
 TEST(HapticLoopSafety, NonFiniteRendersZeroAtOnce) {
   HapticLoopParams p;
-  for (const Eigen::Vector3d& raw : {Eigen::Vector3d(kNaN, 0.0, 0.0),
-                                     Eigen::Vector3d(0.0, std::numeric_limits<double>::infinity(), 1.0),
-                                     Eigen::Vector3d(1.0, 2.0, -std::numeric_limits<double>::infinity())}) {
+  for (const Eigen::Vector3d& raw :
+       {Eigen::Vector3d(kNaN, 0.0, 0.0), Eigen::Vector3d(0.0, std::numeric_limits<double>::infinity(), 1.0),
+        Eigen::Vector3d(1.0, 2.0, -std::numeric_limits<double>::infinity())}) {
     FeedbackFlags flags;
     const Eigen::Vector3d f = SafeFeedback(raw, Eigen::Vector3d(60.0, 0.0, 0.0), p, &flags);
     EXPECT_TRUE(flags.non_finite);

@@ -140,8 +140,8 @@ TEST_F(HandleDynamicsTest, FreeMotionIsSemiImplicitEuler) {
   const HandleTickOutput o = Tick(s, f);
   EXPECT_FALSE(o.in_collision);
   EXPECT_TRUE(o.contact_force_n.isZero());
-  const Eigen::Vector3d v = Eigen::Vector3d(0.1, 0, 0) + (f - p.damping_n_s_per_m * Eigen::Vector3d(0.1, 0, 0)) /
-                                                             p.mass_kg * p.dt_s;
+  const Eigen::Vector3d v =
+      Eigen::Vector3d(0.1, 0, 0) + (f - p.damping_n_s_per_m * Eigen::Vector3d(0.1, 0, 0)) / p.mass_kg * p.dt_s;
   EXPECT_EQ(s.velocity_m_per_s, v);
   EXPECT_EQ(s.position_m, Eigen::Vector3d(-0.3, 0.0, 0.0) + v * p.dt_s);
   EXPECT_TRUE(s.T_world_inner().linear().isIdentity());
@@ -353,10 +353,10 @@ TEST_F(HandleDynamicsTest, NoTunnellingAtMaximumReachableSpeed) {
 TEST_F(HandleDynamicsTest, SustainedWallContactSceneBelowHalfMillimetre) {
   HandleState s = At(0.2, 0.0, 0.0);
   const PressSummary r = Press(dyn_, s, Eigen::Vector3d(5.0, 50.0, 0.0), 2000, 1000);
-  std::printf("sustained wall contact (50 N sideways, 5 N axial): peak %.4f mm, after settling %.4f mm, "
-              "mean force (%.3f, %.3f, %.3f) N\n",
-              r.peak_depth_m * 1e3, r.steady_depth_m * 1e3, r.mean_force_n.x(), r.mean_force_n.y(),
-              r.mean_force_n.z());
+  std::printf(
+      "sustained wall contact (50 N sideways, 5 N axial): peak %.4f mm, after settling %.4f mm, "
+      "mean force (%.3f, %.3f, %.3f) N\n",
+      r.peak_depth_m * 1e3, r.steady_depth_m * 1e3, r.mean_force_n.x(), r.mean_force_n.y(), r.mean_force_n.z());
   EXPECT_LE(r.steady_depth_m, 0.0005);
   EXPECT_GT(r.steady_depth_m, 0.0);
   EXPECT_NEAR(r.mean_force_n.x(), -5.0, 0.05);  // 5 N < μ·50 N: static friction holds the axial push

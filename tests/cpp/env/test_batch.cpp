@@ -165,8 +165,8 @@ TEST(BatchStepperTest, EqualsSingleEnvironmentsBitForBit) {
         }
       }
     }
-    std::printf("mode %d: %d terminations, %d truncations over %d x %d steps\n", int(mode), terminations,
-                truncations, kEnvs, steps);
+    std::printf("mode %d: %d terminations, %d truncations over %d x %d steps\n", int(mode), terminations, truncations,
+                kEnvs, steps);
   }
 }
 

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "hapticsim/impedance/contact_force.hpp"
 #include "hapticsim/env/pipe_insertion.hpp"
+#include "hapticsim/impedance/contact_force.hpp"
 
 namespace hapticsim {
 namespace {
@@ -216,7 +216,7 @@ TEST_F(PipeInsertionTest, ResetRejectsStartsInContactOrNonFinite) {
               std::string::npos)
         << e.what();
   }
-  EXPECT_TRUE(st.done);  // untouched
+  EXPECT_TRUE(st.done);                                                                         // untouched
   EXPECT_THROW(task.Reset(st, Start(I, 0.001, 0.03, 0.0), obs.data()), std::invalid_argument);  // in the rim
   EXPECT_THROW(task.Reset(st, Start(I, 0.5005, 0.0, 0.0), obs.data()), std::invalid_argument);  // on the pad
   StartState nan_start = Start(I, 0.2, 0.0, 0.0);
@@ -358,9 +358,9 @@ TEST_F(PipeInsertionTest, ForceObservationIsRayCastSplitOfStepMeanForce) {
       EXPECT_TRUE(st.last_estimated_normal.isZero());
       continue;
     }
-    const NormalEstimate est = task.ray_caster().EstimateNormal(st.T_world_outer, last_contact.contact_point_world_m,
-                                                                -last_contact.detection_normal_world,
-                                                                task.params().normal_estimator);
+    const NormalEstimate est =
+        task.ray_caster().EstimateNormal(st.T_world_outer, last_contact.contact_point_world_m,
+                                         -last_contact.detection_normal_world, task.params().normal_estimator);
     EXPECT_EQ(st.last_estimated_normal, est.normal);
     EXPECT_GT(est.normal.dot(-Eigen::Vector3d::UnitY()), std::cos(3.0 * M_PI / 180.0));
     const ContactForceSplit split = SplitContactForce(sum / task.params().decision_period_ticks, est.normal);

@@ -135,8 +135,8 @@ TEST(ContactForce, Eq3To8ChainedFromMotion) {
   ExpectVec(PreCollisionImpulseFromMotion(params, {0.003, 0.0, 0.006}, {0.0, 0.0, 0.01}, {0.0, 0.0, 1.0}, 0.001),
             6000.0, 0.0, 8000.0, 1e-6);
   // No motion: zero force (direction falls back to n, magnitude 0).
-  ExpectVec(PreCollisionImpulseFromMotion(params, {0.1, 0.2, 0.3}, {0.1, 0.2, 0.3}, {0.0, 0.0, 1.0}, 0.001), 0.0,
-            0.0, 0.0);
+  ExpectVec(PreCollisionImpulseFromMotion(params, {0.1, 0.2, 0.3}, {0.1, 0.2, 0.3}, {0.0, 0.0, 1.0}, 0.001), 0.0, 0.0,
+            0.0);
 }
 
 TEST(ContactForce, ParamsValidateNamesField) {

@@ -313,8 +313,8 @@ TEST(ImpedanceProxy, ProjectsOntoTheSurfaceAndBoundsTheTangentialOffset) {
   const Eigen::Vector3d n(0.0, 0.0, 1.0);
   // x 1 mm into the surface (z = -1 mm), anchor 0.1 mm behind along x: inside the cone
   // (mu * depth = 0.3 mm), so the anchor keeps its tangential place and moves onto the surface.
-  Eigen::Vector3d a = ProjectProxyAnchor(Eigen::Vector3d(-0.0001, 0.0, 0.005), Eigen::Vector3d(0.0, 0.0, -0.001),
-                                         n, 0.001, 0.3);
+  Eigen::Vector3d a =
+      ProjectProxyAnchor(Eigen::Vector3d(-0.0001, 0.0, 0.005), Eigen::Vector3d(0.0, 0.0, -0.001), n, 0.001, 0.3);
   EXPECT_NEAR(a.x(), -0.0001, 1e-15);
   EXPECT_NEAR(a.y(), 0.0, 1e-15);
   EXPECT_NEAR(a.z(), 0.0, 1e-15);  // x + depth * n
@@ -327,8 +327,9 @@ TEST(ImpedanceProxy, ProjectsOntoTheSurfaceAndBoundsTheTangentialOffset) {
   EXPECT_NEAR((a - Eigen::Vector3d::Zero()).norm(), 0.0, 1e-15);
   EXPECT_THROW(ProjectProxyAnchor(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), n, -1e-3, 0.3),
                std::invalid_argument);
-  EXPECT_THROW(ProjectProxyAnchor(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 2), 1e-3, 0.3),
-               std::invalid_argument);
+  EXPECT_THROW(
+      ProjectProxyAnchor(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 2), 1e-3, 0.3),
+      std::invalid_argument);
 }
 
 TEST(ImpedanceProxy, SlidingFeelsCoulombFrictionAndPressingTheDepth) {

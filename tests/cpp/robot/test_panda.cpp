@@ -13,8 +13,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "hapticsim/robot/panda.hpp"
 #include "hapticsim/common/math.hpp"
+#include "hapticsim/robot/panda.hpp"
 
 namespace hapticsim {
 namespace {
@@ -27,7 +27,8 @@ using hapticsim::testing::ExpectInvalid;
 Vector7d RandomQ(const PandaModel& model, std::mt19937_64* rng, double margin = 0.0) {
   Vector7d q;
   for (int i = 0; i < 7; ++i) {
-    std::uniform_real_distribution<double> u(model.lower_limits_rad()[i] + margin, model.upper_limits_rad()[i] - margin);
+    std::uniform_real_distribution<double> u(model.lower_limits_rad()[i] + margin,
+                                             model.upper_limits_rad()[i] - margin);
     q[i] = u(*rng);
   }
   return q;
@@ -42,7 +43,9 @@ Eigen::Vector3d LogRotation(const Eigen::Matrix3d& r) {
   return aa.angle() * aa.axis();
 }
 
-double RotationDistance(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return LogRotation(a * b.transpose()).norm(); }
+double RotationDistance(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return LogRotation(a * b.transpose()).norm();
+}
 
 // ----- limits and parameters ----------------------------------------------------------------------
 
@@ -96,12 +99,18 @@ TEST(PandaFk, ZeroConfigurationByHand) {
   const std::vector<Eigen::Isometry3d> poses = model.LinkPoses(Vector7d::Zero());  // FK accepts any finite q
   ASSERT_EQ(poses.size(), 9u);
   // Worked from the DH table with q = 0 (the arm straight up, offsets a = +-0.0825 and 0.088 along x).
-  const Eigen::Vector3d expected_p[9] = {
-      {0, 0, 0.333}, {0, 0, 0.333}, {0, 0, 0.649}, {0.0825, 0, 0.649}, {0, 0, 1.033},
-      {0, 0, 1.033}, {0.088, 0, 1.033}, {0.088, 0, 0.926}, {0.088, 0, 0.826}};
-  const Eigen::Matrix3d expected_r[9] = {Eigen::Matrix3d::Identity(), RotX(-kPi / 2), Eigen::Matrix3d::Identity(),
-                                         RotX(kPi / 2), Eigen::Matrix3d::Identity(), RotX(kPi / 2),
-                                         RotX(kPi), RotX(kPi), RotX(kPi)};
+  const Eigen::Vector3d expected_p[9] = {{0, 0, 0.333},      {0, 0, 0.333},     {0, 0, 0.649},
+                                         {0.0825, 0, 0.649}, {0, 0, 1.033},     {0, 0, 1.033},
+                                         {0.088, 0, 1.033},  {0.088, 0, 0.926}, {0.088, 0, 0.826}};
+  const Eigen::Matrix3d expected_r[9] = {Eigen::Matrix3d::Identity(),
+                                         RotX(-kPi / 2),
+                                         Eigen::Matrix3d::Identity(),
+                                         RotX(kPi / 2),
+                                         Eigen::Matrix3d::Identity(),
+                                         RotX(kPi / 2),
+                                         RotX(kPi),
+                                         RotX(kPi),
+                                         RotX(kPi)};
   for (int i = 0; i < 9; ++i) {
     EXPECT_LT((poses[i].translation() - expected_p[i]).norm(), 1e-12) << "frame " << i;
     EXPECT_LT(RotationDistance(poses[i].linear(), expected_r[i]), 1e-12) << "frame " << i;
@@ -148,7 +157,8 @@ TEST(PandaFk, PlanarConfigurationsByHand) {
 
 TEST(PandaFk, BaseAndHandleTransforms) {
   PandaParams params;
-  params.T_world_base = Eigen::Translation3d(0.3, -0.2, 0.1) * Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized());
+  params.T_world_base =
+      Eigen::Translation3d(0.3, -0.2, 0.1) * Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized());
   params.T_flange_handle = Eigen::Translation3d(0.01, 0.02, 0.15) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX());
   const PandaModel moved(params);
   const PandaModel plain;
@@ -244,9 +254,9 @@ TEST(PandaIk, ReachesRandomTargetsAcrossTheTaskWorkspace) {
     max_iterations = std::max(max_iterations, res.iterations);
     total_iterations += res.iterations;
   }
-  std::cout << "[ PandaIk  ] position IK: " << successes << "/" << targets << " succeeded, worst error "
-            << worst_error << " m, iterations mean " << total_iterations / double(targets) << " max "
-            << max_iterations << ", restarts " << restarts << "\n";
+  std::cout << "[ PandaIk  ] position IK: " << successes << "/" << targets << " succeeded, worst error " << worst_error
+            << " m, iterations mean " << total_iterations / double(targets) << " max " << max_iterations
+            << ", restarts " << restarts << "\n";
 }
 
 TEST(PandaIk, FullPoseTargets) {
@@ -280,14 +290,14 @@ TEST(PandaIk, FullPoseTargets) {
     worst_rot = std::max(worst_rot, rot);
     max_iterations = std::max(max_iterations, res.iterations);
   }
-  std::cout << "[ PandaIk  ] pose IK: " << successes << "/" << targets << " succeeded, worst " << worst_pos
-            << " m / " << worst_rot << " rad, max iterations " << max_iterations << "\n";
+  std::cout << "[ PandaIk  ] pose IK: " << successes << "/" << targets << " succeeded, worst " << worst_pos << " m / "
+            << worst_rot << " rad, max iterations " << max_iterations << "\n";
 }
 
 TEST(PandaIk, UnreachableTargetReportsFailureWithinLimits) {
   const PandaModel model;
-  for (const Eigen::Vector3d& target : {Eigen::Vector3d(2.0, 0.0, 0.5), Eigen::Vector3d(0.0, -1.5, 1.2),
-                                       Eigen::Vector3d(0.0, 0.0, -2.0)}) {
+  for (const Eigen::Vector3d& target :
+       {Eigen::Vector3d(2.0, 0.0, 0.5), Eigen::Vector3d(0.0, -1.5, 1.2), Eigen::Vector3d(0.0, 0.0, -2.0)}) {
     PandaModel::IkRequest req;
     req.target_position_world_m = target;
     const PandaModel::IkResult res = model.SolveIk(req);
@@ -361,7 +371,8 @@ double PotentialEnergy(const PandaModel& model, const Vector7d& q, const Eigen::
 
 TEST(PandaGravity, MatchesGradientOfPotentialEnergy) {
   PandaParams tilted;
-  tilted.T_world_base = Eigen::Translation3d(0.2, 0.0, 0.4) * Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, -1, 0).normalized());
+  tilted.T_world_base =
+      Eigen::Translation3d(0.2, 0.0, 0.4) * Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, -1, 0).normalized());
   tilted.payload_mass_kg = 0.8;
   tilted.payload_com_flange_m = Eigen::Vector3d(0.01, -0.02, 0.07);
   const Eigen::Vector3d gravities[2] = {Eigen::Vector3d(0, 0, -9.81), Eigen::Vector3d(1.0, -2.0, -9.0)};

@@ -29,8 +29,8 @@
 namespace hapticsim {
 
 struct ContactRequest {
-  int max_contacts = 4;           // contact cap: the deepest `max_contacts` plank-pair contacts are kept
-  bool check_pad = true;          // also report whether the inner pipe touches the success pad
+  int max_contacts = 4;                // contact cap: the deepest `max_contacts` plank-pair contacts are kept
+  bool check_pad = true;               // also report whether the inner pipe touches the success pad
   double broad_phase_margin_m = 1e-4;  // conservative slack in the culling tests
 
   void Validate() const;
@@ -47,15 +47,15 @@ struct ContactPoint {
 };
 
 struct ContactResult {
-  bool in_collision = false;            // δ_coll
-  std::vector<ContactPoint> contacts;   // PT, deepest first (ties broken by plank indices)
-  double max_depth_m = 0.0;             // depth of contacts[0], 0 when none
+  bool in_collision = false;           // δ_coll
+  std::vector<ContactPoint> contacts;  // PT, deepest first (ties broken by plank indices)
+  double max_depth_m = 0.0;            // depth of contacts[0], 0 when none
   // pt_closest of Eq. 4-8: the centroid of the contacts tied (within 1 µm) with the deepest one
   // (several plank pairs share the deepest depth on a rim face), and the deepest contact's normal.
   Eigen::Vector3d closest_point_world_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d closest_normal_world = Eigen::Vector3d::UnitX();
-  bool pad_contact = false;             // the inner pipe touches the success pad
-  int narrow_phase_pairs = 0;           // FCL box-box calls made (diagnostics)
+  bool pad_contact = false;    // the inner pipe touches the success pad
+  int narrow_phase_pairs = 0;  // FCL box-box calls made (diagnostics)
 
   void Clear();
 };

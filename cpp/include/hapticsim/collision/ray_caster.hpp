@@ -23,10 +23,10 @@
 // its walk in local variables except one: it records the longest walk in Bullet's file-scope global
 // `maxIterations` (a debugging statistic nothing reads). Concurrent casts therefore race on that int:
 // formally a data race, harmless in effect (no result depends on it). The TSan job suppresses exactly
-// that race (tests/cpp/tsan.supp). The triangle callback keeps Bullet's unflipped face normal (kF_KeepUnflippedNormal), i.e. the
-// outward normal of the solid that was hit. The BVH is quantized on purpose: quantization rounds node
-// boxes outwards, while the unquantized BVH stores exact triangle boxes and then misses rays that pass
-// exactly through an edge shared by two facets.
+// that race (tests/cpp/tsan.supp). The triangle callback keeps Bullet's unflipped face normal (kF_KeepUnflippedNormal),
+// i.e. the outward normal of the solid that was hit. The BVH is quantized on purpose: quantization rounds node boxes
+// outwards, while the unquantized BVH stores exact triangle boxes and then misses rays that pass exactly through an
+// edge shared by two facets.
 //
 // Immutability and sharing: a RayCaster is immutable after construction. It copies what it needs from
 // the PipeScene (it keeps no reference to it), holds its Bullet data behind a shared_ptr<const …>, so
@@ -54,8 +54,8 @@ enum class RayHitType : int { kOuterPipe = 0, kPad = 1, kNothing = 2 };
 
 struct RayHit {
   RayHitType type = RayHitType::kNothing;
-  double distance_m = 0.0;                                   // max_range_m when nothing was hit
-  Eigen::Vector3d point_world_m = Eigen::Vector3d::Zero();   // origin + distance·direction
+  double distance_m = 0.0;                                  // max_range_m when nothing was hit
+  Eigen::Vector3d point_world_m = Eigen::Vector3d::Zero();  // origin + distance·direction
   // Outward unit normal of the solid that was hit (world frame): it faces the ray's source for a hit
   // from outside the material (normal·direction < 0). Zero when nothing was hit.
   Eigen::Vector3d normal_world = Eigen::Vector3d::Zero();
@@ -95,7 +95,7 @@ struct NormalEstimate {
 // costs no useful accuracy here: the points span millimetres, so σ₁² ≈ 1e-6 m² and the round-off
 // ε·σ₁² ≈ 1e-22 m² is far below the gap σ₂² − σ₃² that fixes the normal (tests check it against JacobiSVD).
 struct PlaneFit {
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();           // unit, sign arbitrary
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit, sign arbitrary
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Vector3d singular_values = Eigen::Vector3d::Zero();  // σ₁ ≥ σ₂ ≥ σ₃ of A
   // Fewer than 3 points, or the points (nearly) collinear or coincident: σ₂ ≤ 1e-3·σ₁. The normal is
@@ -154,21 +154,18 @@ class RayCaster {
   // oriented out of the outer pipe's surface towards the inner pipe (normal·approach < 0). Fewer than
   // 3 valid hits, or degenerate hits (PlaneFit::degenerate): normal = −approach, centroid = contact,
   // used_fallback = true.
-  NormalEstimate EstimateNormal(const Eigen::Isometry3d& T_world_outer,
-                                const Eigen::Vector3d& contact_point_world_m,
+  NormalEstimate EstimateNormal(const Eigen::Isometry3d& T_world_outer, const Eigen::Vector3d& contact_point_world_m,
                                 const Eigen::Vector3d& approach_direction_world,
                                 const NormalEstimatorParams& params = NormalEstimatorParams()) const;
 
   // The 64 × 4 visual observation (arrangement above) written into `out`.
   void SenseVisual(const Eigen::Isometry3d& T_world_outer, const Eigen::Isometry3d& T_world_inner,
                    const VisualSensorParams& params, Eigen::Ref<VisualObservation> out) const;
-  VisualObservation SenseVisual(const Eigen::Isometry3d& T_world_outer,
-                                const Eigen::Isometry3d& T_world_inner,
+  VisualObservation SenseVisual(const Eigen::Isometry3d& T_world_outer, const Eigen::Isometry3d& T_world_inner,
                                 const VisualSensorParams& params = VisualSensorParams()) const;
 
   // Unit ray directions of the visual sensor in frame I, row r as documented above.
-  static Eigen::Matrix<double, kVisualRays, 3, Eigen::RowMajor> VisualRayDirections(
-      const VisualSensorParams& params);
+  static Eigen::Matrix<double, kVisualRays, 3, Eigen::RowMajor> VisualRayDirections(const VisualSensorParams& params);
 
   int num_triangles() const;  // outer pipe + pad, for diagnostics
 

@@ -38,10 +38,10 @@
 namespace hapticsim {
 
 struct HapticLoopParams {
-  bool realtime = false;                        // pace the ticks at dt_s of the task (1 kHz)
-  double feedback_limit_n = 100.0;              // max |rendered force| (N), > 0
-  double feedback_rate_limit_n_per_tick = 20.0; // max |change| per tick (N), > 0
-  double tick_budget_s = 0.001;                 // compute budget of one tick (= dt_s), > 0
+  bool realtime = false;                         // pace the ticks at dt_s of the task (1 kHz)
+  double feedback_limit_n = 100.0;               // max |rendered force| (N), > 0
+  double feedback_rate_limit_n_per_tick = 20.0;  // max |change| per tick (N), > 0
+  double tick_budget_s = 0.001;                  // compute budget of one tick (= dt_s), > 0
 
   // Throws std::invalid_argument naming the first bad field and its value.
   void Validate() const;
@@ -60,16 +60,16 @@ Eigen::Vector3d SafeFeedback(const Eigen::Vector3d& raw_force_n, const Eigen::Ve
                              const HapticLoopParams& params, FeedbackFlags* flags = nullptr);
 
 struct TickStats {
-  std::int64_t ticks = 0;           // ticks run since the last ResetStats
-  std::int64_t periods = 0;         // tick periods measured (real-time mode only)
-  double median_period_us = 0.0;    // of the measured periods (0 when none)
+  std::int64_t ticks = 0;         // ticks run since the last ResetStats
+  std::int64_t periods = 0;       // tick periods measured (real-time mode only)
+  double median_period_us = 0.0;  // of the measured periods (0 when none)
   double p99_period_us = 0.0;
   double max_period_us = 0.0;
-  std::int64_t overruns = 0;        // real-time ticks whose compute exceeded tick_budget_s
+  std::int64_t overruns = 0;  // real-time ticks whose compute exceeded tick_budget_s
   std::int64_t non_finite_events = 0;
   std::int64_t clamped_ticks = 0;
   std::int64_t rate_limited_ticks = 0;
-  double max_compute_us = 0.0;      // longest tick compute (real-time mode only)
+  double max_compute_us = 0.0;  // longest tick compute (real-time mode only)
 };
 
 // One logged safety event (overrun or non-finite feedback).

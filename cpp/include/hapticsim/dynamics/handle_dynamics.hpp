@@ -58,9 +58,9 @@ inline ContactRequest HandleContactRequest() {
 }
 
 struct HandleDynamicsParams {
-  double mass_kg = 2.0;               // apparent mass m_h of handle + inner pipe, > 0
-  double damping_n_s_per_m = 200.0;   // b_h, viscous damping to ground, > 0
-  double dt_s = 0.001;                // haptic tick, > 0
+  double mass_kg = 2.0;              // apparent mass m_h of handle + inner pipe, > 0
+  double damping_n_s_per_m = 200.0;  // b_h, viscous damping to ground, > 0
+  double dt_s = 0.001;               // haptic tick, > 0
   ImpedanceParams contact = HandleContactDefaults();
   ContactRequest request = HandleContactRequest();
 

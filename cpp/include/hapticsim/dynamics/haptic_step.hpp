@@ -66,18 +66,18 @@ struct HapticStepOutput {
   bool onset = false;         // δ_coll turned on at this frame (pre-collision frame)
   bool pad_contact = false;
   int num_contacts = 0;
-  double depth_m = 0.0;  // deepest penetration
-  Eigen::Vector3d contact_point_world_m = Eigen::Vector3d::Zero();  // pt_closest
-  Eigen::Vector3d contact_normal_world = Eigen::Vector3d::Zero();   // Eq. 6 estimate (0 without contact)
+  double depth_m = 0.0;                                              // deepest penetration
+  Eigen::Vector3d contact_point_world_m = Eigen::Vector3d::Zero();   // pt_closest
+  Eigen::Vector3d contact_normal_world = Eigen::Vector3d::Zero();    // Eq. 6 estimate (0 without contact)
   Eigen::Vector3d detection_normal_world = Eigen::Vector3d::Zero();  // FCL's (0 without contact)
   bool normal_fallback = false;  // fewer than 3 usable ray hits: FCL's normal was used
   Eigen::Vector3d velocity_m_per_s = Eigen::Vector3d::Zero();
-  double impulse_magnitude_n = 0.0;                              // Eq. 3
-  Eigen::Vector3d impulse_n = Eigen::Vector3d::Zero();           // Eq. 7-8
-  Eigen::Vector3d contact_force_n = Eigen::Vector3d::Zero();     // F_on
-  Eigen::Vector3d normal_force_n = Eigen::Vector3d::Zero();      // Eq. 9
-  Eigen::Vector3d friction_force_n = Eigen::Vector3d::Zero();    // Eq. 9
-  Eigen::Vector3d rendered_force_n = Eigen::Vector3d::Zero();    // Eq. 1, on the handle
+  double impulse_magnitude_n = 0.0;                            // Eq. 3
+  Eigen::Vector3d impulse_n = Eigen::Vector3d::Zero();         // Eq. 7-8
+  Eigen::Vector3d contact_force_n = Eigen::Vector3d::Zero();   // F_on
+  Eigen::Vector3d normal_force_n = Eigen::Vector3d::Zero();    // Eq. 9
+  Eigen::Vector3d friction_force_n = Eigen::Vector3d::Zero();  // Eq. 9
+  Eigen::Vector3d rendered_force_n = Eigen::Vector3d::Zero();  // Eq. 1, on the handle
 };
 
 // Immutable: owns the contact query and the ray caster built from the scene. Step() is const and

@@ -40,9 +40,9 @@
 #include <functional>
 
 #include "hapticsim/collision/ray_caster.hpp"
-#include "hapticsim/geometry/pipe.hpp"
 #include "hapticsim/dynamics/handle_dynamics.hpp"
 #include "hapticsim/env/reward.hpp"
+#include "hapticsim/geometry/pipe.hpp"
 
 namespace hapticsim {
 
@@ -81,8 +81,8 @@ struct StartState {
 struct TaskState {
   HandleState handle;
   Eigen::Isometry3d T_world_outer = Eigen::Isometry3d::Identity();
-  int steps = 0;          // policy steps taken this episode
-  bool done = true;       // true until Reset, and after termination/truncation
+  int steps = 0;     // policy steps taken this episode
+  bool done = true;  // true until Reset, and after termination/truncation
   Eigen::Vector3d previous_normal_force_n = Eigen::Vector3d::Zero();
   Eigen::Vector3d previous_friction_force_n = Eigen::Vector3d::Zero();
   HandleTickOutput last_tick;  // contact state of the last tick (for rendering and info)
@@ -94,8 +94,8 @@ struct StepResult {
   bool terminated = false;  // success
   bool truncated = false;
   bool success = false;
-  int contact_ticks = 0;    // ticks of this step with δ_coll = 1
-  double max_depth_m = 0.0; // deepest penetration during the step
+  int contact_ticks = 0;     // ticks of this step with δ_coll = 1
+  double max_depth_m = 0.0;  // deepest penetration during the step
   Eigen::Vector3d normal_force_n = Eigen::Vector3d::Zero();
   Eigen::Vector3d friction_force_n = Eigen::Vector3d::Zero();
   Eigen::Vector3d applied_force_n = Eigen::Vector3d::Zero();  // the clipped, scaled action

@@ -23,9 +23,8 @@ struct RewardParams {
 // decreasing if a < b − ε, increasing if a > b + ε. The paper's equality is exact (ε = 0 gives it);
 // the default 1e-9 N only absorbs floating-point noise, e.g. free motion where every force is 0
 // gives 0, and a decrease smaller than ε counts as equal, not as a decrease.
-double ForceTrendReward(const RewardParams& params, const Eigen::Vector3d& normal_n,
-                        const Eigen::Vector3d& friction_n, const Eigen::Vector3d& previous_normal_n,
-                        const Eigen::Vector3d& previous_friction_n);
+double ForceTrendReward(const RewardParams& params, const Eigen::Vector3d& normal_n, const Eigen::Vector3d& friction_n,
+                        const Eigen::Vector3d& previous_normal_n, const Eigen::Vector3d& previous_friction_n);
 
 // Task term of Sec. 4: +1 on the step the pipe reaches the target depth (success; no step penalty
 // on that step), −1/MaxStep on every step before it.
@@ -33,7 +32,6 @@ double TaskProgressReward(const RewardParams& params, bool success);
 
 // Per-step reward: ForceTrendReward (Eq. 11) + TaskProgressReward.
 double StepReward(const RewardParams& params, const Eigen::Vector3d& normal_n, const Eigen::Vector3d& friction_n,
-                  const Eigen::Vector3d& previous_normal_n, const Eigen::Vector3d& previous_friction_n,
-                  bool success);
+                  const Eigen::Vector3d& previous_normal_n, const Eigen::Vector3d& previous_friction_n, bool success);
 
 }  // namespace hapticsim

@@ -32,10 +32,10 @@ struct InnerPipeParams {
 struct PipeSceneParams {
   OuterPipeParams outer;
   InnerPipeParams inner;
-  double pad_depth_m = 0.5;         // success pad: its front face at x = pad_depth_m in frame O
-  double pad_thickness_m = 0.002;   // pad occupies x in [pad_depth_m, pad_depth_m + thickness]
-  int collision_segments = 64;      // planks per pipe in the FCL convex decomposition
-  int ray_mesh_segments = 128;      // facets around the circumference of the Bullet ray mesh
+  double pad_depth_m = 0.5;        // success pad: its front face at x = pad_depth_m in frame O
+  double pad_thickness_m = 0.002;  // pad occupies x in [pad_depth_m, pad_depth_m + thickness]
+  int collision_segments = 64;     // planks per pipe in the FCL convex decomposition
+  int ray_mesh_segments = 128;     // facets around the circumference of the Bullet ray mesh
 
   // Throws std::invalid_argument naming the first bad field and its value.
   void Validate() const;
@@ -72,16 +72,10 @@ class PipeScene {
   TriangleMesh OuterPipeMesh() const;
 
   double outer_bore_radius_m() const { return params_.outer.bore_radius_m; }
-  double outer_surface_radius_m() const {
-    return params_.outer.bore_radius_m + params_.outer.wall_thickness_m;
-  }
+  double outer_surface_radius_m() const { return params_.outer.bore_radius_m + params_.outer.wall_thickness_m; }
   double inner_outer_radius_m() const { return params_.inner.outer_radius_m; }
-  double inner_hollow_radius_m() const {
-    return params_.inner.outer_radius_m - params_.inner.wall_thickness_m;
-  }
-  double radial_clearance_m() const {
-    return params_.outer.bore_radius_m - params_.inner.outer_radius_m;
-  }
+  double inner_hollow_radius_m() const { return params_.inner.outer_radius_m - params_.inner.wall_thickness_m; }
+  double radial_clearance_m() const { return params_.outer.bore_radius_m - params_.inner.outer_radius_m; }
 
  private:
   PipeSceneParams params_;

@@ -55,8 +55,8 @@ Eigen::Vector3d PreCollisionImpulse(double magnitude_n, const Eigen::Vector3d& d
 // Eq. 3 + 7 + 8 chained for one frame: v from the two positions, |F| = m|v|/T, d = reflection of v̂
 // about n, F = |F| d. Convenience for the environment; each step is the named function above.
 Eigen::Vector3d PreCollisionImpulseFromMotion(const ContactForceParams& params, const Eigen::Vector3d& position_m,
-                                              const Eigen::Vector3d& previous_position_m,
-                                              const Eigen::Vector3d& normal, double dt_s);
+                                              const Eigen::Vector3d& previous_position_m, const Eigen::Vector3d& normal,
+                                              double dt_s);
 
 // Eq. 9 result: the normal supporting force and the friction force, both in N, world frame.
 struct ContactForceSplit {

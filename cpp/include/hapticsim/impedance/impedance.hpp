@@ -36,12 +36,12 @@ inline constexpr double kZeroDisplacementThresholdM = 1e-12;
 enum class AnchorMode : int { kLatched = 0, kProxy = 1 };
 
 struct ImpedanceParams {
-  double stiffness_n_per_m = 20000.0;  // K_c (the paper's "very large K_c"), > 0
-  double damping_n_s_per_m = 50.0;     // B_c, >= 0
-  double inertia_kg = 0.0;             // M_c, >= 0
+  double stiffness_n_per_m = 20000.0;                                // K_c (the paper's "very large K_c"), > 0
+  double damping_n_s_per_m = 50.0;                                   // B_c, >= 0
+  double inertia_kg = 0.0;                                           // M_c, >= 0
   Eigen::Vector3d gravity_compensation_n = Eigen::Vector3d::Zero();  // g_c, constant, finite
-  AnchorMode anchor_mode = AnchorMode::kLatched;  // the paper's Eq. 1 by default
-  double friction_coefficient = 0.3;              // μ of the kProxy friction cone (dry steel on steel), >= 0
+  AnchorMode anchor_mode = AnchorMode::kLatched;                     // the paper's Eq. 1 by default
+  double friction_coefficient = 0.3;  // μ of the kProxy friction cone (dry steel on steel), >= 0
   // Eq. 2 treats m̂·ĉ >= −tolerance as "not moving away" (u(0) = 1 extended by a small band), so
   // motion within ~asin(tolerance) of tangential keeps the resistance despite the few tenths of a
   // degree of noise in the ray-cast normal. 0 is the paper's exact u(s >= 0); in [0, 1).
@@ -53,11 +53,11 @@ struct ImpedanceParams {
 
 // Per-handle state carried between frames (one per environment; no globals).
 struct ImpedanceState {
-  bool in_contact = false;                             // δ_coll of the previous frame
-  Eigen::Vector3d anchor_m = Eigen::Vector3d::Zero();  // x_0, meaningful only while in_contact
-  bool has_previous = false;                           // false until the first frame is rendered
-  Eigen::Vector3d previous_position_m = Eigen::Vector3d::Zero();              // x^{t−1}
-  Eigen::Vector3d previous_displacement_m = Eigen::Vector3d::Zero();          // x_dis^{t−1}
+  bool in_contact = false;                                            // δ_coll of the previous frame
+  Eigen::Vector3d anchor_m = Eigen::Vector3d::Zero();                 // x_0, meaningful only while in_contact
+  bool has_previous = false;                                          // false until the first frame is rendered
+  Eigen::Vector3d previous_position_m = Eigen::Vector3d::Zero();      // x^{t−1}
+  Eigen::Vector3d previous_displacement_m = Eigen::Vector3d::Zero();  // x_dis^{t−1}
   Eigen::Vector3d previous_displacement_rate_m_per_s = Eigen::Vector3d::Zero();  // ẋ_dis^{t−1}
 
   // Back to the default-constructed state (start of an episode).
@@ -66,19 +66,19 @@ struct ImpedanceState {
 
 struct ImpedanceOutput {
   Eigen::Vector3d force_n = Eigen::Vector3d::Zero();  // F of Eq. 1, rendered on the handle (N)
-  int delta_mov = 0;   // Eq. 2; reported as 0 without contact (not evaluated, no anchor)
-  int delta_coll = 0;  // the in_collision input as 0/1
-  Eigen::Vector3d displacement_m = Eigen::Vector3d::Zero();                 // x_dis = x^t − x_0 (0 without contact)
-  Eigen::Vector3d displacement_rate_m_per_s = Eigen::Vector3d::Zero();      // ẋ_dis
-  Eigen::Vector3d displacement_accel_m_per_s2 = Eigen::Vector3d::Zero();    // ẍ_dis
-  Eigen::Vector3d anchor_m = Eigen::Vector3d::Zero();  // x_0 (0 without contact)
+  int delta_mov = 0;                                  // Eq. 2; reported as 0 without contact (not evaluated, no anchor)
+  int delta_coll = 0;                                 // the in_collision input as 0/1
+  Eigen::Vector3d displacement_m = Eigen::Vector3d::Zero();               // x_dis = x^t − x_0 (0 without contact)
+  Eigen::Vector3d displacement_rate_m_per_s = Eigen::Vector3d::Zero();    // ẋ_dis
+  Eigen::Vector3d displacement_accel_m_per_s2 = Eigen::Vector3d::Zero();  // ẍ_dis
+  Eigen::Vector3d anchor_m = Eigen::Vector3d::Zero();                     // x_0 (0 without contact)
 };
 
 // Eq. 2 (and Eq. 10): motion indicator δ_mov(x^{t−1}, x^t | x_0) = u(m̂ · ĉ), u(s) = 1 if s >= 0 else 0,
-// (with u(s) = 1 for s >= −tangential_tolerance, see ImpedanceParams) with the motion m̂ = (x^t − x^{t−1}) / ‖·‖ and the direction "that could lead to further collision"
-// ĉ = (x^{t−1} − x_0) / ‖·‖. So δ_mov = 1 while the handle moves towards/into the contact (or
-// tangentially, s = 0) and 0 when it moves away from it. Eq. 10 (Ind = (x^{t+1} − x_0)·(x^t − x_0),
-// δ_mov = 0 if Ind >= 0) states the rule with the opposite sign and tests the displacement rather
+// (with u(s) = 1 for s >= −tangential_tolerance, see ImpedanceParams) with the motion m̂ = (x^t − x^{t−1}) / ‖·‖ and the
+// direction "that could lead to further collision" ĉ = (x^{t−1} − x_0) / ‖·‖. So δ_mov = 1 while the handle moves
+// towards/into the contact (or tangentially, s = 0) and 0 when it moves away from it. Eq. 10 (Ind = (x^{t+1} −
+// x_0)·(x^t − x_0), δ_mov = 0 if Ind >= 0) states the rule with the opposite sign and tests the displacement rather
 // than the motion: taken literally it would drop the resistance whenever the handle stays on the
 // penetrating side of x_0, i.e. exactly while it pushes into the wall, contradicting the text
 // around both equations. We implement one consistent rule, Eq. 2's, for both. Degenerate cases:
@@ -87,15 +87,14 @@ struct ImpedanceOutput {
 // frame x_0 is latched, where Eq. 2's premise "collision already occurred at t−1" fails) or when
 // ‖x^{t−1} − x_0‖ < kZeroDisplacementThresholdM, ĉ = −n (into the surface). contact_normal must be unit.
 int MotionIndicator(const Eigen::Vector3d& previous_position_m, const Eigen::Vector3d& position_m,
-                    const Eigen::Vector3d& anchor_m, const Eigen::Vector3d& contact_normal,
-                    bool first_contact_frame, double tangential_tolerance = 0.0);
+                    const Eigen::Vector3d& anchor_m, const Eigen::Vector3d& contact_normal, bool first_contact_frame,
+                    double tangential_tolerance = 0.0);
 
 // Eq. 1: rendered force F = −δ_mov · δ_coll · (M_c ẍ_dis + B_c ẋ_dis + K_c x_dis) + g_c (N). The printed
 // "+" in front of the impedance term would push the handle further into the wall; a resistance
 // must oppose x_dis, so the impedance term is negated here. delta_mov and delta_coll must be 0 or 1.
 Eigen::Vector3d ImpedanceForce(const ImpedanceParams& params, int delta_mov, int delta_coll,
-                               const Eigen::Vector3d& displacement_m,
-                               const Eigen::Vector3d& displacement_rate_m_per_s,
+                               const Eigen::Vector3d& displacement_m, const Eigen::Vector3d& displacement_rate_m_per_s,
                                const Eigen::Vector3d& displacement_accel_m_per_s2);
 
 // One frame of the control loop (see the file comment): latches/releases x_0, computes x_dis and its
@@ -110,9 +109,8 @@ Eigen::Vector3d ImpedanceForce(const ImpedanceParams& params, int delta_mov, int
 // when the operator/command would move the handle away, not when the wall's own spring pushes it
 // back (which, evaluated on the past motion x^{t-1} -> x^t, makes a pressed handle chatter between
 // 0 and 2F every tick). A kinematic caller (positions prescribed, no dynamics) passes nothing.
-ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& state,
-                                const Eigen::Vector3d& position_m, bool in_collision,
-                                const Eigen::Vector3d& contact_normal, double dt_s,
+ImpedanceOutput RenderImpedance(const ImpedanceParams& params, ImpedanceState& state, const Eigen::Vector3d& position_m,
+                                bool in_collision, const Eigen::Vector3d& contact_normal, double dt_s,
                                 double penetration_depth_m = 0.0,
                                 const Eigen::Vector3d* predicted_next_position_m = nullptr);
 

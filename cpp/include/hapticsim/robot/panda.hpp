@@ -44,7 +44,7 @@ struct PandaParams {
 // Inertial parameters of one link in its own link frame (URDF <inertial>).
 struct PandaLinkInertial {
   double mass_kg;
-  Eigen::Vector3d com_link_m;      // centre of mass in the link frame
+  Eigen::Vector3d com_link_m;         // centre of mass in the link frame
   Eigen::Matrix3d inertia_com_kg_m2;  // inertia tensor about the centre of mass, link-frame axes
 };
 
@@ -113,12 +113,12 @@ class PandaModel {
     Vector7d q_seed_rad = ReadyConfiguration();
     bool constrain_orientation = false;
     Eigen::Matrix3d target_rotation_world = Eigen::Matrix3d::Identity();  // used if constrained
-    double tolerance_m = 1e-6;     // > 0
-    double tolerance_rad = 1e-6;   // > 0, used if constrained
-    int max_iterations = 200;      // > 0
-    double damping = 1e-3;         // lambda of DLS (m), >= 0
-    double nullspace_gain = 0.1;   // k of the mid-range pull per iteration, in [0, 1]
-    int max_restarts = 2;          // restarts after a stall, in [0, 2] (larger values act as 2), >= 0
+    double tolerance_m = 1e-6;                                            // > 0
+    double tolerance_rad = 1e-6;                                          // > 0, used if constrained
+    int max_iterations = 200;                                             // > 0
+    double damping = 1e-3;                                                // lambda of DLS (m), >= 0
+    double nullspace_gain = 0.1;  // k of the mid-range pull per iteration, in [0, 1]
+    int max_restarts = 2;         // restarts after a stall, in [0, 2] (larger values act as 2), >= 0
   };
   struct IkResult {
     Vector7d q_rad = Vector7d::Zero();
