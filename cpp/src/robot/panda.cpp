@@ -62,14 +62,14 @@ struct DhRow {
   double alpha_rad;
 };
 constexpr DhRow kDh[8] = {
-    {0.0, 0.333, 0.0},          // joint 1
-    {0.0, 0.0, -kHalfPi},       // joint 2
-    {0.0, 0.316, kHalfPi},      // joint 3
-    {0.0825, 0.0, kHalfPi},     // joint 4
-    {-0.0825, 0.384, -kHalfPi}, // joint 5
-    {0.0, 0.0, kHalfPi},        // joint 6
-    {0.088, 0.0, kHalfPi},      // joint 7
-    {0.0, 0.107, 0.0},          // flange (panda_link8), fixed
+    {0.0, 0.333, 0.0},           // joint 1
+    {0.0, 0.0, -kHalfPi},        // joint 2
+    {0.0, 0.316, kHalfPi},       // joint 3
+    {0.0825, 0.0, kHalfPi},      // joint 4
+    {-0.0825, 0.384, -kHalfPi},  // joint 5
+    {0.0, 0.0, kHalfPi},         // joint 6
+    {0.088, 0.0, kHalfPi},       // joint 7
+    {0.0, 0.107, 0.0},           // flange (panda_link8), fixed
 };
 
 constexpr double kLower[7] = {-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973};
@@ -116,7 +116,7 @@ struct PandaModel::BulletArm {
   // One row of Bullet's Jacobian of the point `point_world` rigidly attached to body k, projected
   // on the angular direction n_ang and the linear direction n_lin: n_ang . w + n_lin . v (joints only).
   Eigen::Matrix<double, 1, kDof> JacobianRow(int k, const btVector3& point_world, const btVector3& n_ang,
-                                              const btVector3& n_lin);
+                                             const btVector3& n_lin);
 
   btMultiBody body;
   std::array<Eigen::Vector3d, kNumBodies> com_link_m;
@@ -184,8 +184,8 @@ Eigen::Isometry3d PandaModel::BulletArm::LinkFrame(int k) const {
 }
 
 Eigen::Matrix<double, 1, PandaModel::kDof> PandaModel::BulletArm::JacobianRow(int k, const btVector3& point_world,
-                                                                           const btVector3& n_ang,
-                                                                           const btVector3& n_lin) {
+                                                                              const btVector3& n_ang,
+                                                                              const btVector3& n_lin) {
   body.fillConstraintJacobianMultiDof(k, point_world, n_ang, n_lin, jacobian_row, scratch_r, scratch_v, scratch_m);
   Eigen::Matrix<double, 1, kDof> row;
   for (int i = 0; i < kDof; ++i) row[i] = jacobian_row[6 + i];
@@ -311,7 +311,8 @@ PandaModel::Vector7d PandaModel::GravityTorques(const Vector7d& q_rad,
   return tau;
 }
 
-PandaModel::Vector7d PandaModel::JointTorquesFromHandleWrench(const Vector7d& q_rad, const Eigen::Vector3d& force_world_n,
+PandaModel::Vector7d PandaModel::JointTorquesFromHandleWrench(const Vector7d& q_rad,
+                                                              const Eigen::Vector3d& force_world_n,
                                                               const Eigen::Vector3d& torque_world_n_m) const {
   RequireFinite("force_world_n", force_world_n);
   RequireFinite("torque_world_n_m", torque_world_n_m);

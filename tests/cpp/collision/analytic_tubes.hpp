@@ -47,8 +47,8 @@ inline AnalyticContact AnalyticTubeContact(const PipeScene& scene, double tip_x_
 struct AnalyticFeature {
   bool present = false;  // the feature's deepest point lies where the two tubes can meet there
   double depth_m = -std::numeric_limits<double>::infinity();  // > 0 penetration, < 0 clearance
-  Eigen::Vector3d normal_O = Eigen::Vector3d::Zero();  // direction the inner pipe must move to separate
-  Eigen::Vector3d point_O = Eigen::Vector3d::Zero();   // the deepest point of the rim circle
+  Eigen::Vector3d normal_O = Eigen::Vector3d::Zero();         // direction the inner pipe must move to separate
+  Eigen::Vector3d point_O = Eigen::Vector3d::Zero();          // the deepest point of the rim circle
 };
 
 // Maximises f over one turn: dense sampling, then golden-section search in the best bracket.

@@ -51,9 +51,9 @@ Eigen::Isometry3d TiltedPose(const Eigen::Vector3d& tip, double tilt_rad, double
 Eigen::Isometry3d Issue13Pose() {
   const double deg = M_PI / 180.0;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(2.0 * deg, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(0.5 * deg, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
+  T.linear() =
+      (Eigen::AngleAxisd(2.0 * deg, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.5 * deg, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   T.translation() = Eigen::Vector3d(0.25, -0.007 + 0.25 * std::tan(2.0 * deg), 0.0);
   return T;
 }
@@ -78,7 +78,7 @@ TEST_F(ContactQueryTest, TipOnRimFace) {
   ASSERT_TRUE(r.in_collision);
   EXPECT_NEAR(r.max_depth_m, 0.002, 1e-9);
   EXPECT_NEAR(r.contacts[0].normal_world.x(), -1.0, 1e-9);  // push back out of the mouth
-  EXPECT_NEAR(r.closest_point_world_m.x(), 0.001, 1e-9);   // midway between tip face and rim face
+  EXPECT_NEAR(r.closest_point_world_m.x(), 0.001, 1e-9);    // midway between tip face and rim face
   const double radius = std::hypot(r.closest_point_world_m.y(), r.closest_point_world_m.z());
   EXPECT_GE(radius, 0.060 - 1e-9);
   EXPECT_LE(radius, 0.070 + 1e-9);
@@ -292,8 +292,8 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTubesOverRandomPoses) {
     ++compared;
     if (std::abs(truth.signed_depth_m) <= kBand_m) continue;  // inside the tessellation band
     const bool expect = truth.signed_depth_m > 0.0;
-    ASSERT_EQ(r.in_collision, expect) << "phase " << phase << " tip " << tip << " offset " << d
-                                      << " analytic depth " << truth.signed_depth_m;
+    ASSERT_EQ(r.in_collision, expect) << "phase " << phase << " tip " << tip << " offset " << d << " analytic depth "
+                                      << truth.signed_depth_m;
     if (!expect) continue;
     ++colliding;
     const double err = std::abs(r.max_depth_m - truth.signed_depth_m);
@@ -318,8 +318,8 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTubesOverRandomPoses) {
   EXPECT_GE(compared, 1000);
   EXPECT_GE(colliding, 300);
   for (int p = 0; p < 6; ++p) EXPECT_GE(phase_counts[p], 100) << "phase " << p;
-  std::printf("[oracle] compared %d poses, %d colliding; worst depth error %.1f um, worst normal %.2f deg\n",
-              compared, colliding, worst_depth_err * 1e6, worst_normal_deg);
+  std::printf("[oracle] compared %d poses, %d colliding; worst depth error %.1f um, worst normal %.2f deg\n", compared,
+              colliding, worst_depth_err * 1e6, worst_normal_deg);
 }
 
 // Tilted inner pipe (issue 13 §1): tilts up to 5 deg, random roll and world pose, against the two
@@ -353,8 +353,8 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
   for (int i = 0; i < 3000; ++i) {
     const int phase = i % 2;
     const double tilt = kMaxTiltRad * u01(rng);
-    const double phi = 2.0 * M_PI * u01(rng);                 // azimuth of the pressed wall
-    const double tilt_dir = phi + (u01(rng) - 0.5);            // +-29 deg around it
+    const double phi = 2.0 * M_PI * u01(rng);        // azimuth of the pressed wall
+    const double tilt_dir = phi + (u01(rng) - 0.5);  // +-29 deg around it
     const double roll = 2.0 * M_PI * u01(rng);
     const double tip_x = 0.02 + 0.43 * u01(rng);
     const Eigen::Vector3d radial(0.0, std::cos(phi), std::sin(phi));
@@ -379,9 +379,8 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
     const Eigen::Isometry3d T_W_O = RandomRigid(rng);
     const Eigen::Isometry3d T_W_I = T_W_O * T_O_I;
     query_.Query(T_W_O, T_W_I, ContactRequest(), &r);
-    const std::string where = "phase " + std::to_string(phase) + " pose " + std::to_string(i) +
-                              " tip depth " + std::to_string(tip.depth_m) + " mouth depth " +
-                              std::to_string(mouth.depth_m);
+    const std::string where = "phase " + std::to_string(phase) + " pose " + std::to_string(i) + " tip depth " +
+                              std::to_string(tip.depth_m) + " mouth depth " + std::to_string(mouth.depth_m);
     if (std::abs(deeper.depth_m) <= kBand_m) continue;  // inside the tessellation band
     const bool expect = deeper.depth_m > 0.0;
     ASSERT_EQ(r.in_collision, expect) << where;
@@ -399,8 +398,9 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
     query_.Query(T_W_O, T_W_I, all, &full);
     for (const ContactPoint& cp : full.contacts) {
       const Eigen::Vector3d p_O = T_W_O.inverse(Eigen::Isometry) * cp.position_world_m;
-      const double off = std::max(testing::DistanceToOuterWall(scene_, p_O),
-                                  testing::DistanceToInnerWall(scene_, T_O_I, p_O)) - cp.depth_m;
+      const double off =
+          std::max(testing::DistanceToOuterWall(scene_, p_O), testing::DistanceToInnerWall(scene_, T_O_I, p_O)) -
+          cp.depth_m;
       worst_point_m = std::max(worst_point_m, off);
       EXPECT_LE(off, kBand_m) << where << " plank pair " << cp.outer_plank << "/" << cp.inner_plank;
     }
@@ -423,10 +423,11 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
     EXPECT_GE(colliding[p], 500) << "phase " << p;
   }
   EXPECT_GE(two_point, 50);
-  std::printf("[oracle, tilted] %d tip + %d mouth-edge poses, %d + %d colliding, %d two-point; worst depth error "
-              "%.1f um, worst normal %.2f deg, worst contact point %.1f um beyond its depth\n",
-              counts[0], counts[1], colliding[0], colliding[1], two_point, worst_depth_err * 1e6,
-              worst_normal_deg, worst_point_m * 1e6);
+  std::printf(
+      "[oracle, tilted] %d tip + %d mouth-edge poses, %d + %d colliding, %d two-point; worst depth error "
+      "%.1f um, worst normal %.2f deg, worst contact point %.1f um beyond its depth\n",
+      counts[0], counts[1], colliding[0], colliding[1], two_point, worst_depth_err * 1e6, worst_normal_deg,
+      worst_point_m * 1e6);
 }
 
 }  // namespace

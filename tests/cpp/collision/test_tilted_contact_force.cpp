@@ -23,9 +23,9 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 Eigen::Isometry3d Issue13Pose(double dy = 0.0) {
   const double deg = M_PI / 180.0;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(2.0 * deg, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(0.5 * deg, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
+  T.linear() =
+      (Eigen::AngleAxisd(2.0 * deg, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.5 * deg, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   T.translation() = Eigen::Vector3d(0.25, -0.007 + 0.25 * std::tan(2.0 * deg) + dy, 0.0);
   return T;
 }

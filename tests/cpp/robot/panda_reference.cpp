@@ -11,8 +11,8 @@ constexpr double kHalfPi = 1.57079632679489661923;
 
 // Modified DH rows (a_{i-1} m, d_i m, alpha_{i-1} rad); the last is the fixed flange.
 constexpr double kDhRows[8][3] = {
-    {0.0, 0.333, 0.0},      {0.0, 0.0, -kHalfPi},      {0.0, 0.316, kHalfPi}, {0.0825, 0.0, kHalfPi},
-    {-0.0825, 0.384, -kHalfPi}, {0.0, 0.0, kHalfPi}, {0.088, 0.0, kHalfPi},  {0.0, 0.107, 0.0},
+    {0.0, 0.333, 0.0},          {0.0, 0.0, -kHalfPi}, {0.0, 0.316, kHalfPi}, {0.0825, 0.0, kHalfPi},
+    {-0.0825, 0.384, -kHalfPi}, {0.0, 0.0, kHalfPi},  {0.088, 0.0, kHalfPi}, {0.0, 0.107, 0.0},
 };
 
 // T_{i-1,i} = RotX(alpha) TransX(a) RotZ(q) TransZ(d).
