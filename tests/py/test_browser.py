@@ -67,7 +67,7 @@ def driver() -> Iterator[object]:
                 "--enable-unsafe-swiftshader", "--window-size=900,640", "--force-device-scale-factor=1"):
         options.add_argument(arg)
     d = webdriver.Chrome(options=options, service=webdriver.ChromeService(executable_path=CHROMEDRIVER))
-    d.set_page_load_timeout(30)
+    d.set_page_load_timeout(180)  # a loaded CI machine renders SwiftShader slowly
     yield d
     d.quit()
 
@@ -213,7 +213,7 @@ def test_new_episode_changes_the_start_and_record_save_writes_a_demo(driver, tel
     seed0, tip0 = session.status().episode_seed, session.frame().tip_position_m.copy()
     page.click_button("New episode")
     wait_for(lambda: session.status().episode_seed != seed0, what="a new episode")
-    assert not np.array_equal(session.frame().tip_position_m, tip0)
+    assert not np.array_equal(session.frame().tip_position_m, tip0)  # condition 1: another start
     page.click_button("Record")
     wait_for(lambda: session.status().recording, what="recording")
     time.sleep(0.5)
@@ -303,10 +303,40 @@ def test_insertion_driven_through_the_page_succeeds_saves_and_replays(driver, te
              timeout_s=10.0, what="the handle aligned with the target")
     look_from(page, mouth + np.array([0.1, -0.9, 0.3]), mouth + np.array([0.1, 0.0, 0.0]))
     drag_gizmo_axis(page, app, 0, float(pad + 0.05 - (np.asarray(app.gizmo.position) - mouth)[0]))
-    wait_for(lambda: session.frame().success, timeout_s=15.0, what="success")
+    try:
+        wait_for(lambda: session.frame().success, timeout_s=15.0, what="success")
+    except AssertionError:
+        f = session.frame()
+        raise AssertionError(f"no success: gizmo {np.asarray(app.gizmo.position)}, tip {f.tip_position_m}, "
+                             f"contact {f.in_collision}, done {f.done}, step {f.step}") from None
     wait_for(lambda: "SUCCESS" in driver.page_source, what="the success banner")
     page.click_button("Save")
     wait_for(lambda: session.status().saved == saved + 1, what="the saved demonstration")
     demo = read_demonstration(session.saved[-1])
     assert demo.success and demo.meta["input"] == "browser-gizmo"
     np.testing.assert_array_equal(demo.replay("force"), demo.observations("force", include_final=True))
+
+
+def test_closing_the_page_drops_the_coupling_force_to_zero_within_100_ms(driver, teleop, page) -> None:
+    """Last in the module: it closes the page. Checked on the session's log of every step's lease gain:
+    no step that starts more than hold + fade (75 ms) after the page's last answered ping pushes, so the
+    coupling force is zero from at most one 20 ms step later (95 ms)."""
+    session, app, _ = teleop
+    page.click_button("New episode")
+    time.sleep(0.5)
+    tip = np.asarray(session.frame().tip_position_m)
+    look_from(page, tip + np.array([0.1, -0.9, 0.3]), tip)
+    drag_gizmo_axis(page, app, axis=2, distance_m=0.25)  # far up: the handle needs a second to get there
+    wait_for(lambda: np.linalg.norm(session.status().coupling_force_n) > 10.0, what="a pulling coupling")
+    driver.get("about:blank")  # the tab goes away; the browser stops answering the pings soon after
+    wait_for(lambda: time.monotonic() - app.last_heartbeat_at > 0.5, timeout_s=10.0, what="the page to go")
+    last = app.last_heartbeat_at
+    hold = session.coupling.hold_s + session.coupling.fade_s
+    after = [(t - last, g) for t, g in list(session.lease_log) if t > last]
+    assert after and all(g == 0.0 for dt, g in after if dt >= hold), after[:10]
+    first_zero = next(dt for dt, g in after if g == 0.0)
+    assert first_zero <= hold + session.step_period_s + 0.05, first_zero  # + a loaded machine's scheduling
+    assert np.linalg.norm(session.status().coupling_force_n) == 0.0
+    tip = session.frame().tip_position_m.copy()
+    time.sleep(0.3)
+    assert np.linalg.norm(session.frame().tip_position_m - tip) < 0.02  # nothing pulls it any more

@@ -44,6 +44,7 @@ import os
 import re
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -173,6 +174,7 @@ class TeleopSession:
         self._stop = threading.Event()
         self._step_times: list[float] = []
         self.input_to_step_s: list[float] = []  # age of the newest target when a step started using it
+        self.lease_log: deque[tuple[float, float]] = deque(maxlen=5000)  # (step start on clock, lease gain)
         self._fresh_input_at: float | None = None
         self._armed = False
         self._stats: dict[str, Any] | None = None
@@ -211,7 +213,6 @@ class TeleopSession:
     def _reset(self, seed: int) -> None:
         _, info = self.env.reset(seed=int(seed))
         self._start = info["start"]
-        self._episode_seed = int(seed)
         state = self.env._state
         self.loop.reset_stats()
         self._stats = None
@@ -223,6 +224,7 @@ class TeleopSession:
             self._armed = False  # the episode's clock starts with the operator's first target
             self._target = np.asarray(state.position_m, dtype=np.float64).copy()  # no pull at the start
         self._publish(None, None)
+        self._episode_seed = int(seed)  # after the frame: a status showing the new seed shows its frame too
 
     def new_episode(self) -> int:
         """A practice episode from the next start of the condition (not recorded); returns its seed."""
@@ -305,6 +307,7 @@ class TeleopSession:
             if fresh is not None:
                 self.input_to_step_s.append(now - fresh)
             gain = self.coupling.lease_gain(age)
+            self.lease_log.append((now, gain))
             force = coupling_force(target, np.asarray(state.position_m), np.asarray(state.velocity_m_per_s),
                                    self.coupling, self.max_force_n, gain)
             action = np.clip(force / self.max_force_n, -1.0, 1.0)

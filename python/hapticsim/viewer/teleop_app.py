@@ -92,6 +92,7 @@ class TeleopApp:
         self.draw_s = 1.0 / float(draw_hz)
         self.heartbeat_s = float(heartbeat_s)
         self.heartbeats = 0
+        self.last_heartbeat_at = float("-inf")  # time.monotonic() of the last answered ping
         self.gizmo_updates = 0
         self.draws = 0
         self._stop = threading.Event()
@@ -145,6 +146,7 @@ class TeleopApp:
                     continue
             if alive:
                 self.heartbeats += 1
+                self.last_heartbeat_at = time.monotonic()
                 self.session.keepalive()
             await asyncio.sleep(self.heartbeat_s)
 
