@@ -3,7 +3,9 @@
 One Chromium (SwiftShader WebGL) serves every test of the module. Each test serves a page from this
 process (viser on 127.0.0.1, a free port), loads it and checks on the server what the page did. Projections
 use the camera the page itself reports (viser's per-client camera: pose, vertical fov, canvas size), so a
-pixel check tests that the scene was drawn where that camera puts it.
+pixel check tests that the scene was drawn where that camera puts it. With ``HAPTICSIM_SCREENSHOT_DIR`` set,
+the first test also saves its screenshot there as ``teleop.png`` (README's docs/teleop.png, quantised to 64
+colours).
 
 What cannot be automated headless, and is not: none of the checks needs a person, but the "scripted hand"
 of the full insertion moves the gizmo by mouse drags along its axis arrows (as a person would), a few

@@ -32,7 +32,10 @@ NETWORK_WARNING = ("WARNING: serving on {host}: anyone who can reach port {port}
 def start_server(host: str = "127.0.0.1", port: int = 8080, log: Callable[[str], None] | None = None
                  ) -> tuple[Any, str]:
     """A viser server on host:port (viser takes the next free port if that one is busy); (server, url)."""
-    import viser
+    try:
+        import viser
+    except ImportError:
+        raise ValueError("the viewer needs viser: pip install 'hapticsim[viewer]' (viser==1.1.1)") from None
 
     log = log if log is not None else (lambda text: print(text, file=sys.stderr, flush=True))
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
