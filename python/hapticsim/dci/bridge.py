@@ -47,6 +47,7 @@ that step's per-tick feedback out at the tick rate over the following step, so t
 from __future__ import annotations
 
 import math
+import select
 import socket
 import struct
 import threading
@@ -273,7 +274,8 @@ class DeviceClient:
     ``exchange`` sends the handle's state, reads every reply that has arrived (non-blocking) and returns the
     force to render: the newest reply's, or zero when the newest reply is older than ``watchdog_s`` (the
     device-side watchdog: a simulation that stops answering renders nothing). Round trips (s) of the
-    answered packets are kept in ``rtt_s``."""
+    answered packets are kept in ``rtt_s`` (taken when a reply is read: call :meth:`wait` between ticks to
+    read them as they arrive)."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = DEFAULT_PORT, watchdog_s: float = 0.010) -> None:
         self.address = (host, int(port))
@@ -297,6 +299,18 @@ class DeviceClient:
         if time.monotonic() - self._last_reply > self.watchdog_s:
             return np.zeros(3)
         return self.force_n.copy()
+
+    def wait(self, timeout_s: float) -> None:
+        """Sleep up to `timeout_s`, reading each reply the moment it arrives (so its round trip is exact).
+        For a client that owns its loop; a device SDK's callback just calls :meth:`exchange`."""
+        deadline = time.perf_counter() + max(0.0, float(timeout_s))
+        while True:
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                return
+            ready, _, _ = select.select([self.sock], [], [], remaining)
+            if ready:
+                self.read_replies()
 
     def read_replies(self) -> None:
         while True:

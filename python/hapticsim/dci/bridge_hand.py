@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         slot = t0 + ticks * dt
         now = time.perf_counter()
         if now < slot:
-            time.sleep(slot - now)
+            client.wait(slot - now)  # reads each reply as it arrives: exact round trips
         elif now - slot > 0.002:
             late += 1
         goal = hold if hold is not None else goal_at(ticks * dt, start, mouth, args.pad_depth)
