@@ -173,7 +173,7 @@ class TeleopSession:
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._step_times: list[float] = []
-        self.input_to_step_s: list[float] = []  # age of the newest target when a step started using it
+        self.input_to_step_s: deque[float] = deque(maxlen=10000)  # age of the newest target when a step used it
         self.lease_log: deque[tuple[float, float]] = deque(maxlen=5000)  # (step start on clock, lease gain)
         self._fresh_input_at: float | None = None
         self._armed = False
