@@ -332,7 +332,7 @@ class TeleopSession:
                 rows["success"].append(int(bool(field(info, "success"))))
                 rows["feedback_peak_n"].append(float(np.linalg.norm(feedback, axis=1).max()) if len(feedback)
                                                else 0.0)
-                self._record_observation(bool(field(info, "delta_coll")), int(field(info, "delta_mov")))
+                self._record_observation(bool(state.last_tick.in_collision), int(state.last_tick.delta_mov))
                 if terminated or truncated:
                     self._finish_recording()
             self._step_times.append(time.perf_counter())

@@ -108,8 +108,9 @@ def frame_from_state(state: _core.TaskState, loop: _core.HapticLoop, *, time_s: 
         feedback_force_n=zeros if feedback_n is None else np.asarray(feedback_n, dtype=np.float64).copy(),
         applied_force_n=zeros if applied_force_n is None else np.asarray(applied_force_n, dtype=np.float64).copy(),
         depth_m=float(position[0]), distance_m=float(position[1]), in_collision=in_collision,
-        delta_coll=bool(field(info, "delta_coll", False)) if info is not None else False,
-        delta_mov=int(field(info, "delta_mov", 0)) if info is not None else 0,
+        # the indicators of the step's last tick (HapticLoop.step leaves them in state.last_tick)
+        delta_coll=bool(state.last_tick.in_collision) if info is not None else False,
+        delta_mov=int(state.last_tick.delta_mov) if info is not None else 0,
         success=bool(field(info, "success", False)) if info is not None else False,
         done=bool(state.done),
         visual_rays=visual_rays_of(loop, state) if with_rays else None,
