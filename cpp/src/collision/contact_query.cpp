@@ -55,10 +55,11 @@ constexpr int kTangential = 2;
 
 // Separating-axis overlap of two planks along the six face normals. Returns a negative value when one
 // of these axes separates them; otherwise the smallest overlap over the tube-surface faces (axial and
-// radial of either plank), which bounds TubePairAxis's depth from above. The side faces only cull:
-// their overlap bounds the boxes' own least penetration, not the depth reported here.
+// radial of either plank), which bounds TubePairAxis's depth from above, and in *best_axis the face
+// that gave it (0-2: a's axis, 3-5: b's axis 0-2). The side faces only cull: their overlap bounds the
+// boxes' own least penetration, not the depth reported here.
 double FaceAxesOverlap(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, const Eigen::Matrix3d& rb,
-                       const Eigen::Vector3d& hb, const Eigen::Vector3d& centre_offset) {
+                       const Eigen::Vector3d& hb, const Eigen::Vector3d& centre_offset, int* best_axis) {
   // Box a's radial axis (column 1 for a plank) separates most non-touching pairs: test it first.
   const Eigen::Vector3d a1 = ra.col(1);
   const double quick = ha[1] + hb[0] * std::abs(a1.dot(rb.col(0))) + hb[1] * std::abs(a1.dot(rb.col(1))) +
@@ -75,25 +76,35 @@ double FaceAxesOverlap(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, con
     const double over_b = hb[i] + ra_on_b - std::abs(db[i]);
     if (over_a < 0.0) return over_a;
     if (over_b < 0.0) return over_b;
-    if (i != kTangential) best = std::min(best, std::min(over_a, over_b));
+    if (i == kTangential) continue;
+    if (over_a < best) {
+      best = over_a;
+      *best_axis = i;
+    }
+    if (over_b < best) {
+      best = over_b;
+      *best_axis = 3 + i;
+    }
   }
   return best;
 }
 
 // The least penetration of a plank pair over the axes that are surface normals of the tubes.
 //
-// Why not FCL's own axis: FCL's box-box (ODE's dBoxBox) minimises over all 15 axes of the two boxes
-// but lets an edge-edge axis win only when its overlap is below 1/1.05 of the best face axis, and a
-// box's faces include the plank's two side faces, which are internal to the tube. With a tilted inner
-// pipe a plank pair one pitch apart then reports a side-face normal (85-89 deg from the wall: issue
-// 13) although the mouth rim edge crossing the inner plank's surface is 3 % shallower. Here the depth
-// and normal are the exact minimum over the axes that belong to the tube surfaces: the axial and
-// radial faces of either plank and the edge pairs tangential x tangential (mouth rim against tip
-// rim), tangential x axial and axial x tangential (a rim edge against the other tube's surface line).
-// Side faces, radial edges (on side faces) and axial x axial (two facet corner lines, whose cross
-// product is tangential for nearly parallel pipes) are used to detect separation only. For planks
-// with parallel axes (the translating 3-DOF pipe) every edge axis repeats a face axis, so the result
-// is the best tube-surface face axis, and the caller keeps FCL's manifold whenever FCL chose it too.
+// Why not FCL's box-box (fcl::collide on two fcl::Boxd, which this query used before): that routine
+// (ODE's dBoxBox) minimises over all 15 axes of the two boxes but lets an edge-edge axis win only
+// when its overlap is below 1/1.05 of the best face axis, and a box's faces include the plank's two
+// side faces, which are internal to the tube. With a tilted inner pipe a plank pair one pitch apart
+// then reported a side-face normal (85-89 deg from the wall: issue 13) although the mouth rim edge
+// crossing the inner plank's surface was 3 % shallower. Here depth and normal are the exact minimum
+// over the axes that belong to the tube surfaces: the axial and radial faces of either plank and the
+// edge pairs tangential x tangential (mouth rim against tip rim), tangential x axial and axial x
+// tangential (a rim edge against the other tube's surface line). Side faces, radial edges (on side
+// faces) and axial x axial (two facet corner lines, whose cross product is tangential for nearly
+// parallel pipes) only detect separation. For planks with parallel axes (the translating 3-DOF pipe)
+// every edge axis repeats a face axis, so the result is the best tube-surface face axis
+// (ParallelPairAxis). The contact point is computed for that axis (FaceContactPoint,
+// EdgeContactPoint, the clipping FCL's routine does for its own axis), so point and normal agree.
 struct PairAxis {
   bool separated = true;
   double depth_m = 0.0;
@@ -155,6 +166,22 @@ PairAxis TubePairAxis(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, cons
   return best;
 }
 
+// TubePairAxis for planks with parallel axes, from FaceAxesOverlap's result (exactly the faces'
+// answer: every edge axis of parallel planks repeats a face axis or vanishes).
+PairAxis ParallelPairAxis(const Eigen::Matrix3d& ra, const Eigen::Matrix3d& rb, const Eigen::Vector3d& d,
+                          double face_overlap_m, int face_axis) {
+  PairAxis axis;
+  if (face_overlap_m < 0.0) return axis;
+  axis.separated = false;
+  axis.depth_m = face_overlap_m;
+  axis.face_of = face_axis / 3;
+  axis.axis_a = face_axis < 3 ? face_axis : -1;
+  axis.axis_b = face_axis < 3 ? -1 : face_axis - 3;
+  axis.normal = face_axis < 3 ? ra.col(face_axis) : rb.col(face_axis - 3);
+  if (axis.normal.dot(d) < 0.0) axis.normal = -axis.normal;
+  return axis;
+}
+
 // Edge-edge contact of a PairAxis (face_of == 2): the point midway between the closest points of
 // the two supporting edges (each clamped to its edge).
 Eigen::Vector3d EdgeContactPoint(const Eigen::Vector3d& ca, const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha,
@@ -185,7 +212,8 @@ Eigen::Vector3d EdgeContactPoint(const Eigen::Vector3d& ca, const Eigen::Matrix3
 // Face contact of a PairAxis (face_of 0 or 1): the incident face of the other plank (the one most
 // opposed to the reference face) clipped to the reference face's rectangle; among the clipped points
 // that penetrate, those tied with the deepest, each moved halfway towards the reference face, are
-// averaged (the same merge as for FCL's manifold). Returns false if nothing penetrates.
+// averaged (one contact per pair, a face-on-face patch at its middle). Returns false if nothing
+// penetrates.
 bool FaceContactPoint(const Eigen::Vector3d& ca, const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha,
                       const Eigen::Vector3d& cb, const Eigen::Matrix3d& rb, const Eigen::Vector3d& hb,
                       const PairAxis& axis, Eigen::Vector3d* point) {
@@ -235,7 +263,16 @@ bool FaceContactPoint(const Eigen::Vector3d& ca, const Eigen::Matrix3d& ra, cons
   const double s_ref = m.dot(cr) + hr[f];
   double deepest = -std::numeric_limits<double>::infinity();
   for (int v = 0; v < n; ++v) deepest = std::max(deepest, s_ref - m.dot(poly[v]));
-  if (!(deepest >= 0.0)) return false;
+  if (!(deepest >= 0.0)) {
+    // Nothing of the incident face lies over the reference face (a corner of the other plank pokes
+    // in beside it): that plank's deepest corner, moved halfway towards the reference face.
+    Eigen::Vector3d corner = ci;
+    for (int j = 0; j < 3; ++j) corner -= (ri.col(j).dot(m) > 0.0 ? hi[j] : -hi[j]) * ri.col(j);
+    const double dep = s_ref - m.dot(corner);
+    if (!(dep >= 0.0)) return false;
+    *point = corner + 0.5 * dep * m;
+    return true;
+  }
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int tied = 0;
   for (int v = 0; v < n; ++v) {
@@ -273,8 +310,7 @@ void ContactResult::Clear() {
 }
 
 struct ContactQuery::FclShapes {
-  std::shared_ptr<fcl::Boxd> outer_box;
-  std::shared_ptr<fcl::Boxd> inner_box;
+  std::shared_ptr<fcl::Boxd> inner_box;  // an inner plank, for the pad test
   std::shared_ptr<fcl::Cylinderd> pad;
   fcl::Transform3d T_O_pad = fcl::Transform3d::Identity();
   double outer_window_rad = 0.0;  // angular half width of an outer plank seen at the bore radius
@@ -284,7 +320,6 @@ struct ContactQuery::FclShapes {
 ContactQuery::ContactQuery(const PipeScene& scene) : scene_(scene), shapes_(std::make_unique<FclShapes>()) {
   const TubePlanks& outer = scene_.outer_planks();
   const TubePlanks& inner = scene_.inner_planks();
-  shapes_->outer_box = std::make_shared<fcl::Boxd>(2.0 * outer.half_extents_m);
   shapes_->inner_box = std::make_shared<fcl::Boxd>(2.0 * inner.half_extents_m);
   const PipeSceneParams& p = scene_.params();
   // The pad is a disc filling the bore; FCL cylinders have their axis along z, ours is x.
@@ -382,6 +417,7 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     double depth_bound_m;  // six-face-axis SAT overlap: bounds the pair's depth from above
     int outer_plank;
     int inner_plank;
+    int face_axis;         // FaceAxesOverlap's best_axis
   };
   thread_local std::vector<PlankEntry> planks;
   thread_local std::vector<Candidate> pairs;
@@ -393,6 +429,7 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
   // Cheap per-plank bound first: whatever its angle, a plank's cross-section lies within
   // rho_any of its centre's (y, z); only planks that pass get their full pose and exact test.
   const Eigen::Vector3d axis_O = R.col(0);
+  const bool parallel = std::abs(axis_O.x()) >= 1.0 - 1e-15;  // every plank pair has parallel axes
   const double axis_yz = std::sqrt(axis_O.y() * axis_O.y() + axis_O.z() * axis_O.z());
   const double rho_any = h_in[0] * axis_yz + h_in[1] + h_in[2] + margin;
   const double ex_any = h_in[0] * std::abs(axis_O.x()) + (h_in[1] + h_in[2]) * axis_yz;
@@ -453,10 +490,10 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
 
   // ---- Narrow phase: branch and bound over planks, then pairs, in order of decreasing depth
   // bound. A plank is expanded into its candidate pairs (SAT on the six face axes) only when its
-  // bound beats every pending pair; FCL's box-box runs on the pair with the best bound; the search
-  // stops once `max_contacts` contacts at least as deep as every remaining bound are known, so the
-  // kept set is exactly the deepest one and a rim-face contact spanning thirty planks costs a few
-  // FCL calls.
+  // bound beats every pending pair; the pair with the best bound is resolved (TubePairAxis and its
+  // contact point); the search stops once `max_contacts` contacts at least as deep as every
+  // remaining bound are known, so the kept set is exactly the deepest one and a rim-face contact
+  // spanning thirty planks costs a few pair resolutions.
   auto plank_less = [](const PlankEntry& a, const PlankEntry& b) {
     if (a.depth_bound_m != b.depth_bound_m) return a.depth_bound_m < b.depth_bound_m;
     return a.inner_plank > b.inner_plank;
@@ -470,8 +507,6 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
   const size_t cap = static_cast<size_t>(request.max_contacts);
   std::vector<ContactPoint>& out = result->contacts;
   thread_local std::vector<double> depths;  // min-heap of the `cap` deepest depths found so far
-  const fcl::CollisionRequestd fcl_request(4, true);  // box-box yields at most 4 points
-  thread_local std::vector<fcl::Contactd> fcl_contacts;
   depths.clear();
   const double no_bound = -std::numeric_limits<double>::infinity();
   while (!planks.empty() || !pairs.empty()) {
@@ -498,10 +533,11 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
       for (int jj = j_lo; jj <= j_hi; ++jj) {
         const int j = ((jj % n_outer) + n_outer) % n_outer;
         const Eigen::Isometry3d& T_O_j = outer.T_pipe_plank[static_cast<size_t>(j)];
+        int face_axis = -1;
         const double bound = FaceAxesOverlap(T_O_j.linear(), h_out, T_O_k.linear(), h_in,
-                                             T_O_k.translation() - T_O_j.translation());
+                                             T_O_k.translation() - T_O_j.translation(), &face_axis);
         if (bound < -margin) continue;
-        pairs.push_back(Candidate{bound, j, e.inner_plank});
+        pairs.push_back(Candidate{bound, j, e.inner_plank, face_axis});
         std::push_heap(pairs.begin(), pairs.end(), pair_less);
       }
       continue;
@@ -514,56 +550,25 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     const fcl::Transform3d& T_O_k = T_O_inner_planks[static_cast<size_t>(cand.inner_plank)];
     // Depth and normal: the tube-surface SAT (TubePairAxis); a = outer plank, b = inner plank, so
     // the normal points out of the outer pipe towards the inner pipe.
-    const PairAxis axis = TubePairAxis(T_O_j.linear(), h_out, T_O_k.linear(), h_in,
-                                       T_O_k.translation() - T_O_j.translation());
+    const Eigen::Vector3d d = T_O_k.translation() - T_O_j.translation();
+    const PairAxis axis = parallel ? ParallelPairAxis(T_O_j.linear(), T_O_k.linear(), d, cand.depth_bound_m,
+                                                      cand.face_axis)
+                                   : TubePairAxis(T_O_j.linear(), h_out, T_O_k.linear(), h_in, d);
     if (axis.separated) continue;
     ContactPoint cp;
     cp.outer_plank = cand.outer_plank;
     cp.inner_plank = cand.inner_plank;
-    bool from_fcl = false;
-    if (axis.face_of != 2) {
-      // A face axis: FCL's box-box yields the manifold; it is kept whenever FCL chose the same axis
-      // (always for parallel planks). o1 = outer plank, o2 = inner plank: FCL's normal points from
-      // o1 to o2, i.e. out of the outer pipe towards the inner pipe.
-      fcl_result.clear();
-      fcl::collide(shapes_->outer_box.get(), T_O_j, shapes_->inner_box.get(), T_O_k, fcl_request, fcl_result);
-      if (!fcl_result.isCollision()) continue;
-      fcl_contacts.clear();
-      fcl_result.getContacts(fcl_contacts);
-      const Eigen::Vector3d fcl_normal = fcl_contacts.front().normal.normalized();
-      if (fcl_normal.dot(axis.normal) >= 1.0 - 1e-9) {
-        // One contact per plank pair: FCL's box-box manifold (up to four clipped points sharing one
-        // normal) is merged into its deepest depth at the centroid of the points tied with it, so a
-        // face-on-face patch is one contact at its middle instead of duplicated corner points.
-        double deepest = -std::numeric_limits<double>::infinity();
-        for (const fcl::Contactd& fc : fcl_contacts) deepest = std::max(deepest, fc.penetration_depth);
-        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-        int tied = 0;
-        for (const fcl::Contactd& fc : fcl_contacts) {
-          if (fc.penetration_depth >= deepest - kTieTolerance_m) {
-            sum += fc.pos;
-            ++tied;
-          }
-        }
-        cp.position_world_m = T_world_outer * (sum / tied);
-        cp.normal_world = T_world_outer.linear() * fcl_normal;
-        cp.depth_m = deepest;
-        from_fcl = true;
-      }
+    Eigen::Vector3d point_O;
+    if (axis.face_of == 2) {
+      point_O = EdgeContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(), T_O_k.linear(),
+                                 h_in, axis);
+    } else if (!FaceContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(), T_O_k.linear(),
+                                 h_in, axis, &point_O)) {
+      continue;
     }
-    if (!from_fcl) {
-      Eigen::Vector3d point_O;
-      if (axis.face_of == 2) {
-        point_O = EdgeContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(), T_O_k.linear(),
-                                   h_in, axis);
-      } else if (!FaceContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(),
-                                   T_O_k.linear(), h_in, axis, &point_O)) {
-        continue;
-      }
-      cp.position_world_m = T_world_outer * point_O;
-      cp.normal_world = T_world_outer.linear() * axis.normal;
-      cp.depth_m = axis.depth_m;
-    }
+    cp.position_world_m = T_world_outer * point_O;
+    cp.normal_world = T_world_outer.linear() * axis.normal;
+    cp.depth_m = axis.depth_m;
     out.push_back(cp);
     depths.push_back(cp.depth_m);
     std::push_heap(depths.begin(), depths.end(), std::greater<double>());

@@ -1,22 +1,23 @@
 // Contact detection between the inner and the outer pipe (paper Sec. 3.4.1): δ_coll and the contact
-// set PT = {(pt_i, n_i)} with penetration depths, on FCL's narrow phase.
+// set PT = {(pt_i, n_i)} with penetration depths, on a box-plank decomposition of both tubes.
 //
 // Representation (see DEVELOPERS.md, "Contacts"): both tubes are decomposed into
 // PipeSceneParams::collision_segments box planks (PipeScene::outer_planks / inner_planks). A candidate
 // pair's depth and normal come from a separating-axis test over the axes that belong to the tube
 // surfaces: the planks' axial and radial face normals and the cross products of a rim edge
 // (tangential) with the other plank's tangential or axial edges. A plank's side faces are internal
-// to its tube (glued to its neighbours), so they and the other edge pairs only prove separation.
-// FCL's dedicated box-box routine (fcl::collide on two fcl::Boxd) supplies the contact manifold when
-// it chose the same axis (for parallel pipes, unless a side face is the shallowest axis). It is not
-// the depth authority: it takes an edge-edge axis only when the best face axis penetrates more than
-// 1.05 times as deep (so its depth can exceed the pair's least penetration by up to 5 %), and it
-// counts the side faces, which gave a tilted inner pipe sideways normals. Where its axis differs the
-// contact is computed here (edge-edge closest points, or the incident face clipped to the reference
-// face). FCL's GJK/EPA on meshes or on cylinder-box pairs is worse still (MEASURED.md).
+// to its tube (glued to its neighbours), so they and the other edge pairs only prove separation. The
+// contact point is computed for that axis (edge-edge closest points, or the incident face clipped to
+// the reference face). FCL's box-box routine (fcl::collide on two fcl::Boxd), which the paper's FCL
+// narrow phase offers and this query used before, does not return the least penetration axis: it
+// takes an edge-edge axis only when the best face axis penetrates more than 1.05 times as deep (so
+// its depth can exceed the pair's least penetration by up to 5 %), and it counts the side faces,
+// which gave a tilted inner pipe sideways normals. For parallel pipes the results equal FCL's to
+// rounding wherever FCL's axis was not a side face. FCL still tests the pad (cylinder against box);
+// its GJK/EPA on meshes or on cylinder-box pairs is no depth authority either (MEASURED.md).
 // A two-stage broad phase written for tubes prunes the pairs: (1) whole pipes — no axial overlap,
 // or the inner pipe's material provably inside the bore clear of the wall, or provably outside the
-// outer surface, means no contact without any FCL call; (2) per plank — an inner plank whose
+// outer surface, means no contact without any narrow-phase test; (2) per plank — an inner plank whose
 // cross-section extent cannot reach the wall's radial band is skipped, and the survivors are tested
 // only against the outer planks inside their angular window. A translating inner pipe pressed on the
 // wall tests a handful of pairs; a coaxial one tests none.
@@ -46,9 +47,9 @@ struct ContactRequest {
   void Validate() const;
 };
 
-// One contact per touching plank pair: the pair's depth and normal (above) at the centroid of the
-// manifold points tied with the deepest one (FCL's up to four points, or the clipped incident face),
-// or at the closest points of two edges.
+// One contact per touching plank pair: the pair's depth and normal (above), at the centroid of the
+// clipped incident-face points tied with the deepest one (a face-on-face patch at its middle) or
+// midway between the closest points of two edges.
 struct ContactPoint {
   Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // midway between the two surfaces
   Eigen::Vector3d normal_world = Eigen::Vector3d::UnitX();     // out of the outer pipe, towards inner
@@ -71,7 +72,7 @@ struct ContactResult {
   void Clear();
 };
 
-// Immutable query object: holds FCL geometry built from a PipeScene. Query() is const and safe to
+// Immutable query object: holds the planks and the pad's FCL geometry built from a PipeScene. Query() is const and safe to
 // call concurrently from several threads with distinct results.
 class ContactQuery {
  public:
