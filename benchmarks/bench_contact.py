@@ -4,7 +4,9 @@ Runs the scripted insertion of ``hapticsim.scripted`` (free approach, rim face, 
 one wall, pressed on two opposite walls, inserted and free, pad) repeatedly. A force step is one
 haptic tick: detection (broad phase + FCL) + ray-cast normal estimation (Eq. 4-6) + Eq. 1-3, 7-9,
 timed inside C++ per tick (no Python in the timed region). Prints a per-phase table; the last line
-is one JSON object.
+is one JSON object. A second path times a tilted inner pipe (Rz(2 deg)·Rx(0.5 deg), issue 13's pose):
+its surface pressed 0.2 mm on the mouth rim while it slides in, until its tip also presses the far
+wall (two-point contact).
 
 Goals on the 2-core CI machines: force step <= 10 us median and <= 30 us p99; visual <= 40 us median.
 """
@@ -19,6 +21,24 @@ import numpy as np
 
 from hapticsim import _core
 from hapticsim.scripted import scripted_insertion
+
+
+def tilted_mouth_edge_path(scene: _core.PipeScene, ticks: int = 400, press_m: float = 2e-4) -> np.ndarray:
+    """Poses (ticks, 4, 4) of frame I in frame O: Rz(2 deg)·Rx(0.5 deg), its axis crossing the mouth
+    plane on the -y side where its surface presses press_m into the mouth rim, the tip from 20 mm to
+    310 mm inside (from about 290 mm on the tip also presses the +y wall)."""
+    tilt, roll = np.radians(2.0), np.radians(0.5)
+    rz = np.array([[np.cos(tilt), -np.sin(tilt), 0.0], [np.sin(tilt), np.cos(tilt), 0.0], [0.0, 0.0, 1.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(roll), -np.sin(roll)], [0.0, np.sin(roll), np.cos(roll)]])
+    rot = rz @ rx
+    axis = rot[:, 0]
+    # The section of the inner cylinder in the plane x = 0 reaches a_o / cos(tilt) along -y.
+    mouth_y = -(scene.outer_bore_radius_m - scene.inner_outer_radius_m / np.cos(tilt) + press_m)
+    poses = np.tile(np.eye(4), (ticks, 1, 1))
+    poses[:, :3, :3] = rot
+    for i, x in enumerate(np.linspace(0.02, 0.31, ticks)):
+        poses[i, :3, 3] = np.array([0.0, mouth_y, 0.0]) + (x / axis[0]) * axis
+    return poses
 
 
 def main() -> None:
@@ -43,6 +63,16 @@ def main() -> None:
         contact = trace["in_collision"]
     force_us = np.stack(force_ns) / 1e3  # (repeats, ticks)
 
+    tilted = tilted_mouth_edge_path(scene)
+    step.run(_core.HapticStepState(), np.eye(4), tilted)
+    tilted_ns = []
+    tilted_contact = None
+    for _ in range(args.repeats):
+        trace = step.run(_core.HapticStepState(), np.eye(4), tilted)
+        tilted_ns.append(trace["step_ns"])
+        tilted_contact = trace["in_collision"]
+    tilted_us = np.stack(tilted_ns) / 1e3
+
     _core.run_visual(step.ray_caster, np.eye(4), poses)
     visual_ns = [_core.run_visual(step.ray_caster, np.eye(4), poses)[1] for _ in range(args.repeats)]
     visual_us = np.stack(visual_ns) / 1e3
@@ -61,6 +91,8 @@ def main() -> None:
           f"{np.percentile(force_us, 99):>12.2f} {np.median(visual_us):>13.2f}")
     print(f"{'contact ticks only':<38} {'':>5} {int(contact.sum()):>7} {np.median(in_contact):>12.2f} "
           f"{np.percentile(in_contact, 99):>12.2f}")
+    print(f"{'tilted 2 deg, mouth edge then two-point':<38} {tilted.shape[0]:>5} {int(tilted_contact.sum()):>7} "
+          f"{np.median(tilted_us):>12.2f} {np.percentile(tilted_us, 99):>12.2f}")
     result = {
         "force_step_us_median": round(float(np.median(force_us)), 3),
         "force_step_us_p99": round(float(np.percentile(force_us, 99)), 3),
@@ -69,6 +101,9 @@ def main() -> None:
         "force_step_contact_us_p99": round(float(np.percentile(in_contact, 99)), 3),
         "contact_tick_fraction": round(float(contact.mean()), 4),
         "ticks": int(force_us.size),
+        "tilted_force_step_us_median": round(float(np.median(tilted_us)), 3),
+        "tilted_force_step_us_p99": round(float(np.percentile(tilted_us, 99)), 3),
+        "tilted_contact_tick_fraction": round(float(tilted_contact.mean()), 4),
     }
     print(json.dumps(result))
 
