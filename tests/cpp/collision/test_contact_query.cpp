@@ -7,6 +7,9 @@
 #include <stdexcept>
 #include <string>
 
+#include <fcl/geometry/shape/box.h>
+#include <fcl/narrowphase/collision.h>
+
 #include "analytic_tubes.hpp"
 #include "hapticsim/collision/contact_query.hpp"
 
@@ -227,6 +230,58 @@ TEST_F(ContactQueryTest, RejectsBadInput) {
     EXPECT_NE(std::string(e.what()).find("max_contacts"), std::string::npos);
   }
   EXPECT_THROW(query_.Query(I_, I_, ContactRequest(), nullptr), std::invalid_argument);
+}
+
+// The query's own pair resolution against FCL's box-box, which it replaced: wherever FCL's axis is the
+// query's (FCL differs only where it picks a plank side face or prefers a face axis by its 1.05
+// factor), depths agree to rounding, and so do contact points on the bore and outer surfaces.
+// Parallel pipes pressed on the wall, the rim face or the bore edge, with random roll.
+TEST_F(ContactQueryTest, PairContactsMatchFclBoxBoxWhereTheAxesAgree) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const TubePlanks& outer = scene_.outer_planks();
+  const TubePlanks& inner = scene_.inner_planks();
+  const auto outer_box = std::make_shared<fcl::Boxd>(2.0 * outer.half_extents_m);
+  const auto inner_box = std::make_shared<fcl::Boxd>(2.0 * inner.half_extents_m);
+  const fcl::CollisionRequestd request(4, true);
+  ContactRequest all;
+  all.max_contacts = 1024;
+  int agreeing = 0;
+  for (int i = 0; i < 300; ++i) {
+    const double tip = i % 3 == 0 ? 0.002 * u01(rng) : 0.003 + 0.4 * u01(rng);
+    const double d = i % 3 == 0 ? 0.03 * u01(rng) + 0.006 : scene_.radial_clearance_m() + 0.0015 * u01(rng);
+    const double phi = 2.0 * M_PI * u01(rng);
+    Eigen::Isometry3d T = Translation(tip, d * std::cos(phi), d * std::sin(phi));
+    T.linear() = Eigen::AngleAxisd(2.0 * M_PI * u01(rng), Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const ContactResult r = query_.Query(I_, T, all);
+    for (const ContactPoint& c : r.contacts) {
+      fcl::CollisionResultd fr;
+      fcl::collide(outer_box.get(), outer.T_pipe_plank[static_cast<size_t>(c.outer_plank)], inner_box.get(),
+                   T * inner.T_pipe_plank[static_cast<size_t>(c.inner_plank)], request, fr);
+      ASSERT_TRUE(fr.isCollision());
+      std::vector<fcl::Contactd> fc;
+      fr.getContacts(fc);
+      if (fc.front().normal.normalized().dot(c.normal_world) < 1.0 - 1e-9) continue;
+      double deepest = -1.0;
+      for (const fcl::Contactd& k : fc) deepest = std::max(deepest, k.penetration_depth);
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      int tied = 0;
+      for (const fcl::Contactd& k : fc) {
+        if (k.penetration_depth >= deepest - 1e-6) {
+          sum += k.pos;
+          ++tied;
+        }
+      }
+      ++agreeing;
+      EXPECT_NEAR(c.depth_m, deepest, 1e-9);
+      // A rolled tip face on the rim face clips to a polygon of up to eight vertices, which FCL culls
+      // to four: the centroids then differ (both lie on the face); radial patches clip to four.
+      if (std::abs(c.normal_world.x()) > 0.5) continue;
+      EXPECT_LE((c.position_world_m - sum / tied).norm(), 1e-9) << "pose " << i << " pair " << c.outer_plank << "/"
+                                                                 << c.inner_plank;
+    }
+  }
+  EXPECT_GE(agreeing, 1000);
 }
 
 // The oracle comparison: >= 1000 random poses over all phases, inner axis parallel to the outer
