@@ -69,8 +69,8 @@ def main() -> None:
     tilted_contact = None
     for _ in range(args.repeats):
         trace = step.run(_core.HapticStepState(), np.eye(4), tilted)
-        tilted_ns.append(trace["step_ns"])
-        tilted_contact = trace["in_collision"]
+        tilted_ns.append(trace.step_ns)
+        tilted_contact = trace.in_collision
     tilted_us = np.stack(tilted_ns) / 1e3
 
     _core.run_visual(step.ray_caster, np.eye(4), poses)
