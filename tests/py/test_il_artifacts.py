@@ -421,3 +421,95 @@ def test_user_errors_are_the_projects_own_types(tmp_path):
         load_config("behaviors: 3\n")
     assert isinstance(info.value, HapticsimError) and isinstance(info.value, ValueError)
     assert issubclass(ArtifactError, HapticsimError) and issubclass(UsageError, ValueError)
+
+
+# Inputs the run-file fuzz tests (tests/py/test_fuzz_run_files.py) found escaping as other exception types.
+def _npz_bytes(**arrays: np.ndarray) -> bytearray:
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return bytearray(buffer.getvalue())
+
+
+def _damaged_npz(at: int, value: int) -> bytes:
+    raw = _npz_bytes(mean=np.zeros(3), var=np.ones(3))
+    raw[at] = value
+    return bytes(raw)
+
+
+@pytest.mark.parametrize("raw, message", [
+    (bytes(_npz_bytes(format=np.array("x"), mean=np.zeros(3), var=np.ones(3))), "normaliser format 'x'"),
+    (bytes(_npz_bytes(format=np.array(np.nan), mean=np.zeros(3), var=np.ones(3))), "normaliser format nan"),
+    (bytes(_npz_bytes(format=np.array(1.0), mean=np.zeros(3), var=np.ones(3))), "normaliser format 1.0"),
+    (_damaged_npz(427, 1), "not a normaliser file .*encrypted"),  # the member's flags: encrypted (RuntimeError)
+    (_damaged_npz(429, 99), "not a normaliser file .*compression method"),  # NotImplementedError
+    (_damaged_npz(425, 64), "not a normaliser file .*zip file version"),  # NotImplementedError
+], ids=["format-text", "format-nan", "format-float", "encrypted", "compression-99", "zip-version-6.4"])
+def test_damaged_normaliser_zips_are_the_projects_error(tmp_path, raw, message):
+    from hapticsim.il.artifacts import load_obs_rms
+
+    (tmp_path / "obs_rms.npz").write_bytes(raw)
+    with pytest.raises(ArtifactError, match=rf"^{re.escape(str(tmp_path / 'obs_rms.npz'))}: {message}"):
+        load_obs_rms(tmp_path)
+
+
+@pytest.mark.parametrize("member, reason", [
+    (b"junk", r"struct\.error|UnpicklingError|invalid load key"),
+    (b"\x80\x02h\x00.", "KeyError"),  # a memo entry that was never stored
+    (b"\x80\x02(.", "IndexError"),  # a mark with nothing on the stack
+], ids=["junk", "memo-get", "mark-stop"])
+def test_damaged_policy_pickles_are_the_projects_error(tmp_path, member, reason):
+    path = tmp_path / "model.zip"
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("policy.pth", member)
+    with pytest.raises(ArtifactError, match=rf"^{re.escape(str(path))}: policy\.pth: not a plain state dict of "
+                                            rf"tensors \(.*({reason})") as info:
+        load_model(path)
+    assert "\n" not in str(info.value)
+
+
+def test_a_missing_model_zip_is_the_projects_error(tmp_path):
+    with pytest.raises(ArtifactError, match=rf"^{re.escape(str(tmp_path / 'none.zip'))}: not a model zip"):
+        load_model(tmp_path / "none.zip")
+
+
+def _seed_manifest() -> dict:
+    return json.loads((Path(__file__).resolve().parents[1] / "fuzz" / "corpus" / "manifest" / "seed_manifest.json")
+                      .read_text())
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("behavior", [], "behavior: expected a behavior name, got []"),
+    ("behavior", 1, "behavior: expected a behavior name, got 1"),
+    ("behavior", True, "behavior: expected a behavior name, got True"),
+    ("config", "missing.yaml", "config: the configuration must be a mapping of sections, got 'missing.yaml'"),
+])
+def test_ill_typed_manifest_fields_are_the_projects_error(tmp_path, field, value, message):
+    from hapticsim.il.artifacts import run_deterministic
+
+    (tmp_path / "manifest.json").write_text(json.dumps({**_seed_manifest(), field: value}))
+    with pytest.raises(ArtifactError, match=rf"^{re.escape(str(tmp_path / 'manifest.json'))}: {re.escape(message)}$"):
+        run_deterministic(tmp_path / "model.zip")
+
+
+def test_a_manifests_config_is_never_read_as_a_file_name(tmp_path, monkeypatch):
+    """A manifest's ``config`` is YAML text: one naming a file (a valid configuration, or a system file) must
+    not make hapticsim open it."""
+    from hapticsim.il.artifacts import run_deterministic
+
+    config = tmp_path / "real.yaml"
+    config.write_text("behaviors:\n  P:\n    network_settings: {deterministic: true}\n")
+    opened = []
+    real_open = open
+
+    def spying_open(file, *args, **kwargs):
+        opened.append(str(file))
+        return real_open(file, *args, **kwargs)
+
+    monkeypatch.setattr("builtins.open", spying_open)
+    for name in (str(config), "/etc/hostname", "real.yaml"):
+        monkeypatch.chdir(tmp_path)
+        (tmp_path / "manifest.json").write_text(json.dumps({**_seed_manifest(), "config": name}))
+        opened.clear()
+        with pytest.raises(ArtifactError, match="config: the configuration must be a mapping of sections"):
+            run_deterministic(tmp_path / "model.zip")
+        assert opened == [str(tmp_path / "manifest.json")]

@@ -26,6 +26,7 @@ from hapticsim.il.config import (
     UnsupportedConfigWarning,
     dump_config,
     load_config,
+    load_config_text,
 )
 
 REPO = Path(__file__).resolve().parents[2]
@@ -368,6 +369,36 @@ def test_file_path_as_string(tmp_path: Path) -> None:
     assert load_config(p) == load_config(MINIMAL)
     with pytest.raises(FileNotFoundError):
         load_config(str(tmp_path / "missing.yaml"))
+
+
+def test_config_text_is_never_a_file_name(tmp_path: Path) -> None:
+    """load_config_text (a run manifest's embedded configuration) reads the string as YAML, never as a path."""
+    p = tmp_path / "run.yml"
+    p.write_text(MINIMAL)
+    assert load_config_text(MINIMAL) == load_config(p)
+    for name in (str(p), str(tmp_path / "missing.yaml"), "/etc/hostname"):
+        with pytest.raises(ConfigError, match="the configuration must be a mapping of sections"):
+            load_config_text(name)
+    with pytest.raises(ConfigError, match="expected the configuration's YAML text, got PosixPath"):
+        load_config_text(p)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("? - \n", r"^a key must be a string, got a sequence \(line 1, column 3\)$"),
+    ("? {}\n", r"^a key must be a string, got a mapping \(line 1, column 3\)$"),
+    ("behaviors:\n  ? [x]\n  : 1\n", r"^behaviors: a key must be a string, got a sequence \(line 2, column 5\)$"),
+    ("1: 2\n", r"^a key must be a string, got '1' \(a YAML int\) \(line 1, column 1\)$"),
+    ("behaviors:\n  P:\n    hyperparameters: {null: 1}\n",
+     r"^behaviors\.P\.hyperparameters: a key must be a string, got 'null' \(a YAML null\)"),
+    ("a: &a {? [1] : 2}\nbehaviors:\n  P:\n    <<: *a\n", r"^a: a key must be a string, got a sequence"),
+    ("behaviors:\n  - {true: 1}\n", r"^behaviors\[0\]: a key must be a string, got 'true' \(a YAML bool\)"),
+], ids=["sequence", "mapping", "behavior-sequence", "int", "null", "merged", "in-a-list"])
+def test_non_string_keys_are_refused_naming_their_path(tmp_path: Path, text: str, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        load_config(text)
+    (tmp_path / "c.yaml").write_text(text)
+    with pytest.raises(ConfigError, match=re.escape(str(tmp_path / "c.yaml")) + ": " + message.lstrip("^")):
+        load_config(tmp_path / "c.yaml")
 
 
 # ---------------------------------------------------------------------------------------- refused configs

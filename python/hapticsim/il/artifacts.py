@@ -38,9 +38,11 @@ import json
 import math
 import os
 import pickle  # only for its exception type: torch.load(weights_only=True) raises UnpicklingError
+import struct
 import zipfile
 import zlib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -54,8 +56,8 @@ from torch import nn
 
 from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion import observation_space
-from hapticsim.errors import ArtifactError
-from hapticsim.il.config import load_config
+from hapticsim.errors import ArtifactError, HapticsimError
+from hapticsim.il.config import load_config_text
 from hapticsim.il.devices import resolve_device
 from hapticsim.il.policy import MultiHeadActorCriticPolicy
 
@@ -100,6 +102,34 @@ _ACTIVATIONS: dict[str, type[nn.Module]] = {
 }
 # The action space of every hapticsim task (envs.pipe_insertion, envs.vec_env): Box(-1, 1, (3,)).
 ACTION_LOW, ACTION_HIGH = -1.0, 1.0
+
+
+# What the readers below this module (zipfile and zlib, numpy's .npy header parser, torch's zip reader and
+# weights-only unpickler) raise on damaged or hostile bytes: an encrypted or unsupported zip member
+# (RuntimeError, NotImplementedError), a truncated pickle (struct.error, EOFError, IndexError), a pickle
+# naming a missing memo entry (KeyError), a header that is not a literal (ValueError, SyntaxError) ...
+READER_ERRORS: tuple[type[Exception], ...] = (
+    OSError, EOFError, ValueError, TypeError, KeyError, IndexError, AttributeError, RuntimeError,
+    NotImplementedError, RecursionError, OverflowError, SyntaxError, struct.error, zlib.error,
+    zipfile.BadZipFile, pickle.UnpicklingError)
+
+
+@contextmanager
+def refused_as_artifact(what: str) -> Iterator[None]:
+    """Turn what a low-level reader raises inside the block (:data:`READER_ERRORS`) into an
+    :class:`ArtifactError` reading ``"<what> (<reason>)"``; ``what`` names the file. The project's own errors
+    pass through unchanged. The one place the readers' exceptions are mapped: a damaged file cannot escape as
+    another exception type."""
+    try:
+        yield
+    except HapticsimError:
+        raise
+    except READER_ERRORS as exc:
+        reason = _short(exc)
+        if isinstance(exc, (LookupError, struct.error)):  # "0", "pop from empty list": say what it was
+            name = "struct.error" if isinstance(exc, struct.error) else type(exc).__name__
+            reason = f"damaged data: {name} {reason}"
+        raise ArtifactError(f"{what} ({reason})") from None
 
 
 # --------------------------------------------------------------------------------------------- manifests
@@ -175,13 +205,15 @@ def _manifest_settings(manifest: Mapping[str, Any], path: Path) -> Any:
     if not isinstance(text, str):
         raise ArtifactError(f"{path}: config: expected the configuration's YAML text")
     try:
-        config = load_config(text)
+        config = load_config_text(text)  # text only: a manifest cannot make hapticsim read a file
         name = manifest.get("behavior")
         if name is not None:
+            if not isinstance(name, str):
+                raise ArtifactError(f"{path}: behavior: expected a behavior name, got {_short_value(name)}")
             return config.behavior(name)
         group = manifest.get("group")
         if not isinstance(group, str):
-            raise ArtifactError(f"{path}: group: expected a group name, got {str(group)[:80]!r}")
+            raise ArtifactError(f"{path}: group: expected a group name, got {_short_value(group)}")
         return config.group_settings(group)
     except ArtifactError:
         raise
@@ -190,8 +222,14 @@ def _manifest_settings(manifest: Mapping[str, Any], path: Path) -> Any:
 
 
 def _short(exc: BaseException, limit: int = 200) -> str:
-    text = str(exc) or type(exc).__name__
+    """An exception's message as one line of at most ``limit`` characters (torch's are several lines)."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
     return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _short_value(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:80] + "..."
 
 
 # --------------------------------------------------------------------------------------------- models
@@ -232,10 +270,8 @@ def _read_member(z: zipfile.ZipFile, name: str, path: Path) -> bytes:
         raise ArtifactError(f"{path}: not a model zip (no {name!r} member)") from None
     if info.file_size > MAX_MEMBER_BYTES:
         raise ArtifactError(f"{path}: member {name!r} expands to {info.file_size} bytes (limit {MAX_MEMBER_BYTES})")
-    try:
+    with refused_as_artifact(f"{path}: member {name!r} cannot be read"):
         return z.read(name)
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, NotImplementedError, zlib.error) as exc:
-        raise ArtifactError(f"{path}: member {name!r} cannot be read ({_short(exc)})") from None
 
 
 def read_torch(data: bytes | Path, where: str, device: str | torch.device = "cpu") -> Any:
@@ -246,12 +282,9 @@ def read_torch(data: bytes | Path, where: str, device: str | torch.device = "cpu
             raise ArtifactError(f"{where}: missing")
         if data.stat().st_size > MAX_MEMBER_BYTES:
             raise ArtifactError(f"{where}: larger than {MAX_MEMBER_BYTES} bytes")
-    try:
+    with refused_as_artifact(f"{where}: not a plain state dict of tensors"):
         return torch.load(data if isinstance(data, Path) else io.BytesIO(data), map_location=device,
                           weights_only=True)
-    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, TypeError, AttributeError, KeyError,
-            zipfile.BadZipFile, OSError) as exc:
-        raise ArtifactError(f"{where}: not a plain state dict of tensors ({_short(exc)})") from None
 
 
 def read_state_dict(data: bytes, where: str, device: str | torch.device = "cpu") -> dict[str, torch.Tensor]:
@@ -371,7 +404,7 @@ def _data_json(z: zipfile.ZipFile, path: Path) -> dict[str, Any]:
         return {}
     try:
         data = json.loads(_read_member(z, "data", path).decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except (ValueError, RecursionError) as exc:  # not UTF-8, not JSON, an integer of over 4300 digits
         raise ArtifactError(f"{path}: its 'data' member is not JSON ({_short(exc)})") from None
     if not isinstance(data, dict):
         raise ArtifactError(f"{path}: its 'data' member must be a JSON object")
@@ -383,12 +416,10 @@ def load_model(model_path: str | os.PathLike[str], device: str = "cpu") -> Infer
     (module docstring); :class:`ArtifactError` naming the file when it cannot be used."""
     device = resolve_device(device)
     path = Path(model_path)
-    try:
+    with refused_as_artifact(f"{path}: not a model zip"):
         with zipfile.ZipFile(path) as z:
             data = _data_json(z, path)
             state = read_state_dict(_read_member(z, "policy.pth", path), f"{path}: policy.pth")
-    except zipfile.BadZipFile as exc:
-        raise ArtifactError(f"{path}: not a model zip ({_short(exc)})") from None
     spec = policy_spec(state, data, f"{path}: policy.pth")
     manifest = find_manifest(path)
     obs_space = _check_against_manifest(spec, manifest) if manifest is not None else None
@@ -476,7 +507,7 @@ class ObsRMS:
 
 def _read_normaliser(path: Path) -> tuple[ObsRMS, dict[str, np.ndarray]]:
     """The observation statistics and every array of a normaliser file (the return statistics, if any)."""
-    try:
+    with refused_as_artifact(f"{path}: not a normaliser file"):
         loaded = np.load(path, allow_pickle=False)
         if not isinstance(loaded, np.lib.npyio.NpzFile):
             raise ArtifactError(f"{path}: not a normaliser file (an .npy array, not an .npz archive)")
@@ -487,13 +518,10 @@ def _read_normaliser(path: Path) -> tuple[ObsRMS, dict[str, np.ndarray]]:
                 raise ArtifactError(f"{path}: expands to {expanded} bytes (a normaliser file holds a few "
                                     f"vectors; limit {MAX_NORMALISER_BYTES})")
             arrays = {key: np.asarray(z[key]) for key in z.files}
-    except ArtifactError:
-        raise
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as exc:
-        raise ArtifactError(f"{path}: not a normaliser file ({_short(exc)})") from None
     version = arrays.get("format")
-    if version is not None and (version.shape != () or int(version) != NORMALISER_FORMAT):
-        raise ArtifactError(f"{path}: normaliser format {version.tolist()!r}, this hapticsim reads "
+    if version is not None and (version.shape != () or version.dtype.kind not in "iu"
+                                or int(version) != NORMALISER_FORMAT):
+        raise ArtifactError(f"{path}: normaliser format {_short_value(version.tolist())}, this hapticsim reads "
                             f"{NORMALISER_FORMAT}")
     prefix = "obs_" if "obs_mean" in arrays else ""  # "": obs_rms.npz as written before the schema
     missing = [prefix + k for k in ("mean", "var") if prefix + k not in arrays]

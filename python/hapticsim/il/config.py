@@ -119,6 +119,7 @@ __all__ = [
     "UnsupportedConfigWarning",
     "dump_config",
     "load_config",
+    "load_config_text",
 ]
 
 
@@ -166,6 +167,7 @@ class _Loader(yaml.SafeLoader):
     def compose_document(self) -> yaml.Node:
         node = super().compose_document()
         _check_expanded_size(node)
+        _check_keys(node)
         return node  # type: ignore[no-any-return]
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
@@ -224,6 +226,52 @@ def _check_expanded_size(root: yaml.Node) -> None:
         open_nodes.add(key)
         stack.append((node, True))
         stack.extend((c, False) for c in _children(node) if id(c) not in size)
+
+
+_STR_TAG = "tag:yaml.org,2002:str"
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+def _key_segment(text: str) -> str:
+    """A key as a segment of a dotted path: as written, or quoted when it would not read as one (a dot, a
+    space or a control character in it, or over 80 characters)."""
+    if text.isidentifier() and len(text) <= 80:
+        return text
+    return short_repr(text)
+
+
+def _check_keys(root: yaml.Node) -> None:
+    """Refuse a mapping key that is not a string (``? [x]``, ``? {}``, ``1:``, ``null:``): every key of a
+    configuration is a name. ConfigError naming the mapping's dotted path and the key's line. Runs on the
+    composed document, before anything is built (a sequence or mapping key is unhashable there); each
+    distinct node is visited once (aliases are not expanded)."""
+    seen: set[int] = set()
+    stack: list[tuple[yaml.Node, str]] = [(root, "")]
+    while stack:
+        node, path = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        children: list[tuple[yaml.Node, str]] = []
+        if isinstance(node, yaml.SequenceNode):
+            children = [(child, f"{path}[{i}]") for i, child in enumerate(node.value)]
+        elif isinstance(node, yaml.MappingNode):
+            for key_node, value_node in node.value:
+                if key_node.tag == _MERGE_TAG:  # "<<: *anchor" or "<<: [*a, *b]": the keys merged in here
+                    merged = value_node.value if isinstance(value_node, yaml.SequenceNode) else [value_node]
+                    children.extend((m, path) for m in merged)
+                    continue
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag != _STR_TAG:
+                    if isinstance(key_node, yaml.ScalarNode):
+                        got = f"{short_repr(key_node.value)} (a YAML {key_node.tag.rsplit(':', 1)[-1]})"
+                    else:
+                        got = "a sequence" if isinstance(key_node, yaml.SequenceNode) else "a mapping"
+                    mark = key_node.start_mark
+                    raise ConfigError(path, f"a key must be a string, got {got} (line {mark.line + 1}, column "
+                                      f"{mark.column + 1})")
+                segment = _key_segment(key_node.value)
+                children.append((value_node, f"{path}.{segment}" if path else segment))
+        stack.extend(reversed(children))  # depth first in document order: a shared node named where first seen
 
 
 _Loader.add_implicit_resolver(
@@ -286,9 +334,27 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     """Read a study configuration from a file (a ``Path``, or a string naming a file) or from YAML text.
 
     Raises :class:`ConfigError` (a ``ValueError``) naming the offending key's path; warns with
-    :class:`UnsupportedConfigWarning` for keys accepted but not supported.
+    :class:`UnsupportedConfigWarning` for keys accepted but not supported. A string is read as a file name
+    when it looks like one: configuration text from elsewhere (a run's manifest) goes to
+    :func:`load_config_text`, which never reads a file.
     """
     text, source = _read(path_or_text)
+    return _parse(text, source)
+
+
+def load_config_text(text: str) -> StudyConfig:
+    """Read a study configuration from YAML text only: the string is never taken for a file name (a run's
+    manifest embeds its configuration; a manifest from elsewhere must not make hapticsim read a file).
+    Otherwise as :func:`load_config`."""
+    if not isinstance(text, str):
+        raise ConfigError("", f"expected the configuration's YAML text, got {type(text).__name__}")
+    if len(text) > MAX_CONFIG_BYTES:
+        raise ConfigError("", f"the configuration text is longer than {MAX_CONFIG_BYTES} characters")
+    return _parse(text, None)
+
+
+def _parse(text: str, source: Path | None) -> StudyConfig:
+    """The configuration of YAML ``text`` (read from ``source``, named in messages, when not None)."""
     where = f"{source}: " if source else ""
     try:
         data = yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
@@ -296,8 +362,10 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
         raise ConfigError("", f"{where}YAML refused: {_one_line(exc)}") from None
     except yaml.YAMLError as exc:
         raise ConfigError("", f"{where}invalid YAML: {_one_line(exc)}") from None
-    except ConfigError as exc:  # a duplicate key
-        raise ConfigError(exc.path, f"{where}{exc.message}") from None
+    except ConfigError as exc:  # a duplicate or non-string key: "<file>: <key path>: <problem>"
+        if where:
+            raise ConfigError("", f"{where}{exc}") from None
+        raise ConfigError(exc.path, exc.message) from None
     except RecursionError:  # the depth bound stops nesting first; this is the backstop
         raise ConfigError("", f"{where}YAML refused: nested too deeply") from None
     if data is None:
@@ -307,7 +375,7 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     allowed = ("behaviors", "default_settings", "hapticsim", "guidance", *RUN_SECTIONS_UNSUPPORTED)
     for key in data:
         if key not in allowed:
-            raise ConfigError(str(key), did_you_mean(str(key), allowed))
+            raise ConfigError(_key_segment(key), did_you_mean(key, allowed))
 
     for section in RUN_SECTIONS_UNSUPPORTED:
         value = data.get(section)
@@ -315,7 +383,7 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
             continue
         keys = [f"{section}.{k}" for k in value] if isinstance(value, Mapping) else [section]
         warnings.warn(f"{', '.join(keys)}: accepted but not supported by hapticsim (ignored)",
-                      UnsupportedConfigWarning, stacklevel=2)
+                      UnsupportedConfigWarning, stacklevel=3)
 
     default_settings: TrainerSettings | None = None
     raw_default = data.get("default_settings")

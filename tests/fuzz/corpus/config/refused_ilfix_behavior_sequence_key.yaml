@@ -1,0 +1,3 @@
+behaviors:
+  ? [x]
+  : 1
