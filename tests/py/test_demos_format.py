@@ -40,6 +40,24 @@ def contact_rollout() -> tuple[dict[str, np.ndarray], dict]:
     return arrays, meta
 
 
+def test_a_failed_cleanup_does_not_hide_the_first_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a read-only filesystem the write fails and so does removing the .partial (EROFS even when it is not
+    there): the caller sees the write's error, not the cleanup's."""
+    import errno
+
+    def refused(what: str) -> object:
+        def fail(*args: object, **kwargs: object) -> None:
+            raise OSError(errno.EROFS, f"Read-only file system ({what})")
+        return fail
+
+    arrays, meta = synthetic_demonstration(n=5, seed=1)
+    monkeypatch.setattr(codec, "open", refused("the write"), raising=False)
+    monkeypatch.setattr(Path, "unlink", refused("the cleanup"))
+    with pytest.raises(OSError, match=r"Read-only file system \(the write\)") as info:
+        write_demonstration(tmp_path / "demo_000", arrays, meta)
+    assert info.value.__context__ is None
+
+
 # ------------------------------------------------------------------------------ round trip, bytes
 def test_round_trip_is_exact(tmp_path: Path) -> None:
     arrays, meta = synthetic_demonstration(n=17, seed=3)

@@ -55,6 +55,7 @@ second parser and a version bump rather than replace this one, and checks only a
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import json
@@ -350,7 +351,10 @@ def write_demonstration(path: str | os.PathLike[str], arrays: Mapping[str, np.nd
             os.fsync(fh.fileno())
         os.replace(partial, path)
     except BaseException:
-        partial.unlink(missing_ok=True)  # an interrupted write in this process: nothing half-written stays
+        # An interrupted write in this process: nothing half-written stays. The cleanup never hides the first
+        # error (on a read-only filesystem unlink raises EROFS even for a file that is not there).
+        with contextlib.suppress(OSError):
+            partial.unlink(missing_ok=True)
         raise
     _fsync_dir(path.parent)
     return path
