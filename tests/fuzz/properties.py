@@ -11,7 +11,6 @@ and, replayed by the tests, regression tests: a crashing input found by either b
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import signal
 import struct
 import tracemalloc
@@ -136,15 +135,6 @@ def _check_demonstration(demo: Any) -> None:
     demo.start_state()
 
 
-# ------------------------------------------------------------------------------------------- il loaders
-def il_loaders_hardened() -> bool:
-    """Whether the il branch's hardened loaders are here (issue 11 sections 4 and 6: ``hapticsim.errors`` and
-    ``hapticsim.il.artifacts``). The configuration and run-file properties do not hold without them (main
-    lets UnicodeDecodeError, JSONDecodeError, KeyError through and unpickles model zips), so their fuzz
-    targets are skipped until then. Remove this guard once that branch is merged."""
-    return all(importlib.util.find_spec(name) is not None for name in ("hapticsim.errors", "hapticsim.il.artifacts"))
-
-
 # ------------------------------------------------------------------------------------------- configs
 def check_config(data: bytes, directory: Path) -> None:
     """The YAML configuration loader (hapticsim.il.config.load_config) on a file of these bytes: a
@@ -170,9 +160,9 @@ def check_config(data: bytes, directory: Path) -> None:
 # ------------------------------------------------------------------------------------------- run files
 def run_file_error() -> type[BaseException]:
     """The error type the run-folder loaders raise for a file they refuse."""
-    from hapticsim.errors import ArtifactError  # type: ignore[import-not-found, unused-ignore]
+    from hapticsim.errors import ArtifactError
 
-    return ArtifactError  # type: ignore[no-any-return, unused-ignore]
+    return ArtifactError
 
 
 def check_run_file(load: Callable[[Path], Any], path: Path) -> None:

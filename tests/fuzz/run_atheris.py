@@ -2,12 +2,11 @@
 
     .venv/bin/python tests/fuzz/run_atheris.py [--seconds 60] [--runs N] [TARGET ...]
 
-Targets: ``hsdemo`` (the .hsdemo reader) and ``config`` (the YAML configuration loader; only where the
-hardened il loaders are, see properties.il_loaders_hardened). Each runs in its own process under libFuzzer's
-bounds: ``-max_total_time`` seconds, ``-rss_limit_mb`` (memory), ``-timeout`` (seconds per input, a hang),
-``-max_len``. New inputs go to a temporary corpus, never into the checkout. Exit status 0 when no target
-found a failing input; otherwise 1, with each crashing input's path: copy it into corpus/<target>/ and the
-tests replaying the corpus (tests/py/test_fuzz_*.py) keep it as a regression test once it is fixed.
+Targets: ``hsdemo`` (the .hsdemo reader) and ``config`` (the YAML configuration loader). Each runs in its own
+process under libFuzzer's bounds: ``-max_total_time`` seconds, ``-rss_limit_mb`` (memory), ``-timeout`` (seconds
+per input, a hang), ``-max_len``. New inputs go to a temporary corpus, never into the checkout. Exit status 0 when
+no target found a failing input; otherwise 1, with each crashing input's path: copy it into corpus/<target>/ and
+the tests replaying the corpus (tests/py/test_fuzz_*.py) keep it as a regression test once it is fixed.
 """
 
 from __future__ import annotations
@@ -20,7 +19,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from properties import CORPUS, il_loaders_hardened  # noqa: E402
+from properties import CORPUS  # noqa: E402
 
 TARGETS = {"hsdemo": HERE / "atheris_hsdemo.py", "config": HERE / "atheris_config.py"}
 
@@ -63,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [t for t in args.targets if t not in TARGETS]
     if unknown:
         parser.error(f"unknown targets {unknown}; expected some of {sorted(TARGETS)}")
-    targets = args.targets or ["hsdemo", *(["config"] if il_loaders_hardened() else [])]
+    targets = args.targets or ["hsdemo", "config"]
     failed = [t for t in targets if run(t, args.seconds, args.runs, args.rss_mb, args.timeout, args.max_len)]
     print(f"fuzz: {len(targets) - len(failed)} passed, {len(failed)} failed", flush=True)
     return 1 if failed else 0

@@ -13,10 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fuzz"))
-from properties import bounded, check_config, corpus_files, il_loaders_hardened  # noqa: E402
-
-pytestmark = pytest.mark.skipif(not il_loaders_hardened(),
-                                reason="the il branch's hardened loaders (issue 11 sections 4, 6) are not merged")
+from properties import bounded, check_config, corpus_files  # noqa: E402
 
 SECONDS = 10.0
 MAX_BYTES = 64 << 20

@@ -20,16 +20,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fuzz"))
-from properties import bounded, check_run_file, corpus_files, il_loaders_hardened  # noqa: E402
-
-pytestmark = pytest.mark.skipif(not il_loaders_hardened(),
-                                reason="the il branch's hardened loaders (issue 11 sections 4, 6) are not merged")
+from properties import bounded, check_run_file, corpus_files  # noqa: E402
 
 SECONDS = 20.0
 MAX_BYTES = 256 << 20
 # Examples that load the manifest's embedded configuration take ~50 ms: a sixth of the profile's number.
 SLOW = settings(max_examples=max(10, settings.default.max_examples // 6))
-MANIFEST = json.loads((corpus_files("manifest")[0]).read_bytes())
+MANIFEST = json.loads(next(p for p in corpus_files("manifest") if p.name == "seed_manifest.json").read_bytes())
 json_values = st.recursive(
     st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=30),
     lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=10), children, max_size=4),
@@ -38,7 +35,7 @@ json_values = st.recursive(
 
 
 # imported here, not in the first example (it imports torch: seconds)
-_ARTIFACTS = importlib.import_module("hapticsim.il.artifacts") if il_loaders_hardened() else None
+_ARTIFACTS = importlib.import_module("hapticsim.il.artifacts")
 
 
 def _artifacts() -> Any:
