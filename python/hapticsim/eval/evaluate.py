@@ -200,7 +200,8 @@ class LoadedPolicy:
         if noise.shape != mean.shape:
             raise ValueError(f"noise: expected {mean.shape}, got {noise.shape}")
         space = self.model.action_space
-        return np.clip(mean + std * noise, space.low, space.high)
+        sampled: np.ndarray = np.clip(mean + std * noise, space.low, space.high)
+        return sampled
 
 
 def load_policy(run_dir_or_model_path: str | os.PathLike[str], device: str = "cpu",

@@ -168,13 +168,14 @@ def _as_curve(curve: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def running_mean(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing running mean (the first points average what is there)."""
-    v = np.asarray(values, dtype=float)
+    v: np.ndarray = np.array(values, dtype=float)  # a copy
     if v.size == 0 or window <= 1:
-        return v.copy()
+        return v
     c = np.cumsum(np.insert(v, 0, 0.0))
     idx = np.arange(1, v.size + 1)
     lo = np.maximum(0, idx - window)
-    return (c[idx] - c[lo]) / (idx - lo)
+    averaged: np.ndarray = (c[idx] - c[lo]) / (idx - lo)
+    return averaged
 
 
 def smooth_curve(step: np.ndarray, reward: np.ndarray, window: int | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -483,7 +483,8 @@ class ObsRMS:
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         x = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
-        return np.clip(x, -self.clip_obs, self.clip_obs).astype(np.float32)
+        clipped: np.ndarray = np.clip(x, -self.clip_obs, self.clip_obs).astype(np.float32)
+        return clipped
 
     def arrays(self) -> dict[str, Any]:
         """The schema's observation entries."""
@@ -495,7 +496,7 @@ class ObsRMS:
         """Write the statistics to ``path`` (an ``.npz``; the name is kept as given)."""
         path = Path(path)
         with open(path, "wb") as fh:  # a file object: np.savez would append .npz to another suffix
-            np.savez(fh, **self.arrays())  # type: ignore[arg-type]
+            np.savez(fh, **self.arrays())
         return path
 
     @staticmethod
@@ -582,7 +583,7 @@ def save_vec_normalize(vn: VecNormalize, path: str | os.PathLike[str]) -> Path:
                  epsilon=float(vn.epsilon))
     path = Path(path)
     with open(path, "wb") as fh:
-        np.savez(fh, **rms.arrays(), ret_mean=np.asarray(vn.ret_rms.mean, dtype=np.float64),  # type: ignore[arg-type]
+        np.savez(fh, **rms.arrays(), ret_mean=np.asarray(vn.ret_rms.mean, dtype=np.float64),
                  ret_var=np.asarray(vn.ret_rms.var, dtype=np.float64), ret_count=np.float64(vn.ret_rms.count),
                  returns=np.asarray(vn.returns, dtype=np.float64))
     return path

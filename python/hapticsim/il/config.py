@@ -135,11 +135,11 @@ MAX_ALIASES = 1000
 MAX_NODES = 100_000  # nodes of the document with every alias expanded
 
 
-class ConfigLimitError(yaml.MarkedYAMLError):
+class ConfigLimitError(yaml.MarkedYAMLError):  # type: ignore[misc, unused-ignore]  # yaml: no stubs
     """The YAML is refused before it is built: too deep, too many aliases, or too large once expanded."""
 
 
-class _Loader(yaml.SafeLoader):
+class _Loader(yaml.SafeLoader):  # type: ignore[misc, unused-ignore]
     """SafeLoader reading YAML 1.2 floats without a dot (``3e-4``, ``5e6``) as floats; duplicate keys refused;
     nesting depth, alias uses and the alias-expanded size bounded (``MAX_*``) while the document is composed,
     before any value is built."""
@@ -160,7 +160,7 @@ class _Loader(yaml.SafeLoader):
             if self._depth > MAX_DEPTH:
                 raise ConfigLimitError(problem=f"nested deeper than {MAX_DEPTH} levels",
                                        problem_mark=self.peek_event().start_mark)
-            return super().compose_node(parent, index)  # type: ignore[no-any-return]
+            return super().compose_node(parent, index)  # type: ignore[no-any-return, unused-ignore]
         finally:
             self._depth -= 1
 
@@ -168,7 +168,7 @@ class _Loader(yaml.SafeLoader):
         node = super().compose_document()
         _check_expanded_size(node)
         _check_keys(node)
-        return node  # type: ignore[no-any-return]
+        return node  # type: ignore[no-any-return, unused-ignore]
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: set[Any] = set()
@@ -181,7 +181,7 @@ class _Loader(yaml.SafeLoader):
                 raise ConfigError("", f"duplicate key {short_repr(key)} (line {mark.line + 1}, column "
                                   f"{mark.column + 1})")
             seen.add(key)
-        return super().construct_mapping(node, deep=deep)
+        return super().construct_mapping(node, deep=deep)  # type: ignore[no-any-return, unused-ignore]
 
 
 def _one_line(exc: yaml.YAMLError) -> str:
@@ -439,4 +439,5 @@ def dump_config(config: StudyConfig) -> str:
     data["guidance"] = dataclasses.asdict(config.guidance)
     header = ("# hapticsim study configuration (ML-Agents trainer format + hapticsim and guidance sections), "
               "written by dump_config\n")
-    return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=False)
+    text: str = yaml.safe_dump(data, sort_keys=False, default_flow_style=False)
+    return header + text
