@@ -7,6 +7,7 @@ import io
 import json
 import pickle
 import re
+import struct
 import zipfile
 from pathlib import Path
 
@@ -513,3 +514,41 @@ def test_a_manifests_config_is_never_read_as_a_file_name(tmp_path, monkeypatch):
         with pytest.raises(ArtifactError, match="config: the configuration must be a mapping of sections"):
             run_deterministic(tmp_path / "model.zip")
         assert opened == [str(tmp_path / "manifest.json")]
+
+
+def _claiming_compressed_bytes(members: dict[str, bytes], claimed: int) -> bytes:
+    """A stored zip whose central directory claims `claimed` compressed bytes for each member."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    raw = bytearray(buffer.getvalue())
+    at = raw.find(b"PK\x01\x02")
+    while at >= 0:
+        struct.pack_into("<I", raw, at + 20, claimed)  # the central header's compressed size
+        at = raw.find(b"PK\x01\x02", at + 4)
+    return bytes(raw)
+
+
+def test_a_member_claiming_more_bytes_than_the_zip_holds_is_refused_before_reading(tmp_path):
+    """Found by the run-file fuzz test: zipfile reads a stored member with one read of its claimed compressed
+    size, allocating that much (256 MiB here) however small the file."""
+    import tracemalloc
+
+    from hapticsim.il.artifacts import load_obs_rms
+
+    model = tmp_path / "model.zip"
+    model.write_bytes(_claiming_compressed_bytes({"data": b"[]"}, 0x10000002))
+    normaliser = tmp_path / "obs_rms.npz"
+    normaliser.write_bytes(_claiming_compressed_bytes({"mean.npy": b"x" * 8, "var.npy": b"x" * 8}, 0x10000002))
+    tracemalloc.start()
+    try:
+        with pytest.raises(ArtifactError, match=rf"^{re.escape(str(model))}: member 'data' claims 268435458 "
+                                                r"compressed bytes, the file has \d+ \(damaged\)$"):
+            load_model(model)
+        with pytest.raises(ArtifactError, match=rf"^{re.escape(str(normaliser))}: member 'mean.npy' claims"):
+            load_obs_rms(normaliser)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 16 << 20

@@ -263,13 +263,23 @@ class InferenceModel:
         return np.asarray(actions), None
 
 
+def check_member_sizes(info: zipfile.ZipInfo, path: Path, limit: int) -> None:
+    """Refuse a zip member that expands beyond ``limit`` bytes, or claims more compressed bytes than the whole
+    archive holds (damaged: zipfile would allocate a buffer of the claimed size to read it)."""
+    if info.file_size > limit:
+        raise ArtifactError(f"{path}: member {info.filename!r} expands to {info.file_size} bytes (limit {limit})")
+    archive_bytes = path.stat().st_size
+    if info.compress_size > archive_bytes:
+        raise ArtifactError(f"{path}: member {info.filename!r} claims {info.compress_size} compressed bytes, the "
+                            f"file has {archive_bytes} (damaged)")
+
+
 def _read_member(z: zipfile.ZipFile, name: str, path: Path) -> bytes:
     try:
         info = z.getinfo(name)
     except KeyError:
         raise ArtifactError(f"{path}: not a model zip (no {name!r} member)") from None
-    if info.file_size > MAX_MEMBER_BYTES:
-        raise ArtifactError(f"{path}: member {name!r} expands to {info.file_size} bytes (limit {MAX_MEMBER_BYTES})")
+    check_member_sizes(info, path, MAX_MEMBER_BYTES)
     with refused_as_artifact(f"{path}: member {name!r} cannot be read"):
         return z.read(name)
 
@@ -402,8 +412,9 @@ def _floats(text: Any) -> list[float] | None:
 def _data_json(z: zipfile.ZipFile, path: Path) -> dict[str, Any]:
     if "data" not in z.namelist():
         return {}
+    raw = _read_member(z, "data", path)
     try:
-        data = json.loads(_read_member(z, "data", path).decode("utf-8"))
+        data = json.loads(raw.decode("utf-8"))
     except (ValueError, RecursionError) as exc:  # not UTF-8, not JSON, an integer of over 4300 digits
         raise ArtifactError(f"{path}: its 'data' member is not JSON ({_short(exc)})") from None
     if not isinstance(data, dict):
@@ -518,6 +529,8 @@ def _read_normaliser(path: Path) -> tuple[ObsRMS, dict[str, np.ndarray]]:
             if expanded > MAX_NORMALISER_BYTES:
                 raise ArtifactError(f"{path}: expands to {expanded} bytes (a normaliser file holds a few "
                                     f"vectors; limit {MAX_NORMALISER_BYTES})")
+            for info in z.zip.infolist():
+                check_member_sizes(info, path, MAX_NORMALISER_BYTES)
             arrays = {key: np.asarray(z[key]) for key in z.files}
     version = arrays.get("format")
     if version is not None and (version.shape != () or version.dtype.kind not in "iu"
