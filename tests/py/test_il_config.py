@@ -384,6 +384,20 @@ def test_config_text_is_never_a_file_name(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("text, message", [
+    ('behaviors:\n  P:\n    "a\\nb": 1\n', "behaviors.P.'a\\nb': unknown key"),
+    ('behaviors:\n  "P\\nQ": 1\n', "behaviors.'P\\nQ': expected a mapping, got 1"),
+    ('"x\\ny": 1\n', "'x\\ny': unknown key"),
+    ('behaviors:\n  P:\n    reward_signals:\n      "a\\rb": {}\n', "behaviors.P.reward_signals.'a\\rb': unknown"),
+    ('behaviors:\n  P: {}\nguidance:\n  groups:\n    "a\\nb": {}\n', "guidance.groups.'a\\nb': unknown group"),
+    ('behaviors:\n  P: {}\nhapticsim:\n  "a\\u2028b": 1\n', "hapticsim.'a\\u2028b': unknown key"),
+], ids=["behavior-key", "behavior-name", "section", "reward-signal", "group", "env-key"])
+def test_keys_with_line_breaks_are_escaped_in_one_line_messages(text: str, message: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        load_config(text)
+    assert str(info.value).startswith(message) and len(str(info.value).splitlines()) == 1
+
+
+@pytest.mark.parametrize("text, message", [
     ("? - \n", r"^a key must be a string, got a sequence \(line 1, column 3\)$"),
     ("? {}\n", r"^a key must be a string, got a mapping \(line 1, column 3\)$"),
     ("behaviors:\n  ? [x]\n  : 1\n", r"^behaviors: a key must be a string, got a sequence \(line 2, column 5\)$"),

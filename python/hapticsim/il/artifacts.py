@@ -39,6 +39,7 @@ import math
 import os
 import pickle  # only for its exception type: torch.load(weights_only=True) raises UnpicklingError
 import struct
+import warnings
 import zipfile
 import zlib
 from collections.abc import Iterator, Mapping
@@ -292,7 +293,9 @@ def read_torch(data: bytes | Path, where: str, device: str | torch.device = "cpu
             raise ArtifactError(f"{where}: missing")
         if data.stat().st_size > MAX_MEMBER_BYTES:
             raise ArtifactError(f"{where}: larger than {MAX_MEMBER_BYTES} bytes")
-    with refused_as_artifact(f"{where}: not a plain state dict of tensors"):
+    with refused_as_artifact(f"{where}: not a plain state dict of tensors"), warnings.catch_warnings():
+        # a damaged file's protocol byte: torch warns, then refuses it (an ArtifactError, which says enough)
+        warnings.filterwarnings("ignore", message="Detected pickle protocol", category=UserWarning)
         return torch.load(data if isinstance(data, Path) else io.BytesIO(data), map_location=device,
                           weights_only=True)
 

@@ -92,6 +92,7 @@ from hapticsim.il.structure import (
     build,
     config_error,
     did_you_mean,
+    key_name,
     short_repr,
     warn_unsupported,
 )
@@ -232,14 +233,6 @@ _STR_TAG = "tag:yaml.org,2002:str"
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
-def _key_segment(text: str) -> str:
-    """A key as a segment of a dotted path: as written, or quoted when it would not read as one (a dot, a
-    space or a control character in it, or over 80 characters)."""
-    if text.isidentifier() and len(text) <= 80:
-        return text
-    return short_repr(text)
-
-
 def _check_keys(root: yaml.Node) -> None:
     """Refuse a mapping key that is not a string (``? [x]``, ``? {}``, ``1:``, ``null:``): every key of a
     configuration is a name. ConfigError naming the mapping's dotted path and the key's line. Runs on the
@@ -269,7 +262,7 @@ def _check_keys(root: yaml.Node) -> None:
                     mark = key_node.start_mark
                     raise ConfigError(path, f"a key must be a string, got {got} (line {mark.line + 1}, column "
                                       f"{mark.column + 1})")
-                segment = _key_segment(key_node.value)
+                segment = key_name(key_node.value)
                 children.append((value_node, f"{path}.{segment}" if path else segment))
         stack.extend(reversed(children))  # depth first in document order: a shared node named where first seen
 
@@ -375,7 +368,7 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
     allowed = ("behaviors", "default_settings", "hapticsim", "guidance", *RUN_SECTIONS_UNSUPPORTED)
     for key in data:
         if key not in allowed:
-            raise ConfigError(_key_segment(key), did_you_mean(key, allowed))
+            raise ConfigError(key_name(key), did_you_mean(key, allowed))
 
     for section in RUN_SECTIONS_UNSUPPORTED:
         value = data.get(section)

@@ -28,6 +28,7 @@ from hapticsim.il.structure import (
     coerce_fields,
     config_error,
     did_you_mean,
+    key_name,
     short_repr,
     warn_unsupported,
 )
@@ -367,7 +368,7 @@ class GuidanceSettings:
         check_non_negative(self, "bc_pretrain_updates")
         for group in self.groups:
             if group not in GROUP_NAMES:
-                raise config_error(f"groups.{group}", did_you_mean(group, GROUP_NAMES).replace("unknown key",
+                raise config_error(f"groups.{key_name(group)}", did_you_mean(group, GROUP_NAMES).replace("unknown key",
                                                                                                "unknown group"))
 
     def pretrain_updates(self, group: str) -> int:

@@ -45,6 +45,7 @@ __all__ = [
     "config_error",
     "convert",
     "did_you_mean",
+    "key_name",
     "key_path",
     "short_repr",
     "warn_unsupported",
@@ -57,6 +58,8 @@ class ConfigError(HapticsimError, ValueError):
     def __init__(self, path: str, message: str) -> None:
         if len(message) > MAX_MESSAGE_CHARS:  # values are shortened where they are printed; this is the backstop
             message = message[:MAX_MESSAGE_CHARS] + "... (shortened)"
+        # keys are escaped where they are printed (key_name); this backstop keeps the message one line
+        path, message = (" ".join(text.splitlines()) for text in (path, message))
         self.path = path
         self.message = message
         super().__init__(f"{path}: {message}" if path else message)
@@ -89,10 +92,14 @@ _PATH: ContextVar[tuple[str, ...]] = ContextVar("hapticsim_il_config_path", defa
 
 def key_path(key: str = "") -> str:
     parts = _PATH.get()
-    return ".".join(_short_key(k) for k in ((*parts, key) if key else parts))
+    return ".".join(key_name(k) for k in ((*parts, key) if key else parts))
 
 
-def _short_key(key: str) -> str:
+def key_name(key: str) -> str:
+    """A key as it is printed in a path: as written, quoted (escaped) when it holds a line break or another
+    unprintable character (a message stays one line), shortened past 80 characters."""
+    if not key.isprintable():
+        return short_repr(key)
     return key if len(key) <= 80 else key[:77] + "..."
 
 

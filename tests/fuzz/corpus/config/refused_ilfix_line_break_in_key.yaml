@@ -1,0 +1,4 @@
+behaviors:
+  P:
+    "a\nb": 1
+  "P\nQ": {}
