@@ -92,6 +92,7 @@ from hapticsim.il.structure import (
     build,
     config_error,
     did_you_mean,
+    key_name,
     short_repr,
     warn_unsupported,
 )
@@ -119,6 +120,7 @@ __all__ = [
     "UnsupportedConfigWarning",
     "dump_config",
     "load_config",
+    "load_config_text",
 ]
 
 
@@ -134,11 +136,11 @@ MAX_ALIASES = 1000
 MAX_NODES = 100_000  # nodes of the document with every alias expanded
 
 
-class ConfigLimitError(yaml.MarkedYAMLError):
+class ConfigLimitError(yaml.MarkedYAMLError):  # type: ignore[misc, unused-ignore]  # yaml: no stubs
     """The YAML is refused before it is built: too deep, too many aliases, or too large once expanded."""
 
 
-class _Loader(yaml.SafeLoader):
+class _Loader(yaml.SafeLoader):  # type: ignore[misc, unused-ignore]
     """SafeLoader reading YAML 1.2 floats without a dot (``3e-4``, ``5e6``) as floats; duplicate keys refused;
     nesting depth, alias uses and the alias-expanded size bounded (``MAX_*``) while the document is composed,
     before any value is built."""
@@ -159,14 +161,15 @@ class _Loader(yaml.SafeLoader):
             if self._depth > MAX_DEPTH:
                 raise ConfigLimitError(problem=f"nested deeper than {MAX_DEPTH} levels",
                                        problem_mark=self.peek_event().start_mark)
-            return super().compose_node(parent, index)  # type: ignore[no-any-return]
+            return super().compose_node(parent, index)  # type: ignore[no-any-return, unused-ignore]
         finally:
             self._depth -= 1
 
     def compose_document(self) -> yaml.Node:
         node = super().compose_document()
         _check_expanded_size(node)
-        return node  # type: ignore[no-any-return]
+        _check_keys(node)
+        return node  # type: ignore[no-any-return, unused-ignore]
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: set[Any] = set()
@@ -179,7 +182,7 @@ class _Loader(yaml.SafeLoader):
                 raise ConfigError("", f"duplicate key {short_repr(key)} (line {mark.line + 1}, column "
                                   f"{mark.column + 1})")
             seen.add(key)
-        return super().construct_mapping(node, deep=deep)
+        return super().construct_mapping(node, deep=deep)  # type: ignore[no-any-return, unused-ignore]
 
 
 def _one_line(exc: yaml.YAMLError) -> str:
@@ -224,6 +227,44 @@ def _check_expanded_size(root: yaml.Node) -> None:
         open_nodes.add(key)
         stack.append((node, True))
         stack.extend((c, False) for c in _children(node) if id(c) not in size)
+
+
+_STR_TAG = "tag:yaml.org,2002:str"
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+def _check_keys(root: yaml.Node) -> None:
+    """Refuse a mapping key that is not a string (``? [x]``, ``? {}``, ``1:``, ``null:``): every key of a
+    configuration is a name. ConfigError naming the mapping's dotted path and the key's line. Runs on the
+    composed document, before anything is built (a sequence or mapping key is unhashable there); each
+    distinct node is visited once (aliases are not expanded)."""
+    seen: set[int] = set()
+    stack: list[tuple[yaml.Node, str]] = [(root, "")]
+    while stack:
+        node, path = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        children: list[tuple[yaml.Node, str]] = []
+        if isinstance(node, yaml.SequenceNode):
+            children = [(child, f"{path}[{i}]") for i, child in enumerate(node.value)]
+        elif isinstance(node, yaml.MappingNode):
+            for key_node, value_node in node.value:
+                if key_node.tag == _MERGE_TAG:  # "<<: *anchor" or "<<: [*a, *b]": the keys merged in here
+                    merged = value_node.value if isinstance(value_node, yaml.SequenceNode) else [value_node]
+                    children.extend((m, path) for m in merged)
+                    continue
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag != _STR_TAG:
+                    if isinstance(key_node, yaml.ScalarNode):
+                        got = f"{short_repr(key_node.value)} (a YAML {key_node.tag.rsplit(':', 1)[-1]})"
+                    else:
+                        got = "a sequence" if isinstance(key_node, yaml.SequenceNode) else "a mapping"
+                    mark = key_node.start_mark
+                    raise ConfigError(path, f"a key must be a string, got {got} (line {mark.line + 1}, column "
+                                      f"{mark.column + 1})")
+                segment = key_name(key_node.value)
+                children.append((value_node, f"{path}.{segment}" if path else segment))
+        stack.extend(reversed(children))  # depth first in document order: a shared node named where first seen
 
 
 _Loader.add_implicit_resolver(
@@ -286,9 +327,27 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     """Read a study configuration from a file (a ``Path``, or a string naming a file) or from YAML text.
 
     Raises :class:`ConfigError` (a ``ValueError``) naming the offending key's path; warns with
-    :class:`UnsupportedConfigWarning` for keys accepted but not supported.
+    :class:`UnsupportedConfigWarning` for keys accepted but not supported. A string is read as a file name
+    when it looks like one: configuration text from elsewhere (a run's manifest) goes to
+    :func:`load_config_text`, which never reads a file.
     """
     text, source = _read(path_or_text)
+    return _parse(text, source)
+
+
+def load_config_text(text: str) -> StudyConfig:
+    """Read a study configuration from YAML text only: the string is never taken for a file name (a run's
+    manifest embeds its configuration; a manifest from elsewhere must not make hapticsim read a file).
+    Otherwise as :func:`load_config`."""
+    if not isinstance(text, str):
+        raise ConfigError("", f"expected the configuration's YAML text, got {type(text).__name__}")
+    if len(text) > MAX_CONFIG_BYTES:
+        raise ConfigError("", f"the configuration text is longer than {MAX_CONFIG_BYTES} characters")
+    return _parse(text, None)
+
+
+def _parse(text: str, source: Path | None) -> StudyConfig:
+    """The configuration of YAML ``text`` (read from ``source``, named in messages, when not None)."""
     where = f"{source}: " if source else ""
     try:
         data = yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
@@ -296,8 +355,10 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
         raise ConfigError("", f"{where}YAML refused: {_one_line(exc)}") from None
     except yaml.YAMLError as exc:
         raise ConfigError("", f"{where}invalid YAML: {_one_line(exc)}") from None
-    except ConfigError as exc:  # a duplicate key
-        raise ConfigError(exc.path, f"{where}{exc.message}") from None
+    except ConfigError as exc:  # a duplicate or non-string key: "<file>: <key path>: <problem>"
+        if where:
+            raise ConfigError("", f"{where}{exc}") from None
+        raise ConfigError(exc.path, exc.message) from None
     except RecursionError:  # the depth bound stops nesting first; this is the backstop
         raise ConfigError("", f"{where}YAML refused: nested too deeply") from None
     if data is None:
@@ -307,7 +368,7 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
     allowed = ("behaviors", "default_settings", "hapticsim", "guidance", *RUN_SECTIONS_UNSUPPORTED)
     for key in data:
         if key not in allowed:
-            raise ConfigError(str(key), did_you_mean(str(key), allowed))
+            raise ConfigError(key_name(key), did_you_mean(key, allowed))
 
     for section in RUN_SECTIONS_UNSUPPORTED:
         value = data.get(section)
@@ -315,7 +376,7 @@ def load_config(path_or_text: str | os.PathLike[str]) -> StudyConfig:
             continue
         keys = [f"{section}.{k}" for k in value] if isinstance(value, Mapping) else [section]
         warnings.warn(f"{', '.join(keys)}: accepted but not supported by hapticsim (ignored)",
-                      UnsupportedConfigWarning, stacklevel=2)
+                      UnsupportedConfigWarning, stacklevel=3)
 
     default_settings: TrainerSettings | None = None
     raw_default = data.get("default_settings")
@@ -371,4 +432,5 @@ def dump_config(config: StudyConfig) -> str:
     data["guidance"] = dataclasses.asdict(config.guidance)
     header = ("# hapticsim study configuration (ML-Agents trainer format + hapticsim and guidance sections), "
               "written by dump_config\n")
-    return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=False)
+    text: str = yaml.safe_dump(data, sort_keys=False, default_flow_style=False)
+    return header + text
