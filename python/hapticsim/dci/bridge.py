@@ -298,7 +298,7 @@ class DeviceClient:
         self.read_replies()
         if time.monotonic() - self._last_reply > self.watchdog_s:
             return np.zeros(3)
-        return self.force_n.copy()
+        return np.array(self.force_n, dtype=np.float64)
 
     def wait(self, timeout_s: float) -> None:
         """Sleep up to `timeout_s`, reading each reply the moment it arrives (so its round trip is exact).

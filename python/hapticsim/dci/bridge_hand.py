@@ -34,11 +34,11 @@ def goal_at(t: float, start: np.ndarray, mouth: np.ndarray, pad_depth_m: float, 
     deep = mouth + np.array([pad_depth_m + push_past_m, 0.0, 0.0])
     if t < approach_s:
         a = 0.5 - 0.5 * np.cos(np.pi * t / approach_s)
-        return start + a * (standoff - start)
+        return np.asarray(start + a * (standoff - start), dtype=np.float64)
     if t < approach_s + pause_s:
-        return standoff
+        return np.asarray(standoff, dtype=np.float64)
     a = min(1.0, (t - approach_s - pause_s) / push_s)
-    return standoff + a * (deep - standoff)
+    return np.asarray(standoff + a * (deep - standoff), dtype=np.float64)
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:

@@ -207,7 +207,7 @@ class TeleopSession:
     @property
     def target_m(self) -> np.ndarray:
         with self._input_lock:
-            return self._target.copy()
+            return np.array(self._target, dtype=np.float64)
 
     # ---------------------------------------------------------------------------------- episodes
     def _reset(self, seed: int) -> None:

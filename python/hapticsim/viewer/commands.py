@@ -32,9 +32,9 @@ def _add_server_args(p: argparse.ArgumentParser) -> None:
                                                                  "until Ctrl-C)")
 
 
-def add_view_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    view = sub.add_parser("view", help="live 3-D view in the browser: a demonstration, a policy or the scripted "
-                                       "controller")
+def add_view_parser(sub: argparse._SubParsersAction[Any]) -> argparse.ArgumentParser:
+    view: argparse.ArgumentParser = sub.add_parser(
+        "view", help="live 3-D view in the browser: a demonstration, a policy or the scripted controller")
     what = view.add_mutually_exclusive_group(required=True)
     what.add_argument("--demo", type=Path, default=None, help="replay this .hsdemo file")
     what.add_argument("--run", type=Path, default=None, help="play a trained policy (run folder or model .zip)")
@@ -48,8 +48,9 @@ def add_view_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return view
 
 
-def add_teleop_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    teleop = sub.add_parser("teleop", help="drive the handle yourself in the browser and record demonstrations")
+def add_teleop_parser(sub: argparse._SubParsersAction[Any]) -> argparse.ArgumentParser:
+    teleop: argparse.ArgumentParser = sub.add_parser(
+        "teleop", help="drive the handle yourself in the browser and record demonstrations")
     teleop.add_argument("--condition", default="1", help="start states: fixed, 1 or 2 (default 1)")
     teleop.add_argument("--out", type=Path, default=Path("demos"),
                         help="folder of the saved demonstrations (default demos/; numbering continues)")

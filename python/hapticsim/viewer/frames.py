@@ -82,7 +82,7 @@ class ViewFrame:
 def visual_rays_of(loop: _core.HapticLoop, state: _core.TaskState) -> np.ndarray:
     """(64, 4) visual sensor reading of `state` (the C++ task's visual observation)."""
     obs = np.asarray(loop.observe(state, _core.ObsMode.VISUAL, _core.DistanceObs.SCALAR))
-    return obs[: _core.VISUAL_RAYS * 4].reshape(_core.VISUAL_RAYS, 4).copy()
+    return np.array(obs[: _core.VISUAL_RAYS * 4].reshape(_core.VISUAL_RAYS, 4), dtype=np.float64)
 
 
 def frame_from_state(state: _core.TaskState, loop: _core.HapticLoop, *, time_s: float,
