@@ -56,6 +56,32 @@ def loop_params(realtime: bool = False, params: _core.HapticLoopParams | None = 
                                   tick_budget_s=base.tick_budget_s)
 
 
+def append_observation(rows: dict[str, list[Any]], loop: _core.HapticLoop, state: _core.TaskState,
+                       device: Any, time_s: float | None, delta_coll: bool, delta_mov: int) -> np.ndarray:
+    """Append one decision step's observation-like rows (the N + 1 kind of ``ARRAY_KEYS``) and return the
+    paper's force observation; ``time_s`` None takes the device reading's time. Recorded in the paper's
+    layout plus the lateral components, so a file serves either distance_obs; the operator perceives the
+    paper's force observation whatever the environment's layout."""
+    scalar = _core.DistanceObs.SCALAR
+    force_obs = np.asarray(loop.observe(state, _core.ObsMode.FORCE, scalar))
+    visual_obs = np.asarray(loop.observe(state, _core.ObsMode.VISUAL, scalar))
+    lateral = np.asarray(loop.observe(state, _core.ObsMode.POSITION, _core.DistanceObs.LATERAL))
+    reading = device.read()
+    rows["time_s"].append(reading.time_s if time_s is None else time_s)
+    rows["handle_pose_world"].append(reading.handle_pose_world)
+    rows["handle_velocity_m_per_s"].append(reading.handle_velocity_m_per_s)
+    rows["joint_positions_rad"].append(device.joint_positions_rad)
+    rows["normal_force_n"].append(force_obs[0:3])
+    rows["friction_force_n"].append(force_obs[3:6])
+    rows["depth_m"].append(force_obs[6])
+    rows["distance_m"].append(force_obs[7])
+    rows["lateral_offset_m"].append(lateral[1:3])
+    rows["visual"].append(visual_obs[: _core.VISUAL_RAYS * 4].reshape(_core.VISUAL_RAYS, 4))
+    rows["delta_coll"].append(int(bool(delta_coll)))
+    rows["delta_mov"].append(int(delta_mov))
+    return force_obs
+
+
 def operator_view(state: _core.TaskState, env: PipeInsertionEnv) -> dict[str, Any]:
     """What the operator sees in VR (privileged geometry)."""
     T = np.asarray(state.T_world_outer)
@@ -89,26 +115,7 @@ def run_demonstration(env: PipeInsertionEnv, operator: SimulatedExpertOperator, 
     rows: dict[str, list[Any]] = {k: [] for k in ARRAY_KEYS}
 
     def record_observation(delta_coll: bool, delta_mov: int) -> np.ndarray:
-        # Recorded in the paper's layout plus the lateral components, so a file serves either distance_obs;
-        # the operator perceives the paper's force observation whatever the environment's layout.
-        scalar = _core.DistanceObs.SCALAR
-        force_obs = np.asarray(loop.observe(state, _core.ObsMode.FORCE, scalar))
-        visual_obs = np.asarray(loop.observe(state, _core.ObsMode.VISUAL, scalar))
-        lateral = np.asarray(loop.observe(state, _core.ObsMode.POSITION, _core.DistanceObs.LATERAL))
-        reading = device.read()
-        rows["time_s"].append(reading.time_s)
-        rows["handle_pose_world"].append(reading.handle_pose_world)
-        rows["handle_velocity_m_per_s"].append(reading.handle_velocity_m_per_s)
-        rows["joint_positions_rad"].append(device.joint_positions_rad)
-        rows["normal_force_n"].append(force_obs[0:3])
-        rows["friction_force_n"].append(force_obs[3:6])
-        rows["depth_m"].append(force_obs[6])
-        rows["distance_m"].append(force_obs[7])
-        rows["lateral_offset_m"].append(lateral[1:3])
-        rows["visual"].append(visual_obs[: _core.VISUAL_RAYS * 4].reshape(_core.VISUAL_RAYS, 4))
-        rows["delta_coll"].append(int(bool(delta_coll)))
-        rows["delta_mov"].append(int(delta_mov))
-        return force_obs
+        return append_observation(rows, loop, state, device, None, delta_coll, delta_mov)
 
     force_obs = record_observation(False, 0)
     success = False

@@ -54,7 +54,7 @@ import numpy as np
 
 from hapticsim import _core
 from hapticsim.dci.device import SimulatedPandaDevice
-from hapticsim.dci.loop import ARRAY_KEYS, _to_arrays, loop_params
+from hapticsim.dci.loop import ARRAY_KEYS, _to_arrays, append_observation, loop_params
 from hapticsim.demos.format import write_demonstration
 from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion import PipeInsertionEnv, info_from_step
@@ -343,24 +343,9 @@ class TeleopSession:
     def _record_observation(self, delta_coll: bool, delta_mov: int) -> None:
         # The same fields and layouts as hapticsim.dci.loop.run_demonstration records.
         assert self._rows is not None
-        state, rows = self.env._state, self._rows
-        scalar = _core.DistanceObs.SCALAR
-        force_obs = np.asarray(self.loop.observe(state, _core.ObsMode.FORCE, scalar))
-        visual_obs = np.asarray(self.loop.observe(state, _core.ObsMode.VISUAL, scalar))
-        lateral = np.asarray(self.loop.observe(state, _core.ObsMode.POSITION, _core.DistanceObs.LATERAL))
-        reading = self.device.read()
-        rows["time_s"].append(int(state.steps) * self.step_period_s)
-        rows["handle_pose_world"].append(reading.handle_pose_world)
-        rows["handle_velocity_m_per_s"].append(reading.handle_velocity_m_per_s)
-        rows["joint_positions_rad"].append(self.device.joint_positions_rad)
-        rows["normal_force_n"].append(force_obs[0:3])
-        rows["friction_force_n"].append(force_obs[3:6])
-        rows["depth_m"].append(force_obs[6])
-        rows["distance_m"].append(force_obs[7])
-        rows["lateral_offset_m"].append(lateral[1:3])
-        rows["visual"].append(visual_obs[: _core.VISUAL_RAYS * 4].reshape(_core.VISUAL_RAYS, 4))
-        rows["delta_coll"].append(int(bool(delta_coll)))
-        rows["delta_mov"].append(int(delta_mov))
+        state = self.env._state
+        append_observation(self._rows, self.loop, state, self.device, int(state.steps) * self.step_period_s,
+                           delta_coll, delta_mov)
 
     def _finish_recording(self) -> None:
         rows, self._rows = self._rows, None
