@@ -435,15 +435,24 @@ def test_bc_learning_rate_decays_linearly_to_zero_then_stops() -> None:
 def test_bc_samples_per_update(samples_per_update: int, batch_size: int, num_epoch: int, batches: list[int]) -> None:
     policy = _policy(3)
     obs, act = _demonstration(300)
+    transformed: list[np.ndarray] = []
     seen: list[np.ndarray] = []
 
     def record(o: np.ndarray) -> np.ndarray:
-        seen.append(o.copy())
+        transformed.append(o.copy())
         return o
 
     cloning = bc.BehavioralCloning(policy, obs, act, ppo_learning_rate=3e-4, samples_per_update=samples_per_update,
                                    num_epoch=num_epoch, batch_size=batch_size, obs_transform=record)
+    sample = cloning._sampled_actions
+
+    def spy(o: torch.Tensor) -> torch.Tensor:  # every minibatch's observations, as the policy gets them
+        seen.append(o.detach().numpy().copy())
+        return sample(o)
+
+    cloning._sampled_actions = spy
     stats = cloning.update(0)
+    assert len(transformed) == 1 and np.array_equal(transformed[0], obs)  # once per update, all demonstrations
     assert [len(o) for o in seen] == batches
     assert stats["num_samples"] == sum(batches) and stats["num_batches"] == len(batches)
     if samples_per_update == 0:  # every demonstration once per epoch
@@ -497,3 +506,81 @@ def test_bc_rejects_bad_demonstrations() -> None:
     bad[0, 0] = np.nan
     with pytest.raises(ValueError):
         bc.BehavioralCloning(policy, obs, bad, 3e-4)
+
+
+class _ReferenceBC:
+    """The straightforward BC update (the implementation before issue 15's speed-up, kept as the reference):
+    the numpy obs_transform per minibatch, ``obs_to_tensor``, SB3's ``get_distribution`` (a Normal),
+    ``Normal.mean + Normal.stddev * xi``, single-tensor Adam, ``loss.item()`` per minibatch."""
+
+    def __init__(self, policy: object, obs: np.ndarray, act: np.ndarray, lr: float, num_epoch: int,
+                 batch_size: int, samples_per_update: int = 0, seed: int = 0, clip_actions: bool = False,
+                 obs_transform: object = None) -> None:
+        self.policy, self.obs, self.act = policy, obs.astype(np.float32), act.astype(np.float32)
+        self.num_epoch, self.batch_size, self.samples_per_update = num_epoch, batch_size, samples_per_update
+        self.clip_actions, self.obs_transform = clip_actions, obs_transform
+        self.optimizer = torch.optim.Adam(bc.actor_parameters(policy), lr=lr, foreach=False)
+        self.rng = np.random.default_rng(seed)
+        self.gen = torch.Generator(device="cpu").manual_seed(seed)
+        self.low = torch.as_tensor(policy.action_space.low, dtype=torch.float32)
+        self.high = torch.as_tensor(policy.action_space.high, dtype=torch.float32)
+
+    def loss(self, obs: np.ndarray, actions: np.ndarray) -> torch.Tensor:
+        if self.obs_transform is not None:
+            obs = np.asarray(self.obs_transform(obs), dtype=np.float32)
+        obs_t, _ = self.policy.obs_to_tensor(obs)
+        normal = self.policy.get_distribution(obs_t).distribution
+        xi = torch.randn(normal.mean.shape, generator=self.gen)
+        sampled = normal.mean + normal.stddev * xi
+        if self.clip_actions:
+            sampled = torch.clamp(sampled, self.low, self.high)
+        return torch.nn.functional.mse_loss(sampled, torch.as_tensor(actions, dtype=torch.float32))
+
+    def update(self) -> float:
+        self.policy.set_training_mode(True)
+        losses = []
+        n_demo = self.obs.shape[0]
+        n = n_demo if self.samples_per_update == 0 else min(self.samples_per_update, n_demo)
+        b = min(self.batch_size, n)
+        for _ in range(self.num_epoch):
+            perm = self.rng.permutation(n_demo)
+            for i in range(n // b):
+                idx = perm[i * b:(i + 1) * b]
+                loss = self.loss(self.obs[idx], self.act[idx])
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                self.optimizer.step()
+                losses.append(float(loss.item()))
+        return float(np.mean(losses))
+
+
+@pytest.mark.parametrize(("clip_actions", "samples_per_update", "transform"),
+                         [(False, 0, True), (True, 0, False), (False, 70, True)])
+def test_bc_update_equals_the_reference_implementation(clip_actions: bool, samples_per_update: int,
+                                                       transform: bool) -> None:
+    """Issue 15: the fast update (tensors once, one transform per update, no Normal, fused/foreach Adam) is the
+    straightforward one up to float rounding: same minibatch order, same noise, parameters within 1e-6."""
+    obs, act = _demonstration(224, seed=3)
+    act = (1.3 * act).astype(np.float32)  # some targets outside the bounds, so clipping matters
+    mean, std = obs.mean(0) + 0.2, obs.std(0) * 1.5
+
+    def normalize(o: np.ndarray) -> np.ndarray:  # VecNormalize.normalize_obs's row-wise form
+        return np.clip((o - mean) / np.sqrt(std**2 + 1e-8), -5.0, 5.0).astype(np.float32)
+
+    fast_policy, ref_policy = _policy(7), _policy(7)
+    kwargs = dict(num_epoch=3, batch_size=32, samples_per_update=samples_per_update, seed=11,
+                  clip_actions=clip_actions, obs_transform=normalize if transform else None)
+    fast = bc.BehavioralCloning(fast_policy, obs, act, ppo_learning_rate=1e-3, steps=0, **kwargs)
+    reference = _ReferenceBC(ref_policy, obs, act, lr=1e-3, **kwargs)
+    for _ in range(6):
+        stats = fast.update(0)
+        ref_loss = reference.update()
+        assert math.isclose(stats["loss"], ref_loss, rel_tol=1e-5)
+    moved = 0.0
+    for (name, p_fast), p_ref, p_init in zip(fast_policy.named_parameters(), ref_policy.parameters(),
+                                             _policy(7).parameters(), strict=True):
+        torch.testing.assert_close(p_fast, p_ref, rtol=0, atol=1e-6, msg=lambda m, n=name: f"{n}: {m}")
+        moved = max(moved, float((p_ref - p_init).detach().abs().max()))
+    assert moved > 1e-3  # the updates did change the actor (the comparison is not between untouched weights)
+    # the loss on a fixed batch agrees too (same noise from equal generator states)
+    torch.testing.assert_close(fast.loss(obs[:40], act[:40]), reference.loss(obs[:40], act[:40]), rtol=0, atol=1e-6)

@@ -47,14 +47,26 @@ Where this differs from ML-Agents, and why:
   global torch RNG.
 * **observation normalisation**: ML-Agents' actor normalises inside the network. With SB3, normalisation
   usually lives outside the policy (``VecNormalize``); pass ``obs_transform`` (e.g.
-  ``vec_normalize.normalize_obs``) and it is applied to every demonstration minibatch at update time with
-  the current statistics.
+  ``vec_normalize.normalize_obs``) and it is applied with the current statistics at update time, once per
+  :meth:`~BehavioralCloning.update` to all demonstrations (it must act row by row and its statistics must
+  not change during an update, as ``normalize_obs``'s do not: then this equals transforming each
+  minibatch).
+
 * Only ``DiagGaussianDistribution`` (continuous Box actions, no gSDE) is supported; no recurrent policies.
+
+Speed (issue 15; the math is the one above): the demonstrations are converted to tensors once, each
+update transforms them once and indexes minibatches with the permutation drawn from the same numpy
+stream, the sample ``mu + exp(log_std) * xi`` is formed from the actor's mean without building a
+``torch.distributions.Normal`` (SB3's ``get_distribution`` path is used when the policy overrides it), the
+optimiser is Adam's fused implementation (one kernel for all parameters: it rounds differently from the
+single-tensor loop, by about 1e-7 after a few updates, while ``foreach`` would be bit-identical but about
+1.5x slower here), and the losses are read back once per update. ``tests/py/test_il_gail_bc.py`` checks
+the parameters against the straightforward implementation.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -106,7 +118,8 @@ class BehavioralCloning:
         ppo_num_epoch: the PPO trainer's ``num_epoch`` (default 3, the paper's Table 1).
         ppo_batch_size: the PPO trainer's ``batch_size`` (default 128, the paper's Table 1).
         clip_actions: clamp the sampled action to the action space bounds before the MSE.
-        obs_transform: applied to each numpy minibatch of demonstration observations before the policy.
+        obs_transform: maps raw numpy demonstration observations to the policy's space (row by row, e.g.
+            ``VecNormalize.normalize_obs``); applied to all demonstrations once per :meth:`update`.
     """
 
     def __init__(self, policy: ActorCriticPolicy, demo_obs: np.ndarray, demo_actions: np.ndarray,
@@ -132,6 +145,8 @@ class BehavioralCloning:
             raise ValueError("demonstrations have non-finite values")
         self.demo_obs = obs
         self.demo_actions = acts
+        self._demo_obs_t = torch.as_tensor(obs, device=policy.device)
+        self._demo_actions_t = torch.as_tensor(acts, device=policy.device)
         self.initial_learning_rate = float(ppo_learning_rate) * float(strength)
         self.steps = int(steps)
         self.samples_per_update = int(samples_per_update)
@@ -142,7 +157,10 @@ class BehavioralCloning:
         self.clip_actions = bool(clip_actions)
         self.obs_transform = obs_transform
         self.parameters = actor_parameters(policy)
-        self.optimizer = torch.optim.Adam(self.parameters, lr=self.initial_learning_rate)
+        self.optimizer = torch.optim.Adam(self.parameters, lr=self.initial_learning_rate, fused=True)
+        # SB3's get_distribution is mean = action_net(forward_actor(features)), std = exp(log_std): formed
+        # directly (no Normal object) unless a subclass changes it.
+        self._direct_mean = type(policy).get_distribution is ActorCriticPolicy.get_distribution
         self.current_learning_rate = self.initial_learning_rate
         self.has_updated = False
         self._rng = np.random.default_rng(int(seed))
@@ -157,26 +175,54 @@ class BehavioralCloning:
             return self.initial_learning_rate
         return self.initial_learning_rate * max(0.0, 1.0 - float(current_env_step) / self.steps)
 
-    def _batches(self) -> Iterator[np.ndarray]:
-        """Index batches for one epoch (the demonstrations reshuffled)."""
+    def _batch_plan(self) -> tuple[int, int]:
+        """(batch size, batches per epoch): ``n = samples_per_update or N`` (at most N), batch ``min(batch_size,
+        n)``, ``n // batch`` batches (a remainder is dropped)."""
         n_demo = self.demo_obs.shape[0]
         n = n_demo if self.samples_per_update == 0 else min(self.samples_per_update, n_demo)
         b = min(self.batch_size, n)
-        perm = self._rng.permutation(n_demo)
-        for i in range(n // b):
-            yield perm[i * b:(i + 1) * b]
+        return b, n // b
+
+    def _epoch_batches(self) -> torch.Tensor:
+        """Index batches for one epoch, shape (batches, batch size): the demonstrations reshuffled with the
+        numpy stream (one ``permutation`` per epoch)."""
+        b, count = self._batch_plan()
+        perm = self._rng.permutation(self.demo_obs.shape[0])[:count * b]
+        return torch.from_numpy(perm.reshape(count, b)).to(self._demo_obs_t.device)
+
+    def _transformed_obs(self) -> torch.Tensor:
+        """All demonstration observations as the policy sees them now (``obs_transform`` applied once)."""
+        if self.obs_transform is None:
+            return self._demo_obs_t
+        obs = np.asarray(self.obs_transform(self.demo_obs), dtype=np.float32)
+        return torch.as_tensor(obs, device=self._demo_obs_t.device)
+
+    def _sampled_actions(self, obs: torch.Tensor) -> torch.Tensor:
+        """The reparameterised sample ``mu + sigma * xi`` (xi from the module's generator) for observations
+        already in the policy's space, clamped to the bounds with ``clip_actions``."""
+        policy = self.policy
+        if self._direct_mean:
+            features = policy.extract_features(obs, policy.pi_features_extractor)
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            std = policy.log_std.exp()
+        else:
+            normal = policy.get_distribution(obs).distribution
+            mean, std = normal.mean, normal.stddev
+        xi = torch.randn(mean.shape, generator=self._torch_gen).to(mean.device)
+        sampled = mean + std * xi
+        if self.clip_actions:
+            sampled = torch.clamp(sampled, self._low, self._high)
+        return sampled
 
     def loss(self, obs: np.ndarray, actions: np.ndarray) -> torch.Tensor:
-        """BC loss on one batch: MSE(mu + sigma * xi, action), xi ~ N(0, I) (ML-Agents continuous loss)."""
+        """BC loss on one batch: MSE(mu + sigma * xi, action), xi ~ N(0, I) (ML-Agents continuous loss).
+
+        ``obs`` are raw (``obs_transform`` is applied); draws the batch's noise from the module's generator.
+        """
         if self.obs_transform is not None:
             obs = np.asarray(self.obs_transform(obs), dtype=np.float32)
         obs_t, _ = self.policy.obs_to_tensor(obs)
-        dist = self.policy.get_distribution(obs_t)
-        normal = dist.distribution
-        xi = torch.randn(normal.mean.shape, generator=self._torch_gen).to(normal.mean.device)
-        sampled = normal.mean + normal.stddev * xi
-        if self.clip_actions:
-            sampled = torch.clamp(sampled, self._low, self._high)
+        sampled = self._sampled_actions(obs_t)
         target = torch.as_tensor(actions, dtype=torch.float32, device=sampled.device)
         return torch.nn.functional.mse_loss(sampled, target)
 
@@ -194,22 +240,26 @@ class BehavioralCloning:
             group["lr"] = lr
         was_training = self.policy.training
         self.policy.set_training_mode(True)
-        losses: list[float] = []
+        losses: list[torch.Tensor] = []
         samples = 0
         try:
+            obs = self._transformed_obs()
             for _ in range(self.num_epoch):
-                for idx in self._batches():
-                    loss = self.loss(self.demo_obs[idx], self.demo_actions[idx])
-                    self.optimizer.zero_grad(set_to_none=True)
+                for idx in self._epoch_batches():
+                    sampled = self._sampled_actions(obs[idx])
+                    loss = torch.nn.functional.mse_loss(sampled, self._demo_actions_t[idx])
+                    for param in self.parameters:  # zero_grad(set_to_none=True) without its per-call overhead
+                        param.grad = None
                     loss.backward()
                     self.optimizer.step()
-                    losses.append(float(loss.item()))
-                    samples += len(idx)
+                    losses.append(loss.detach())
+                    samples += idx.shape[0]
         finally:
             self.policy.set_training_mode(was_training)
         self.has_updated = True
-        return {"loss": float(np.mean(losses)) if losses else 0.0, "learning_rate": lr,
-                "num_batches": float(len(losses)), "num_samples": float(samples)}
+        mean_loss = float(torch.stack(losses).double().mean().item()) if losses else 0.0
+        return {"loss": mean_loss, "learning_rate": lr, "num_batches": float(len(losses)),
+                "num_samples": float(samples)}
 
     def state_dict(self) -> dict[str, Any]:
         """Optimizer and RNG states (the policy's weights are checkpointed with the policy)."""
@@ -220,6 +270,8 @@ class BehavioralCloning:
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore :meth:`state_dict`."""
         self.optimizer.load_state_dict(state["optimizer"])
+        for group in self.optimizer.param_groups:  # a checkpoint saved with another Adam implementation
+            group["fused"], group["foreach"] = True, None
         self._rng.bit_generator.state = state["numpy_rng"]
         self._torch_gen.set_state(state["torch_generator"])
         self.current_learning_rate = float(state["current_learning_rate"])
