@@ -332,6 +332,134 @@ def test_seeded_construction_is_deterministic() -> None:
     assert not np.array_equal(a.reward(obs), c.reward(obs))
 
 
+class _ReferenceSwish(torch.nn.Module):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x * torch.sigmoid(x)
+
+
+class _ReferenceGAIL:
+    """The straightforward discriminator step (the implementation before issue 15's speed-up, kept as the
+    reference): numpy expert sampling, separate policy, expert and interpolation passes, ``x * sigmoid(x)``,
+    single-tensor Adam, one ``item()`` per statistic. Starts from a copy of ``signal``'s network and
+    generator states."""
+
+    def __init__(self, signal: object) -> None:
+        import copy
+
+        self.s = signal
+        self.disc = copy.deepcopy(signal.discriminator)
+        for i, module in enumerate(self.disc.encoder):
+            if isinstance(module, gail.Swish):
+                self.disc.encoder[i] = _ReferenceSwish()
+        self.optimizer = torch.optim.Adam(self.disc.parameters(), lr=signal.learning_rate, foreach=False)
+        self.gen = torch.Generator().manual_seed(0)
+        self.gen.set_state(signal._torch_gen.get_state())
+        self.rng = np.random.default_rng(0)
+        self.rng.bit_generator.state = signal._np_rng.bit_generator.state
+
+    def extra(self, actions: np.ndarray, dones: np.ndarray) -> torch.Tensor | None:
+        if not self.s.use_actions:
+            return None
+        parts = [torch.as_tensor(actions, dtype=torch.float32)]
+        if self.s.use_dones:
+            parts.append(torch.as_tensor(dones, dtype=torch.float32).unsqueeze(1))
+        return torch.cat(parts, dim=1)
+
+    def update(self, policy_obs: np.ndarray, policy_actions: np.ndarray | None,
+               policy_dones: np.ndarray | None = None) -> dict[str, float]:
+        s, n = self.s, policy_obs.shape[0]
+        idx = self.rng.integers(0, s.expert_obs.shape[0], size=n)
+        p_obs = torch.as_tensor(policy_obs, dtype=torch.float32)
+        e_obs = torch.as_tensor(s.expert_obs[idx])
+        p_extra = self.extra(policy_actions, policy_dones)
+        e_extra = self.extra(s.expert_actions[idx], s.expert_dones[idx])
+        norm = self.disc.normalizer
+        if norm is not None:
+            if s.normalize_from in ("expert", "both"):
+                norm.update(e_obs)
+            if s.normalize_from in ("policy", "both"):
+                norm.update(p_obs)
+        self.disc.train()
+        policy_estimate = self.disc(p_obs, p_extra)
+        expert_estimate = self.disc(e_obs, e_extra)
+        d_loss = gail.discriminator_loss(expert_estimate, policy_estimate, s.epsilon)
+        u = torch.rand(p_obs.shape, generator=self.gen)
+        interp_obs = (u * p_obs + (1.0 - u) * e_obs).detach().requires_grad_(True)
+        inputs, interp_extra = [interp_obs], None
+        if s.use_actions:
+            v = torch.rand(p_extra.shape, generator=self.gen)
+            interp_extra = (v * p_extra + (1.0 - v) * e_extra).detach().requires_grad_(True)
+            if s.gradient_penalty_on_actions:
+                inputs.append(interp_extra)
+        grads = torch.autograd.grad(self.disc(interp_obs, interp_extra).sum(), inputs, create_graph=True)
+        gp = gail.gradient_penalty(torch.cat(grads, dim=1), s.epsilon)
+        total = d_loss + s.gradient_penalty_weight * gp
+        self.optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        self.optimizer.step()
+        return {"loss": float(total.item()), "discriminator_loss": float(d_loss.item()),
+                "policy_estimate": float(policy_estimate.mean().item()),
+                "expert_estimate": float(expert_estimate.mean().item()), "gradient_penalty": float(gp.item())}
+
+
+@pytest.mark.parametrize("settings", [dict(use_actions=True), dict(use_actions=False, normalize_from="both"),
+                                      dict(use_actions=True, use_dones=True, gradient_penalty_on_actions=True,
+                                           normalize_from="expert")])
+def test_gail_update_equals_the_reference_implementation(settings: dict) -> None:
+    """Issue 15: the fast discriminator step (expert tensors once, one pass for policy + expert, fused SiLU,
+    fused Adam, one read-back) is the straightforward one up to float rounding: same expert draws, same
+    interpolation noise, statistics within 1e-5 and parameters and rewards within 1e-6 after 25 steps."""
+    data = _Synthetic(9)
+    expert_obs = data.expert(224)
+    expert_act = data.rng.uniform(-1, 1, (224, 2)).astype(np.float32)
+    expert_dones = (data.rng.uniform(size=224) < 0.1).astype(np.float32)
+    dones_kw = {"expert_dones": expert_dones} if settings.get("use_dones") else {}
+    signal = gail.GAILRewardSignal(OBS_DIM, 2, expert_obs, expert_act, hidden_units=64, seed=4, **settings,
+                                   **dones_kw)
+    reference = _ReferenceGAIL(signal)
+    for _ in range(25):
+        obs, act = data.policy(48), data.rng.uniform(-1, 1, (48, 2)).astype(np.float32)
+        dones = (data.rng.uniform(size=48) < 0.1).astype(np.float32) if settings.get("use_dones") else None
+        fast = signal.update_from_policy_batch(obs, act, dones)
+        ref = reference.update(obs, act, dones)
+        for key, value in ref.items():
+            assert math.isclose(fast[key], value, rel_tol=1e-5, abs_tol=1e-6), key
+    moved = 0.0
+    for (name, p_fast), p_ref in zip(signal.discriminator.named_parameters(), reference.disc.parameters(),
+                                     strict=True):
+        torch.testing.assert_close(p_fast, p_ref, rtol=0, atol=1e-6, msg=lambda m, n=name: f"{n}: {m}")
+    for p_ref, p_init in zip(reference.disc.parameters(), _ReferenceGAIL(gail.GAILRewardSignal(
+            OBS_DIM, 2, expert_obs, expert_act, hidden_units=64, seed=4, **settings, **dones_kw)).disc.parameters(),
+            strict=True):
+        moved = max(moved, float((p_ref - p_init).detach().abs().max()))
+    assert moved > 1e-3  # the steps did change the network
+    for name, buffer in reference.disc.named_buffers():  # the normaliser's statistics
+        torch.testing.assert_close(dict(signal.discriminator.named_buffers())[name], buffer, rtol=1e-12, atol=0)
+    probe = data.policy(500)
+    probe_act = data.rng.uniform(-1, 1, (500, 2)).astype(np.float32)
+    probe_dones = np.zeros(500, np.float32) if settings.get("use_dones") else None
+    with torch.no_grad():
+        ref_d = reference.disc(torch.as_tensor(probe), reference.extra(probe_act, probe_dones)).numpy()
+    np.testing.assert_allclose(signal.reward(probe, probe_act, probe_dones), gail.gail_reward(ref_d), rtol=0, atol=1e-6)
+
+
+def test_gail_update_and_update_from_policy_batch_agree() -> None:
+    """The public two-step form (sample_expert + update) and update_from_policy_batch take the same step."""
+    data = _Synthetic(10)
+    expert_obs, expert_act = data.expert(100), data.rng.uniform(-1, 1, (100, 2)).astype(np.float32)
+    a = gail.GAILRewardSignal(OBS_DIM, 2, expert_obs, expert_act, use_actions=True, hidden_units=32, seed=1)
+    b = gail.GAILRewardSignal(OBS_DIM, 2, expert_obs, expert_act, use_actions=True, hidden_units=32, seed=1)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        obs, act = data.policy(16), data.rng.uniform(-1, 1, (16, 2)).astype(np.float32)
+        batch = b.sample_expert(b._np_rng, 16)
+        assert a.update_from_policy_batch(obs, act) == b.update(obs, act, batch.obs, batch.actions)
+    with pytest.raises(ValueError):
+        a.update_from_policy_batch(np.zeros((0, OBS_DIM), np.float32), np.zeros((0, 2), np.float32), rng=rng)
+    for pa, pb in zip(a.discriminator.parameters(), b.discriminator.parameters(), strict=True):
+        assert torch.equal(pa, pb)
+
+
 # ----------------------------------------------------------------------------------------------- BC
 
 class _TinyBoxEnv(gym.Env):
@@ -584,3 +712,22 @@ def test_bc_update_equals_the_reference_implementation(clip_actions: bool, sampl
     assert moved > 1e-3  # the updates did change the actor (the comparison is not between untouched weights)
     # the loss on a fixed batch agrees too (same noise from equal generator states)
     torch.testing.assert_close(fast.loss(obs[:40], act[:40]), reference.loss(obs[:40], act[:40]), rtol=0, atol=1e-6)
+
+
+def test_checkpoints_from_the_single_tensor_optimizer_load_into_the_fused_one() -> None:
+    """A bc.pt / gail.pt written before issue 15 (Adam's single-tensor default) still loads, keeps its moments
+    and continues on the fused implementation."""
+    obs, act = _demonstration(64)
+    cloning = bc.BehavioralCloning(_policy(8), obs, act, 3e-4, batch_size=32, num_epoch=1)
+    signal = gail.GAILRewardSignal(4, 2, obs, act, use_actions=True, hidden_units=16)
+    for module, step in ((cloning, lambda: cloning.update(0)),
+                         (signal, lambda: signal.update_from_policy_batch(obs[:16], act[:16]))):
+        step()
+        state = module.state_dict()
+        for group in state["optimizer"]["param_groups"]:
+            group["fused"], group["foreach"] = None, None
+        module.load_state_dict(state)
+        assert all(g["fused"] is True and not g["foreach"] for g in module.optimizer.param_groups)
+        moments = [s["exp_avg"].clone() for s in module.optimizer.state.values()]
+        assert moments and all(torch.any(m != 0) for m in moments)
+        step()

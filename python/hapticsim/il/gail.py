@@ -62,6 +62,17 @@ Where this differs from ML-Agents, and why:
 * VAIL (``use_vail``) and visual observations are not implemented (the paper uses neither).
 * Randomness (initialisation, interpolation, expert sampling) comes from the signal's own seeded
   generators, which :meth:`state_dict` saves, so a resumed run continues identically.
+
+Speed (issue 15; the math is the one above): the demonstrations are held as tensors from the start and
+:meth:`GAILRewardSignal.update_from_policy_batch` indexes them with the same numpy draw as
+:meth:`~GAILRewardSignal.sample_expert`; the policy and the expert minibatch go through the network as one
+batch (the interpolated one for the gradient penalty separately, since its double backward would
+otherwise also run over the other rows); Swish is torch's fused ``silu``; Adam is the fused implementation;
+the statistics are read back in one transfer; :meth:`~GAILRewardSignal.reward` (called once per rollout
+on the whole buffer) runs under ``torch.inference_mode``. These only reorder floating-point work:
+``tests/py/test_il_gail_bc.py`` compares parameters, statistics and rewards with the straightforward
+implementation (within 1e-6 after 25 steps). The step is dominated by the matrix products of the
+256-unit layers and the gradient penalty's double backward, so it is only about 10 % faster.
 """
 
 from __future__ import annotations
@@ -116,10 +127,11 @@ def gradient_penalty(gradients: torch.Tensor, epsilon: float = EPSILON) -> torch
 
 
 class Swish(nn.Module):
-    """``x * sigmoid(x)`` (ML-Agents ``layers.Swish``)."""
+    """``x * sigmoid(x)`` (ML-Agents ``layers.Swish``), as torch's fused ``silu`` kernel (one operation forward,
+    one backward, instead of the product's three; it rounds differently, at the float epsilon)."""
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return x * torch.sigmoid(x)
+        return nn.functional.silu(x)
 
 
 class RunningNormalizer(nn.Module):
@@ -289,7 +301,11 @@ class GAILRewardSignal:
         extra_dim = (self.action_dim + (1 if self.use_dones else 0)) if self.use_actions else 0
         self.discriminator = DiscriminatorNetwork(self.obs_dim, extra_dim, int(hidden_units), int(num_layers),
                                                   bool(normalize), self._torch_gen).to(self.device)
-        self.optimizer = torch.optim.Adam(self.discriminator.parameters(), lr=self.learning_rate)
+        self._parameters = list(self.discriminator.parameters())
+        self.optimizer = torch.optim.Adam(self._parameters, lr=self.learning_rate, fused=True)
+        # the demonstrations as tensors once (update_from_policy_batch indexes them)
+        self._expert_obs_t = self._tensor(self.expert_obs)
+        self._expert_extra_t = self._extra(n, self.expert_actions, self.expert_dones, "expert")
 
     # ----------------------------------------------------------------------------------------- inputs
     def _check_obs(self, obs: np.ndarray, name: str) -> np.ndarray:
@@ -343,9 +359,9 @@ class GAILRewardSignal:
         lead = np.shape(obs)[:-1]
         o = self._check_obs(obs, "obs")
         extra = self._extra(o.shape[0], actions, dones, "policy")
-        with torch.no_grad():
+        with torch.inference_mode():
             d = self.discriminator(self._tensor(o), extra)
-        return d.cpu().numpy().astype(np.float32).reshape(lead)
+            return d.cpu().numpy().astype(np.float32).reshape(lead)
 
     def reward(self, obs: np.ndarray, actions: np.ndarray | None = None,
                dones: np.ndarray | None = None) -> np.ndarray:
@@ -409,7 +425,14 @@ class GAILRewardSignal:
                              f"{po.shape[0]} and {eo.shape[0]}")
         p_extra = self._extra(po.shape[0], policy_actions, policy_dones, "policy")
         e_extra = self._extra(eo.shape[0], expert_actions, expert_dones, "expert")
-        p_obs, e_obs = self._tensor(po), self._tensor(eo)
+        return self._update(self._tensor(po), p_extra, self._tensor(eo), e_extra)
+
+    def _update(self, p_obs: torch.Tensor, p_extra: torch.Tensor | None, e_obs: torch.Tensor,
+                e_extra: torch.Tensor | None) -> dict[str, float]:
+        """:meth:`update` on checked tensors. The policy and the expert batch go through the discriminator
+        as one batch (rows are independent: the same estimates as two calls, up to float rounding), the
+        interpolated batch separately (its gradient penalty is differentiated twice: the other rows would
+        only add zero work); the statistics are read back in one transfer."""
         norm = self.discriminator.normalizer
         if norm is not None:
             if self.normalize_from in ("expert", "both"):
@@ -418,23 +441,28 @@ class GAILRewardSignal:
                 norm.update(p_obs)
 
         self.discriminator.train()
-        policy_estimate = self.discriminator(p_obs, p_extra)
-        expert_estimate = self.discriminator(e_obs, e_extra)
+        n = p_obs.shape[0]
+        both_extra = None if p_extra is None or e_extra is None else torch.cat([p_extra, e_extra])
+        estimates = self.discriminator(torch.cat([p_obs, e_obs]), both_extra)
+        policy_estimate, expert_estimate = estimates[:n], estimates[n:]
         d_loss = discriminator_loss(expert_estimate, policy_estimate, self.epsilon)
         total = d_loss
-        gp_value = 0.0
+        gp = torch.zeros((), dtype=d_loss.dtype, device=d_loss.device)
         if self.gradient_penalty_weight > 0.0:
             gp = self.compute_gradient_penalty(p_obs, e_obs, p_extra, e_extra)
-            gp_value = float(gp.item())
             total = d_loss + self.gradient_penalty_weight * gp
-        self.optimizer.zero_grad(set_to_none=True)
+        for param in self._parameters:  # zero_grad(set_to_none=True) without its per-call overhead
+            param.grad = None
         total.backward()
         self.optimizer.step()
+        with torch.no_grad():
+            values = torch.stack([total, d_loss, policy_estimate.mean(), expert_estimate.mean(), gp]).tolist()
+        loss, d_value, p_mean, e_mean, gp_value = (float(v) for v in values)
         return {
-            "loss": float(total.item()),
-            "discriminator_loss": float(d_loss.item()),
-            "policy_estimate": float(policy_estimate.mean().item()),
-            "expert_estimate": float(expert_estimate.mean().item()),
+            "loss": loss,
+            "discriminator_loss": d_value,
+            "policy_estimate": p_mean,
+            "expert_estimate": e_mean,
             "gradient_penalty": gp_value,
             "gradient_penalty_loss": self.gradient_penalty_weight * gp_value,
         }
@@ -446,9 +474,16 @@ class GAILRewardSignal:
 
         ``rng`` defaults to the signal's own seeded generator (saved by :meth:`state_dict`).
         """
-        n = self._check_obs(policy_obs, "policy_obs").shape[0]
-        batch = self.sample_expert(self._np_rng if rng is None else rng, n)
-        return self.update(policy_obs, policy_actions, batch.obs, batch.actions, policy_dones, batch.dones)
+        po = self._check_obs(policy_obs, "policy_obs")
+        n = po.shape[0]
+        if n == 0:
+            raise ValueError("the policy batch is empty")
+        p_extra = self._extra(n, policy_actions, policy_dones, "policy")
+        # sample_expert's draw, indexing the demonstrations already held as tensors
+        idx = torch.from_numpy((self._np_rng if rng is None else rng).integers(0, self.expert_obs.shape[0], size=n))
+        e_obs = self._expert_obs_t[idx.to(self.device)]
+        e_extra = None if self._expert_extra_t is None else self._expert_extra_t[idx.to(self.device)]
+        return self._update(self._tensor(po), p_extra, e_obs, e_extra)
 
     # ----------------------------------------------------------------------------------------- checkpoints
     def state_dict(self) -> dict[str, Any]:
@@ -472,6 +507,8 @@ class GAILRewardSignal:
                 raise ValueError(f"checkpoint has {key}={value!r}, this signal {mine.get(key)!r}")
         self.discriminator.load_state_dict(state["discriminator"])
         self.optimizer.load_state_dict(state["optimizer"])
+        for group in self.optimizer.param_groups:  # a checkpoint saved with another Adam implementation
+            group["fused"], group["foreach"] = True, None
         self._torch_gen.set_state(state["torch_generator"])
         self._np_rng.bit_generator.state = state["numpy_rng"]
 
