@@ -1,8 +1,9 @@
 """Training benchmark (issue 15): env steps/s of the guided learner, its fixed cost, the force baseline and
 stable-baselines3's own PPO on the same environment and network.
 
-Runs, each through the public API on ``--threads`` torch threads (default 1: one core) and one
-environment thread:
+Runs, each through the public API in a fresh Python process (so both budgets include the same start-up:
+imports, first-call warm-up) on ``--threads`` torch threads (default 1: one core) and one environment
+thread:
 
 * the **guided force group** (``hapticsim.il.train.train_run``, group ``force``, ``--config``, default
   ``configs/guided.yaml``: GAIL + BC + PPO with its 1000 BC pretraining updates) on one demonstration
@@ -23,8 +24,8 @@ environment thread:
 the fixed cost's ratio, ``speedup_run_500k_vs_before`` a whole 500k-step run's, ``guided_vs_sb3_cost``
 the guided learner's cost per step relative to SB3's PPO (issue goal: <= 1.5). ``load_average`` is the
 machine's 1-minute load when the benchmark ends: figures taken on a loaded machine are slower. The
-``*_cpu_s`` figures are the same from this process's CPU time (one torch and one environment thread, so
-about one core's time), much less sensitive to other load than the wall-clock ones.
+``*_cpu_s`` figures are the same from the run's CPU time (one torch and one environment thread, so about
+one core's time), much less sensitive to other load than the wall-clock ones.
 
 Last line: one JSON object. ``--quick``: a smoke run (short budgets, 20 pretraining updates).
 """
@@ -35,6 +36,9 @@ import argparse
 import dataclasses
 import json
 import os
+import resource
+import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -65,31 +69,64 @@ def _marginal(times: dict[int, Clock], which: int = 0) -> tuple[float, float]:
     return rate, t1 - n1 / rate
 
 
-def _time_train_run(config: Any, group: str, demo: Path | None, steps: int, envs: int, out: Path,
-                    pretrain_times: list[float]) -> Clock:
+def _child_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _run_fresh(job: dict[str, Any]) -> tuple[Clock, dict[str, Any]]:
+    """One measured run in a fresh Python process (so each includes the same start-up: imports, first-call
+    warm-up), timed from outside: (wall, CPU of the child), and what the child reports."""
+    t0, c0 = time.perf_counter(), _child_cpu_s()
+    done = subprocess.run([sys.executable, __file__, "--worker", json.dumps(job)], check=True,
+                          stdout=subprocess.PIPE, text=True)
+    clock = (time.perf_counter() - t0, _child_cpu_s() - c0)
+    return clock, json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _worker(job: dict[str, Any]) -> None:
+    """The child of :func:`_run_fresh`: one train_run or one SB3 PPO run; prints one JSON line."""
+    import torch
+
+    from hapticsim.il.config import load_config
+
+    torch.set_num_threads(int(job["threads"]))
+    config = load_config(Path(job["config"]))
+    if job["quick"]:
+        config = dataclasses.replace(config, guidance=dataclasses.replace(config.guidance, bc_pretrain_updates=20))
+    report: dict[str, Any] = {}
+    if job["kind"] == "sb3":
+        _sb3_ppo(config, int(job["steps"]), int(job["envs"]))
+    else:
+        report = _train_run(config, job["group"], None if job["demo"] is None else Path(job["demo"]),
+                            int(job["steps"]), int(job["envs"]), Path(job["out"]))
+    print(json.dumps(report))
+
+
+def _train_run(config: Any, group: str, demo: Path | None, steps: int, envs: int, out: Path) -> dict[str, Any]:
     from hapticsim.il.train import train_run
     from hapticsim.il.trainer import GuidedPPO
 
     original: Callable[..., dict[str, float]] = GuidedPPO.pretrain_bc
+    pretrain: dict[str, Any] = {}
 
     def timed(self: GuidedPPO, updates: int) -> dict[str, float]:
-        t0 = time.perf_counter()
+        t0 = _now()
         try:
             return original(self, updates)
         finally:
-            pretrain_times.append(time.perf_counter() - t0)
+            pretrain["pretrain_s"], pretrain["pretrain_cpu_s"] = _since(t0)
 
     GuidedPPO.pretrain_bc = timed  # type: ignore[method-assign]
     try:
-        t0 = _now()
         train_run(config, group, [demo] if demo is not None else None, seed=0, out_dir=out, total_steps=steps,
                   num_envs=envs, progress=False)
-        return _since(t0)
     finally:
         GuidedPPO.pretrain_bc = original  # type: ignore[method-assign]
+    return pretrain
 
 
-def _time_sb3_ppo(config: Any, steps: int, envs: int) -> Clock:
+def _sb3_ppo(config: Any, steps: int, envs: int) -> None:
     from stable_baselines3 import PPO
     from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.vec_env import VecNormalize
@@ -104,14 +141,12 @@ def _time_sb3_ppo(config: Any, steps: int, envs: int) -> Clock:
     if net.normalize:
         vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=5.0)
     arch = [net.hidden_units] * net.num_layers
-    t0 = _now()
     model = PPO("MlpPolicy", vec, n_steps=max(1, hp.buffer_size // envs), batch_size=hp.batch_size,
                 n_epochs=hp.num_epoch, learning_rate=hp.learning_rate, gae_lambda=hp.lambd, ent_coef=hp.beta,
                 clip_range=hp.epsilon, policy_kwargs={"net_arch": {"pi": arch, "vf": arch}, "activation_fn": nn.SiLU},
                 seed=0, device="cpu", verbose=0)
     model.set_logger(Logger(None, []))  # no output (SB3's default logger would create a $TMPDIR/SB3-* folder)
     model.learn(total_timesteps=steps)
-    return _since(t0)
 
 
 def main() -> None:
@@ -124,17 +159,18 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="smoke run: short budgets, 20 pretraining updates")
     parser.add_argument("--skip", nargs="*", default=[], choices=["guided", "baseline", "sb3"],
                         help="runs to leave out (their figures are null)")
+    parser.add_argument("--worker", help=argparse.SUPPRESS)  # internal: one run in a fresh process
     args = parser.parse_args()
+    if args.worker is not None:
+        _worker(json.loads(args.worker))
+        return
     steps = args.steps or ([4096, 8192] if args.quick else [40960, 81920])
     if len(set(steps)) != 2 or min(steps) < 1 or args.envs < 1 or args.threads < 1:
         parser.error("--steps needs two different positive budgets; --envs and --threads must be >= 1")
 
-    import torch
-
     from hapticsim.dci.collect import collect
     from hapticsim.il.config import load_config
 
-    torch.set_num_threads(args.threads)
     config = load_config(args.config)
     if args.quick:
         config = dataclasses.replace(config, guidance=dataclasses.replace(config.guidance, bc_pretrain_updates=20))
@@ -148,24 +184,30 @@ def main() -> None:
         demo = collect(root / "demos", demos=1, condition=1, seed=0, progress=False)[0]
         print(f"demonstration collected in {time.perf_counter() - t0:.1f} s")
         rows: list[tuple[str, dict[int, Clock]]] = []
-        pretrain_times: list[float] = []
+        base = {"config": str(args.config), "threads": args.threads, "quick": bool(args.quick), "envs": args.envs}
+
+        def fresh(kind: str, group: str | None, n: int) -> tuple[Clock, dict[str, Any]]:
+            return _run_fresh({**base, "kind": kind, "group": group, "steps": n, "out": str(root / f"{group}_{n}"),
+                               "demo": str(demo) if group == "force" else None})
+
         if "guided" not in args.skip:
-            times = {n: _time_train_run(config, "force", demo, n, args.envs, root / f"force_{n}", pretrain_times)
-                     for n in steps}
+            runs = {n: fresh("train", "force", n) for n in steps}
+            times = {n: clock for n, (clock, _) in runs.items()}
             rows.append(("guided force group", times))
             rate, fixed = _marginal(times)
             cpu_rate, cpu_fixed = _marginal(times, 1)
+            pre = [r for _, r in runs.values() if "pretrain_s" in r]
             result.update(guided_force_steps_per_s=round(rate), guided_force_fixed_s=round(fixed, 2),
-                          guided_force_pretrain_s=round(min(pretrain_times), 2) if pretrain_times else 0.0,
-                          guided_force_steps_per_cpu_s=round(cpu_rate), guided_force_fixed_cpu_s=round(cpu_fixed, 2))
+                          guided_force_pretrain_s=round(min(r["pretrain_s"] for r in pre), 2) if pre else 0.0,
+                          guided_force_steps_per_cpu_s=round(cpu_rate), guided_force_fixed_cpu_s=round(cpu_fixed, 2),
+                          guided_force_pretrain_cpu_s=round(min(r["pretrain_cpu_s"] for r in pre), 2) if pre else 0.0)
         if "baseline" not in args.skip:
-            times = {n: _time_train_run(config, "force-baseline", None, n, args.envs, root / f"baseline_{n}", [])
-                     for n in steps}
+            times = {n: fresh("train", "force-baseline", n)[0] for n in steps}
             rows.append(("force baseline", times))
             result["force_baseline_steps_per_s"] = round(_marginal(times)[0])
             result["force_baseline_steps_per_cpu_s"] = round(_marginal(times, 1)[0])
         if "sb3" not in args.skip:
-            times = {n: _time_sb3_ppo(config, n, args.envs) for n in steps}
+            times = {n: fresh("sb3", None, n)[0] for n in steps}
             rows.append(("SB3 plain PPO", times))
             result["sb3_plain_ppo_steps_per_s"] = round(_marginal(times)[0])
             result["sb3_plain_ppo_steps_per_cpu_s"] = round(_marginal(times, 1)[0])
@@ -185,7 +227,8 @@ def main() -> None:
             (BEFORE_GUIDED_FIXED_S + run / BEFORE_GUIDED_STEPS_PER_S) / (fixed + run / rate), 2)
         if "sb3_plain_ppo_steps_per_s" in result:
             result["guided_vs_sb3_cost"] = round(result["sb3_plain_ppo_steps_per_s"] / rate, 2)
-        print(f"pretraining ({pretrain} BC updates): {result['guided_force_pretrain_s']:.1f} s")
+        print(f"pretraining ({pretrain} BC updates): {result['guided_force_pretrain_s']:.1f} s wall, "
+              f"{result['guided_force_pretrain_cpu_s']:.1f} s CPU")
     for key in ("guided_force_steps_per_s", "guided_force_fixed_s", "force_baseline_steps_per_s",
                 "sb3_plain_ppo_steps_per_s"):
         result.setdefault(key, None)
