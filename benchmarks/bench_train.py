@@ -6,7 +6,7 @@ imports, first-call warm-up) on ``--threads`` torch threads (default 1: one core
 thread:
 
 * the **guided force group** (``hapticsim.il.train.train_run``, group ``force``, ``--config``, default
-  ``configs/guided.yaml``: GAIL + BC + PPO with its 1000 BC pretraining updates) on one demonstration
+  the shipped ``guided`` configuration: GAIL + BC + PPO with its 1000 BC pretraining updates) on one demonstration
   collected with the simulated expert (``hapticsim.dci.collect``), ``--envs`` environments (default 4), at
   two budgets (``--steps``, default 40,960 and 81,920). The marginal rate ``(n2 - n1) / (t2 - t1)`` is
   ``guided_force_steps_per_s``; the fixed cost ``t1 - n1 / rate`` (start-up, the BC pretraining, the final
@@ -151,7 +151,8 @@ def _sb3_ppo(config: Any, steps: int, envs: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", type=Path, default=Path("configs/guided.yaml"))
+    parser.add_argument("--config", default="guided",
+                        help="a shipped configuration (paper, guided) or a YAML file (default guided)")
     parser.add_argument("--steps", type=int, nargs=2, default=None, metavar=("N1", "N2"),
                         help="the two budgets (env steps; default 40960 81920, --quick 4096 8192)")
     parser.add_argument("--envs", type=int, default=4, help="environments per run")
@@ -168,10 +169,11 @@ def main() -> None:
     if len(set(steps)) != 2 or min(steps) < 1 or args.envs < 1 or args.threads < 1:
         parser.error("--steps needs two different positive budgets; --envs and --threads must be >= 1")
 
+    from hapticsim import configs
     from hapticsim.dci.collect import collect
     from hapticsim.il.config import load_config
 
-    config = load_config(args.config)
+    config = load_config(configs.resolve(args.config))
     if args.quick:
         config = dataclasses.replace(config, guidance=dataclasses.replace(config.guidance, bc_pretrain_updates=20))
     pretrain = config.guidance.pretrain_updates("force")
@@ -184,7 +186,8 @@ def main() -> None:
         demo = collect(root / "demos", demos=1, condition=1, seed=0, progress=False)[0]
         print(f"demonstration collected in {time.perf_counter() - t0:.1f} s")
         rows: list[tuple[str, dict[int, Clock]]] = []
-        base = {"config": str(args.config), "threads": args.threads, "quick": bool(args.quick), "envs": args.envs}
+        base = {"config": str(configs.resolve(args.config)), "threads": args.threads, "quick": bool(args.quick),
+                "envs": args.envs}
 
         def fresh(kind: str, group: str | None, n: int) -> tuple[Clock, dict[str, Any]]:
             return _run_fresh({**base, "kind": kind, "group": group, "steps": n, "out": str(root / f"{group}_{n}"),

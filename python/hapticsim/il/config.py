@@ -22,7 +22,8 @@ The dataclasses below carry ML-Agents' key names and ML-Agents' defaults. Defaul
 ``ml-agents/mlagents/trainers/settings.py`` (release 20+, the plugin-based one with
 ``check_hyperparam_schedules`` and ``even_checkpoints``) and ``mlagents/trainers/ppo/optimizer_torch.py``
 (``PPOSettings``), which agree with ``docs/Training-Configuration-File.md``; each default cites its origin.
-The paper's values are not defaults: they live in ``configs/paper.yaml``.
+The paper's values are not defaults: they live in the shipped ``paper`` configuration
+(``python/hapticsim/configs/paper.yaml``).
 
 Semantics kept from ML-Agents:
 

@@ -40,7 +40,7 @@ Where this differs from ML-Agents, and why:
   ``network_settings.normalize`` is true (ML-Agents' default is false), updated from each *expert* batch in
   ``update``; the policy's normaliser is not involved. Here ``normalize`` defaults to true (hapticsim's
   observations mix newtons and metres; ``make_guided_ppo`` passes the signal's ``network_settings.normalize``,
-  which ``configs/paper.yaml`` sets) and the discriminator's own normaliser is updated from the *policy*
+  which the shipped ``paper.yaml`` sets) and the discriminator's own normaliser is updated from the *policy*
   minibatch given to :meth:`update` by default (``normalize_from="policy"``); ``"expert"`` (ML-Agents),
   ``"both"`` and ``"manual"`` (only :meth:`update_normalizer`) can be chosen. Why not ML-Agents': the
   gradient penalty acts on the raw observation, so normalising by the (narrow) expert spread multiplies the
