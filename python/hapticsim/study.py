@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from hapticsim import configs
-from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config, load_config
+from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config, load_config, load_config_text
 
 DEMO_GROUPS = ("force", "visual")
 BASELINES = {"rl": "rl", "force_baseline": "force-baseline", "visual_baseline": "visual-baseline"}
@@ -93,7 +93,7 @@ def _train_job(config_text: str, group: str, demo: str | None, seed: int, out_di
     from hapticsim.il.train import train_run
 
     torch.set_num_threads(1)
-    config = load_config(config_text)
+    config = load_config_text(config_text)
     train_run(config, group, [Path(demo)] if demo else None, seed, Path(out_dir), total_steps=total_steps,
               num_envs=num_envs, resume=True, progress=False)
     return out_dir

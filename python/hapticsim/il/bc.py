@@ -203,16 +203,18 @@ class BehavioralCloning:
         policy = self.policy
         if self._direct_mean:
             features = policy.extract_features(obs, policy.pi_features_extractor)
+            assert isinstance(features, torch.Tensor), "BC supports a shared flat features extractor"
             mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
             std = policy.log_std.exp()
         else:
             normal = policy.get_distribution(obs).distribution
+            assert isinstance(normal, torch.distributions.Normal), "BC supports Gaussian (Box) policies"
             mean, std = normal.mean, normal.stddev
         xi = torch.randn(mean.shape, generator=self._torch_gen).to(mean.device)
         sampled = mean + std * xi
         if self.clip_actions:
             sampled = torch.clamp(sampled, self._low, self._high)
-        return sampled
+        return torch.as_tensor(sampled)
 
     def loss(self, obs: np.ndarray, actions: np.ndarray) -> torch.Tensor:
         """BC loss on one batch: MSE(mu + sigma * xi, action), xi ~ N(0, I) (ML-Agents continuous loss).
@@ -222,6 +224,7 @@ class BehavioralCloning:
         if self.obs_transform is not None:
             obs = np.asarray(self.obs_transform(obs), dtype=np.float32)
         obs_t, _ = self.policy.obs_to_tensor(obs)
+        assert isinstance(obs_t, torch.Tensor), "BC supports Box observations"
         sampled = self._sampled_actions(obs_t)
         target = torch.as_tensor(actions, dtype=torch.float32, device=sampled.device)
         return torch.nn.functional.mse_loss(sampled, target)

@@ -365,7 +365,7 @@ class GAILRewardSignal:
         extra = self._extra(o.shape[0], actions, dones, "policy")
         with torch.inference_mode():
             d = self.discriminator(self._tensor(o), extra)
-            return d.cpu().numpy().astype(np.float32).reshape(lead)
+            return np.asarray(d.cpu().numpy(), dtype=np.float32).reshape(lead)
 
     def reward(self, obs: np.ndarray, actions: np.ndarray | None = None,
                dones: np.ndarray | None = None) -> np.ndarray:
