@@ -41,6 +41,14 @@ def tilted_mouth_edge_path(scene: _core.PipeScene, ticks: int = 400, press_m: fl
     return poses
 
 
+def timed_passes(step: _core.HapticStep, poses: np.ndarray, repeats: int) -> tuple[np.ndarray, np.ndarray]:
+    """A warm-up pass (page faults, thread-local scratch), then ``repeats`` timed passes over ``poses``:
+    the per-tick step times in us (repeats, ticks) and the last pass's contact flags (ticks,)."""
+    step.run(_core.HapticStepState(), np.eye(4), poses)
+    traces = [step.run(_core.HapticStepState(), np.eye(4), poses) for _ in range(repeats)]
+    return np.stack([t.step_ns for t in traces]) / 1e3, np.asarray(traces[-1].in_collision)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=20, help="passes over the scripted insertion")
@@ -53,25 +61,9 @@ def main() -> None:
     poses, segments = scripted_insertion(scene)
     phase = np.concatenate([[k] * s.ticks for k, s in enumerate(segments)])
 
-    # Warm-up pass (page faults, thread-local scratch), then timed passes.
-    step.run(_core.HapticStepState(), np.eye(4), poses)
-    force_ns = []
-    contact = None
-    for _ in range(args.repeats):
-        trace = step.run(_core.HapticStepState(), np.eye(4), poses)
-        force_ns.append(trace.step_ns)
-        contact = trace.in_collision
-    force_us = np.stack(force_ns) / 1e3  # (repeats, ticks)
-
+    force_us, contact = timed_passes(step, poses, args.repeats)  # (repeats, ticks), (ticks,)
     tilted = tilted_mouth_edge_path(scene)
-    step.run(_core.HapticStepState(), np.eye(4), tilted)
-    tilted_ns = []
-    tilted_contact = None
-    for _ in range(args.repeats):
-        trace = step.run(_core.HapticStepState(), np.eye(4), tilted)
-        tilted_ns.append(trace.step_ns)
-        tilted_contact = trace.in_collision
-    tilted_us = np.stack(tilted_ns) / 1e3
+    tilted_us, tilted_contact = timed_passes(step, tilted, args.repeats)
 
     _core.run_visual(step.ray_caster, np.eye(4), poses)
     visual_ns = [_core.run_visual(step.ray_caster, np.eye(4), poses)[1] for _ in range(args.repeats)]
