@@ -443,6 +443,62 @@ def test_gail_update_equals_the_reference_implementation(settings: dict) -> None
     np.testing.assert_allclose(signal.reward(probe, probe_act, probe_dones), gail.gail_reward(ref_d), rtol=0, atol=1e-6)
 
 
+@pytest.mark.parametrize("settings", [
+    dict(use_actions=True),
+    dict(use_actions=False, normalize=False),
+    dict(use_actions=True, use_dones=True, gradient_penalty_on_actions=True),
+    dict(use_actions=True, num_layers=1, hidden_units=48),
+    dict(use_actions=True, num_layers=3, hidden_units=24, gradient_penalty_on_actions=True),
+    dict(use_actions=True, gradient_penalty_weight=0.0),
+])
+def test_hand_written_discriminator_gradients_equal_autograd(settings: dict) -> None:
+    """Issue 15: :func:`discriminator_step_gradients` (the loss, the gradient penalty and both their parameter
+    gradients written out by hand, penalty's double backward included) gives autograd's losses and
+    gradients to float tolerance, on a trained network with the normaliser's clamp active for some inputs."""
+    data = _Synthetic(11)
+    n = 40
+    expert_obs = data.expert(150)
+    expert_act = data.rng.uniform(-1, 1, (150, 2)).astype(np.float32)
+    dones_kw = {"expert_dones": (data.rng.uniform(size=150) < 0.2).astype(np.float32)} \
+        if settings.get("use_dones") else {}
+    kwargs = {"hidden_units": 32, "seed": 6, **settings}
+    signal = gail.GAILRewardSignal(OBS_DIM, 2, expert_obs, expert_act, **kwargs, **dones_kw)
+    for _ in range(30):  # away from the initialisation (estimates not all ~0.5, the silu terms not all linear)
+        signal.update_from_policy_batch(data.policy(n), data.rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+                                        (data.rng.uniform(size=n) < 0.2).astype(np.float32)
+                                        if settings.get("use_dones") else None)
+    p_obs = torch.as_tensor(data.policy(n) * 3.0)  # some normalised inputs beyond the clamp at +-5
+    e_obs = torch.as_tensor(data.expert(n))
+    p_extra = e_extra = None
+    if signal.use_actions:
+        width = 3 if signal.use_dones else 2
+        p_extra = torch.as_tensor(data.rng.uniform(-1, 1, (n, width)).astype(np.float32))
+        e_extra = torch.as_tensor(data.rng.uniform(-1, 1, (n, width)).astype(np.float32))
+    norm = signal.discriminator.normalizer
+    if norm is not None:
+        std = torch.sqrt(norm.var_sum / norm.steps).float()
+        scaled = (p_obs - norm.mean.float()) / std
+        assert bool((scaled.abs() > 5.0).any()) and bool((scaled.abs() < 5.0).any())
+    state = signal._torch_gen.get_state()
+    reference = signal.autograd_gradients(p_obs, p_extra, e_obs, e_extra)
+    ref_grads = [p.grad.clone() for p in signal.discriminator.parameters()]
+    signal._torch_gen.set_state(state)
+    interp_obs = interp_extra = None
+    if signal.gradient_penalty_weight > 0.0:
+        interp_obs, interp_extra = signal.interpolate(p_obs, e_obs, p_extra, e_extra)
+    hand = gail.discriminator_step_gradients(signal.discriminator, p_obs, p_extra, e_obs, e_extra, interp_obs,
+                                             interp_extra, signal.gradient_penalty_weight, signal.epsilon,
+                                             signal.gradient_penalty_on_actions)
+    torch.testing.assert_close(hand, reference, rtol=1e-5, atol=1e-6)
+    if signal.gradient_penalty_weight > 0.0:
+        assert float(reference[4]) > 0.0
+    for (name, param), ref in zip(signal.discriminator.named_parameters(), ref_grads, strict=True):
+        assert param.grad is not None
+        scale = float(ref.abs().max())
+        assert scale > 0.0, name
+        torch.testing.assert_close(param.grad, ref, rtol=1e-4, atol=1e-5 * scale, msg=lambda m, k=name: f"{k}: {m}")
+
+
 def test_gail_update_and_update_from_policy_batch_agree() -> None:
     """The public two-step form (sample_expert + update) and update_from_policy_batch take the same step."""
     data = _Synthetic(10)

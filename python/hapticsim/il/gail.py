@@ -65,15 +65,18 @@ Where this differs from ML-Agents, and why:
 
 Speed (issue 15; the math is the one above): the demonstrations are held as tensors from the start and
 :meth:`GAILRewardSignal.update_from_policy_batch` indexes them with the same numpy draw as
-:meth:`~GAILRewardSignal.sample_expert`; the policy and the expert minibatch go through the network as one
-batch (the interpolated one for the gradient penalty separately, since its double backward would
-otherwise also run over the other rows); Swish is torch's fused ``silu``; Adam is the fused implementation
-(stepped by :func:`hapticsim.il.optim.fused_adam_step`);
-the statistics are read back in one transfer; :meth:`~GAILRewardSignal.reward` (called once per rollout
-on the whole buffer) runs under ``torch.inference_mode``. These only reorder floating-point work:
-``tests/py/test_il_gail_bc.py`` compares parameters, statistics and rewards with the straightforward
-implementation (within 1e-6 after 25 steps). The step is dominated by the matrix products of the
-256-unit layers and the gradient penalty's double backward, so it is only about 10 % faster.
+:meth:`~GAILRewardSignal.sample_expert`; the discriminator step's loss, gradient penalty and parameter
+gradients are written out by hand (:func:`discriminator_step_gradients`: the policy, expert and
+interpolated rows in one forward pass, the penalty's double backward as two explicit chains, no autograd
+graph); Swish is torch's fused ``silu``; Adam is the fused implementation (stepped by
+:func:`hapticsim.il.optim.fused_adam_step`); the statistics are read back in one transfer;
+:meth:`~GAILRewardSignal.reward` (called once per rollout on the whole buffer) runs under
+``torch.inference_mode``. These only reorder floating-point work: ``tests/py/test_il_gail_bc.py`` compares
+the hand-written gradients with autograd's (float tolerance, several network shapes and input options)
+and parameters, statistics and rewards with the straightforward implementation (within 1e-6 after 25
+steps). What is left of the step is the matrix products of the 256-unit layers (about 100 M
+multiply-adds for a 128-sample minibatch: forward, the input-gradient chain, its reverse and the ordinary
+backward pass), which no rewriting removes.
 """
 
 from __future__ import annotations
@@ -219,6 +222,143 @@ class DiscriminatorNetwork(nn.Module):
                 raise ValueError("this discriminator needs an action (and done) input")
             x = torch.cat([x, extra], dim=1)
         return torch.sigmoid(self.estimator(self.encoder(x))).squeeze(-1)
+
+
+def _silu_derivatives(z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """First and second derivative of ``silu(z) = z sigmoid(z)``: ``s (1 + z (1 - s))`` and
+    ``s (1 - s) (2 + z (1 - 2 s))`` with ``s = sigmoid(z)``."""
+    s = torch.sigmoid(z)
+    one_minus = 1.0 - s
+    first = s * (1.0 + z * one_minus)
+    second = s * one_minus * (2.0 + z * (1.0 - 2.0 * s))
+    return first, second
+
+
+@torch.no_grad()
+def discriminator_step_gradients(network: DiscriminatorNetwork, p_obs: torch.Tensor, p_extra: torch.Tensor | None,
+                                 e_obs: torch.Tensor, e_extra: torch.Tensor | None, interp_obs: torch.Tensor | None,
+                                 interp_extra: torch.Tensor | None, penalty_weight: float, epsilon: float = EPSILON,
+                                 penalty_on_extra: bool = False) -> torch.Tensor:
+    """One discriminator step's loss ``discriminator_loss + penalty_weight x gradient_penalty`` (ML-Agents
+    ``compute_loss``) and its gradients, written out by hand into the parameters' ``.grad`` (replaced, as
+    ``zero_grad(set_to_none=True)`` then ``backward()``). Returns the float32 tensor (total loss,
+    discriminator loss, mean policy estimate, mean expert estimate, unweighted gradient penalty).
+
+    ``interp_*`` are :meth:`GAILRewardSignal.interpolate`'s inputs (None: no penalty, its statistic 0). The
+    policy, expert and interpolated rows go through the network as one batch (rows are independent). With
+    the layers ``z_l = a_{l-1} W_l^T + b_l``, ``a_l = silu(z_l)``, ``y = a_L w^T + b``, ``D = sigmoid(y)``,
+    the penalty's input gradient of an interpolated row is the backward chain ``u_L = D (1 - D) w``,
+    ``delta_l = u_l * silu'(z_l)``, ``u_{l-1} = delta_l W_l``, then ``g = u_0`` (its observation part
+    through the normaliser's clamp mask and ``1 / std``; the extra part only with ``penalty_on_extra``).
+    The penalty's parameter gradients walk that chain back (the weights appear in both chains, and
+    ``silu''`` and ``sigmoid''`` enter where the chain's factors depend on ``z_l`` and ``y``), then join the
+    loss's ordinary backward pass over all rows. The same arithmetic as autograd's double backward up to
+    float rounding (``tests/py/test_il_gail_bc.py`` compares both), without building or walking a graph:
+    on the 2 x 256 discriminator of a 128-sample minibatch autograd's bookkeeping cost more than the
+    matrix products.
+    """
+    linears = [m for m in network.encoder if isinstance(m, nn.Linear)]
+    head = network.estimator
+    n = p_obs.shape[0]
+    penalty = interp_obs is not None and penalty_weight > 0.0
+    obs_parts = [p_obs, e_obs] + ([interp_obs] if penalty and interp_obs is not None else [])
+    obs = torch.cat(obs_parts)
+    norm = network.normalizer
+    inside = None
+    inv_std = None
+    if norm is not None:
+        std = torch.sqrt(norm.var_sum / norm.steps).to(obs.dtype)
+        scaled = (obs - norm.mean.to(obs.dtype)) / std
+        x = torch.clamp(scaled, -5.0, 5.0)
+        if penalty:
+            inside = (scaled[2 * n:] >= -5.0) & (scaled[2 * n:] <= 5.0)  # clamp's gradient mask (bounds included)
+            inv_std = 1.0 / std
+    else:
+        x = obs
+    if network.extra_dim:
+        extras = [p_extra, e_extra] + ([interp_extra] if penalty else [])
+        if any(e is None for e in extras):
+            raise ValueError("this discriminator needs an action (and done) input")
+        x = torch.cat([x, torch.cat(extras)], dim=1)  # type: ignore[arg-type]
+    # forward over all rows
+    inputs: list[torch.Tensor] = []
+    pre: list[torch.Tensor] = []
+    h = x
+    for linear in linears:
+        inputs.append(h)
+        z = nn.functional.linear(h, linear.weight, linear.bias)
+        pre.append(z)
+        h = nn.functional.silu(z)
+    y = nn.functional.linear(h, head.weight, head.bias)  # (rows, 1)
+    d = torch.sigmoid(y)
+    d_policy, d_expert = d[:n, 0], d[n:2 * n, 0]
+    d_loss = -(torch.log(d_expert + epsilon) + torch.log(1.0 - d_policy + epsilon)).mean()
+    # dL/dD of the loss rows, then dD/dy
+    grad_d = torch.cat([1.0 / (1.0 - d_policy + epsilon), -1.0 / (d_expert + epsilon)]) / n
+    grad_y_loss = torch.ops.aten.sigmoid_backward(grad_d.unsqueeze(1), d[:2 * n])
+    weights = [lin.weight for lin in linears]
+    n_layers = len(linears)
+    second: list[torch.Tensor | None] = [None] * n_layers  # the penalty's extra term at each z_l (interp rows)
+    chain_grads: list[torch.Tensor | None] = [None] * (n_layers + 1)  # the penalty's weight gradients via the chain
+    gp = torch.zeros((), dtype=d_loss.dtype, device=d_loss.device)
+    if penalty:
+        rows = slice(2 * n, 3 * n)
+        d_i = d[rows]
+        s1 = d_i * (1.0 - d_i)  # dD/dy, (n, 1)
+        derivs = [_silu_derivatives(z[rows]) for z in pre]
+        # the input gradient g: u_L = s1 w, delta_l = u_l * silu'(z_l), u_{l-1} = delta_l W_l
+        u = [torch.empty(0)] * (n_layers + 1)
+        delta = [torch.empty(0)] * n_layers
+        u[n_layers] = s1 * head.weight
+        for k in range(n_layers - 1, -1, -1):  # layer index k = l - 1
+            delta[k] = u[k + 1] * derivs[k][0]
+            u[k] = delta[k].mm(weights[k])
+        g_in = u[0]
+        obs_dim = network.obs_dim
+        g_obs = g_in[:, :obs_dim]
+        if inside is not None and inv_std is not None:
+            g_obs = g_obs * inv_std * inside
+        g = torch.cat([g_obs, g_in[:, obs_dim:]], dim=1) if penalty_on_extra else g_obs
+        norm_g = torch.sqrt(torch.sum(g**2, dim=1) + epsilon)
+        gp = torch.mean((norm_g - 1.0) ** 2)
+        grad_g = g * ((norm_g - 1.0) / norm_g * (2.0 * penalty_weight / n)).unsqueeze(1)
+        grad_u = torch.zeros_like(g_in)  # d(weight x gp) / d u_0
+        grad_obs = grad_g[:, :obs_dim]
+        if inside is not None and inv_std is not None:
+            grad_obs = grad_obs * inv_std * inside
+        grad_u[:, :obs_dim] = grad_obs
+        if penalty_on_extra:
+            grad_u[:, obs_dim:] = grad_g[:, obs_dim:]
+        # walk the chain back: u_{l-1} = delta_l W_l, delta_l = u_l * silu'(z_l), u_L = s1 w
+        for k in range(n_layers):
+            chain_grads[k] = delta[k].t().mm(grad_u)  # d/dW_l of u_{l-1} = delta_l W_l
+            grad_delta = grad_u.mm(weights[k].t())
+            first_k, second_k = derivs[k]
+            second[k] = grad_delta * u[k + 1] * second_k
+            grad_u = grad_delta * first_k  # now d/d u_l
+        chain_grads[n_layers] = (s1 * grad_u).sum(0, keepdim=True)  # d/dw of u_L = s1 w
+        grad_s1 = (grad_u * head.weight).sum(1, keepdim=True)
+        grad_y = torch.cat([grad_y_loss, grad_s1 * s1 * (1.0 - 2.0 * d_i)])  # d s1 / dy = s1 (1 - 2 D)
+    else:
+        grad_y = grad_y_loss
+    # the ordinary backward pass over all rows, the penalty's terms joined in
+    extra_w = chain_grads[n_layers]
+    head.weight.grad = grad_y.t().mm(h) if extra_w is None else torch.addmm(extra_w, grad_y.t(), h)
+    head.bias.grad = grad_y.sum(0)
+    upstream = grad_y.mm(head.weight)
+    for k in range(n_layers - 1, -1, -1):
+        grad_z = torch.ops.aten.silu_backward(upstream, pre[k])
+        extra_z = second[k]
+        if extra_z is not None:
+            grad_z[2 * n:] += extra_z
+        chain = chain_grads[k]
+        linears[k].weight.grad = grad_z.t().mm(inputs[k]) if chain is None else torch.addmm(chain, grad_z.t(),
+                                                                                            inputs[k])
+        linears[k].bias.grad = grad_z.sum(0)
+        if k > 0:
+            upstream = grad_z.mm(weights[k])
+    total = d_loss + penalty_weight * gp if penalty else d_loss
+    return torch.stack([total, d_loss, d_policy.mean(), d_expert.mean(), gp])
 
 
 class ExpertBatch(NamedTuple):
@@ -392,24 +532,36 @@ class GAILRewardSignal:
         idx = rng.integers(0, self.expert_obs.shape[0], size=int(batch_size))
         return ExpertBatch(self.expert_obs[idx], self.expert_actions[idx], self.expert_dones[idx])
 
-    def compute_gradient_penalty(self, policy_obs: torch.Tensor, expert_obs: torch.Tensor,
-                                 policy_extra: torch.Tensor | None = None,
-                                 expert_extra: torch.Tensor | None = None) -> torch.Tensor:
-        """ML-Agents ``compute_gradient_magnitude`` on tensors (raw observations, action+done inputs).
-
-        Each input element is interpolated ``u * policy + (1 - u) * expert`` with its own u ~ U(0, 1);
-        the gradient of ``sum D`` w.r.t. the interpolated observation (and the action input when
-        ``gradient_penalty_on_actions``) goes into :func:`gradient_penalty`. Keeps the graph (create_graph)
-        so the penalty can be minimised.
-        """
+    def interpolate(self, policy_obs: torch.Tensor, expert_obs: torch.Tensor, policy_extra: torch.Tensor | None = None,
+                    expert_extra: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The gradient penalty's inputs: each element ``u * policy + (1 - u) * expert`` with its own
+        u ~ U(0, 1) from the signal's generator (the observation first, then the action + done input when
+        ``use_actions``), detached (ML-Agents ``compute_gradient_magnitude``)."""
         u = torch.rand(policy_obs.shape, generator=self._torch_gen).to(self.device)
-        interp_obs = (u * policy_obs + (1.0 - u) * expert_obs).detach().requires_grad_(True)
-        inputs = [interp_obs]
+        interp_obs = (u * policy_obs + (1.0 - u) * expert_obs).detach()
         interp_extra = None
         if self.use_actions:
             assert policy_extra is not None and expert_extra is not None
             v = torch.rand(policy_extra.shape, generator=self._torch_gen).to(self.device)
-            interp_extra = (v * policy_extra + (1.0 - v) * expert_extra).detach().requires_grad_(True)
+            interp_extra = (v * policy_extra + (1.0 - v) * expert_extra).detach()
+        return interp_obs, interp_extra
+
+    def compute_gradient_penalty(self, policy_obs: torch.Tensor, expert_obs: torch.Tensor,
+                                 policy_extra: torch.Tensor | None = None,
+                                 expert_extra: torch.Tensor | None = None) -> torch.Tensor:
+        """ML-Agents ``compute_gradient_magnitude`` on tensors (raw observations, action+done inputs), through
+        autograd.
+
+        The inputs are :meth:`interpolate`'s; the gradient of ``sum D`` w.r.t. the interpolated observation
+        (and the action input when ``gradient_penalty_on_actions``) goes into :func:`gradient_penalty`.
+        Keeps the graph (create_graph) so the penalty can be minimised. (:meth:`update` computes the same
+        penalty and its parameter gradients by hand: :func:`discriminator_step_gradients`.)
+        """
+        interp_obs, interp_extra = self.interpolate(policy_obs, expert_obs, policy_extra, expert_extra)
+        interp_obs.requires_grad_(True)
+        inputs = [interp_obs]
+        if interp_extra is not None:
+            interp_extra.requires_grad_(True)
             if self.gradient_penalty_on_actions:
                 inputs.append(interp_extra)
         total = self.discriminator(interp_obs, interp_extra).sum()
@@ -434,12 +586,7 @@ class GAILRewardSignal:
         e_extra = self._extra(eo.shape[0], expert_actions, expert_dones, "expert")
         return self._update(self._tensor(po), p_extra, self._tensor(eo), e_extra)
 
-    def _update(self, p_obs: torch.Tensor, p_extra: torch.Tensor | None, e_obs: torch.Tensor,
-                e_extra: torch.Tensor | None) -> dict[str, float]:
-        """:meth:`update` on checked tensors. The policy and the expert batch go through the discriminator
-        as one batch (rows are independent: the same estimates as two calls, up to float rounding), the
-        interpolated batch separately (its gradient penalty is differentiated twice: the other rows would
-        only add zero work); the statistics are read back in one transfer."""
+    def _update_normalizer_from(self, p_obs: torch.Tensor, e_obs: torch.Tensor) -> None:
         norm = self.discriminator.normalizer
         if norm is not None:
             if self.normalize_from in ("expert", "both"):
@@ -447,7 +594,12 @@ class GAILRewardSignal:
             if self.normalize_from in ("policy", "both"):
                 norm.update(p_obs)
 
-        if not self.discriminator.training:  # train() walks every submodule each call
+    def autograd_gradients(self, p_obs: torch.Tensor, p_extra: torch.Tensor | None, e_obs: torch.Tensor,
+                           e_extra: torch.Tensor | None) -> torch.Tensor:
+        """The step's loss terms and gradients through autograd (the gradient penalty by double backward),
+        into the parameters' ``.grad`` (replaced); the normaliser is not updated. Returns
+        :func:`discriminator_step_gradients`' statistics tensor; the reference for it (tests)."""
+        if not self.discriminator.training:
             self.discriminator.train()
         n = p_obs.shape[0]
         both_extra = None if p_extra is None or e_extra is None else torch.cat([p_extra, e_extra])
@@ -462,9 +614,23 @@ class GAILRewardSignal:
         for param in self._parameters:  # zero_grad(set_to_none=True) without its per-call overhead
             param.grad = None
         total.backward()
-        fused_adam_step(self.optimizer)
         with torch.no_grad():
-            values = torch.stack([total, d_loss, policy_estimate.mean(), expert_estimate.mean(), gp]).tolist()
+            return torch.stack([total, d_loss, policy_estimate.mean(), expert_estimate.mean(), gp])
+
+    def _update(self, p_obs: torch.Tensor, p_extra: torch.Tensor | None, e_obs: torch.Tensor,
+                e_extra: torch.Tensor | None) -> dict[str, float]:
+        """:meth:`update` on checked tensors: the normaliser's update, :meth:`interpolate`'s draw (when the
+        penalty is on), the loss and gradients by hand (:func:`discriminator_step_gradients`: the policy,
+        expert and interpolated rows in one pass, no autograd graph), one fused Adam step; the statistics
+        are read back in one transfer."""
+        self._update_normalizer_from(p_obs, e_obs)
+        interp_obs = interp_extra = None
+        if self.gradient_penalty_weight > 0.0:
+            interp_obs, interp_extra = self.interpolate(p_obs, e_obs, p_extra, e_extra)
+        values = discriminator_step_gradients(
+            self.discriminator, p_obs, p_extra, e_obs, e_extra, interp_obs, interp_extra,
+            self.gradient_penalty_weight, self.epsilon, self.gradient_penalty_on_actions).tolist()
+        fused_adam_step(self.optimizer)
         loss, d_value, p_mean, e_mean, gp_value = (float(v) for v in values)
         return {
             "loss": loss,
