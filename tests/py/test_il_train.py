@@ -3,29 +3,17 @@
 from __future__ import annotations
 
 import csv
-import io
-import os
 import re
-import shutil
-import signal
-import subprocess
-import sys
-import time
-import zipfile
 from pathlib import Path
 
 import pytest
 import torch
+from il_train_fixtures import assert_same_run, episodes, kill_after_first_checkpoint, policy_params, run_setup
 
-import hapticsim
 from hapticsim.il.config import load_config
 from hapticsim.il.train import GROUPS, find_checkpoints, train_run
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*recorded with other dynamics:RuntimeWarning")
-
-# The folder holding the hapticsim this test imported (site-packages in CI, the source tree in development),
-# so the subprocess runs the same build.
-PYTHON_DIR = Path(hapticsim.__file__).resolve().parents[1]
 
 # 4 envs x 16 steps = 64 steps per rollout; a checkpoint at every rollout boundary (episodes run on across it);
 # episodes of at most 10 steps so that some finish within a rollout, trajectories of at most 4 steps
@@ -54,25 +42,7 @@ guidance: {bc_pretrain_updates: 3}
 
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    from hapticsim.dci.collect import collect
-
-    torch.set_num_threads(1)
-    root = tmp_path_factory.mktemp("train")
-    config = root / "tiny.yaml"
-    config.write_text(TINY)
-    demos = root / "demos"
-    collect(demos, demos=2, progress=False)
-    return config, demos
-
-
-def _params(model_zip: Path) -> dict[str, torch.Tensor]:
-    with zipfile.ZipFile(model_zip) as z:
-        return torch.load(io.BytesIO(z.read("policy.pth")), weights_only=True)
-
-
-def _episodes(path: Path) -> list[list[str]]:
-    with open(path, newline="") as fh:
-        return list(csv.reader(fh))
+    return run_setup(tmp_path_factory, "train", TINY)
 
 
 def _progress_columns(run: Path) -> set[str]:
@@ -101,7 +71,7 @@ def test_train_run_outputs(setup: tuple[Path, Path], tmp_path: Path) -> None:
         assert (result.checkpoints[-1] / name).is_file(), name
     assert result.final_model_path.is_file()
     assert list((run / "tb").glob("events.out.tfevents.*"))
-    rows = _episodes(result.reward_curve_path)
+    rows = episodes(result.reward_curve_path)
     assert rows[0] == ["step", "reward", "length", "success"]
     assert len(rows) > 1 and all(1 <= int(r[2]) <= 10 for r in rows[1:])
     cols = _progress_columns(run)
@@ -132,46 +102,18 @@ def test_resume_after_sigkill_matches_uninterrupted(setup: tuple[Path, Path], tm
                           total_steps=total, progress=False)
 
     run = tmp_path / "killed"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(PYTHON_DIR), os.environ.get("PYTHONPATH", "")]),
-           "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-c", "import sys, torch; torch.set_num_threads(1); from hapticsim.cli import main; "
-           "sys.exit(main())", "train", "--config", str(config_path), "--group", "force", "--demos", str(demos),
-           "--seed", "3", "--out", str(run), "--steps", str(total), "--no-progress"]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        deadline = time.monotonic() + 60
-        while not find_checkpoints(run):
-            assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
-            assert time.monotonic() < deadline, "no checkpoint appeared"
-            time.sleep(0.01)
-        proc.send_signal(signal.SIGKILL)
-    finally:
-        proc.wait()
-    assert proc.returncode == -signal.SIGKILL
-    first_step, _ = find_checkpoints(run)[0]
+    first_step = kill_after_first_checkpoint(config_path, demos, run, seed=3, total=total)
     assert first_step < total
-    # The poll may see the first checkpoint late: drop any later ones so that the resume always continues from
-    # the first (the killed process's episodes.csv rows past it stay, and resume must cut them).
-    for step, path in find_checkpoints(run):
-        if step > first_step:
-            shutil.rmtree(path)
 
     resumed = train_run(load_config(config_path), "force", demos, seed=3, out_dir=run, total_steps=total,
                         resume=True, progress=False)
-    assert find_checkpoints(run)[-1][0] == find_checkpoints(tmp_path / "ref")[-1][0] >= total
-    ref_params, res_params = _params(reference.final_model_path), _params(resumed.final_model_path)
-    assert ref_params.keys() == res_params.keys()
-    for key in ref_params:
-        torch.testing.assert_close(res_params[key], ref_params[key], rtol=0, atol=1e-6, msg=key)
-    # the reward curve continues exactly too
-    ref_rows, res_rows = _episodes(reference.reward_curve_path), _episodes(resumed.reward_curve_path)
-    assert len(ref_rows) == len(res_rows) > 1
-    for a, b in zip(ref_rows[1:], res_rows[1:], strict=True):
-        assert a[0] == b[0] and a[2:] == b[2:] and abs(float(a[1]) - float(b[1])) <= 1e-6
+    assert find_checkpoints(run)[-1][0] >= total
+    assert_same_run(reference, resumed)  # the parameters and the reward curve continue exactly
+    res_params = policy_params(resumed.final_model_path)
     # resuming a finished run is a no-op
     again = train_run(load_config(config_path), "force", demos, seed=3, out_dir=run, total_steps=total,
                       resume=True, progress=False)
-    assert _params(again.final_model_path)["action_net.weight"].equal(res_params["action_net.weight"])
+    assert policy_params(again.final_model_path)["action_net.weight"].equal(res_params["action_net.weight"])
     # resume with another seed is refused
     with pytest.raises(ValueError, match="seed"):
         train_run(load_config(config_path), "force", demos, seed=4, out_dir=run, total_steps=total, resume=True,
@@ -204,7 +146,7 @@ def test_resume_falls_back_over_damaged_checkpoints(setup: tuple[Path, Path], tm
     config_path, demos = setup
     config = load_config(config_path)
     kwargs = {"seed": 5, "total_steps": 192, "progress": False}
-    reference = _params(train_run(config, "force", demos, out_dir=tmp_path / "ref", **kwargs).final_model_path)
+    reference = policy_params(train_run(config, "force", demos, out_dir=tmp_path / "ref", **kwargs).final_model_path)
     run = tmp_path / "run"
     train_run(config, "force", demos, out_dir=run, **kwargs)
     damages = {
@@ -221,7 +163,7 @@ def test_resume_falls_back_over_damaged_checkpoints(setup: tuple[Path, Path], tm
             result = train_run(config, "force", demos, out_dir=run, resume=True, **kwargs)
         aside = "step-000000192.damaged" + ("" if n == 1 else f"-{n}")
         assert (run / "checkpoints" / aside).is_dir()  # kept for inspection, out of find_checkpoints' sight
-        for key, value in _params(result.final_model_path).items():
+        for key, value in policy_params(result.final_model_path).items():
             torch.testing.assert_close(value, reference[key], rtol=0, atol=1e-6)
     for _, ckpt in find_checkpoints(run):
         (ckpt / "state.json").unlink()
@@ -245,3 +187,41 @@ def test_device_is_checked_before_anything_is_written(setup: tuple[Path, Path], 
         with pytest.raises(DeviceError, match="CUDA is not available"):
             train_run(load_config(config_path), "rl", None, seed=0, out_dir=tmp_path / "run", progress=False,
                       device="cuda")
+
+
+def test_a_run_sets_the_torch_threads_it_says(setup: tuple[Path, Path], tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 15: a run trains on DEFAULT_TORCH_THREADS (one) torch threads unless told otherwise, records the
+    count in its manifest, and gives the caller's setting back; bad counts are refused naming the field."""
+    import json
+
+    from hapticsim.errors import UsageError
+    from hapticsim.il.devices import DEFAULT_TORCH_THREADS, torch_threads
+    from hapticsim.il.guided_ppo import GuidedPPO
+
+    assert DEFAULT_TORCH_THREADS == 1
+    seen: list[int] = []
+    original = GuidedPPO.train
+
+    def train(self: GuidedPPO) -> None:
+        seen.append(torch.get_num_threads())
+        original(self)
+
+    monkeypatch.setattr(GuidedPPO, "train", train)
+    config_path, demos = setup
+    config = load_config(config_path)
+    with torch_threads(2):  # a caller with another setting
+        for threads, expected in ((DEFAULT_TORCH_THREADS, 1), (2, 2), (None, 2)):
+            seen.clear()
+            out = tmp_path / f"threads-{threads}"
+            kwargs = {} if threads == DEFAULT_TORCH_THREADS else {"torch_threads": threads}
+            train_run(config, "rl", None, seed=0, out_dir=out, total_steps=128, progress=False, **kwargs)
+            assert seen and set(seen) == {expected}, (threads, seen)
+            manifest = json.loads((find_checkpoints(out)[-1][1] / "manifest.json").read_text())
+            assert manifest["torch_threads"] == expected
+            assert torch.get_num_threads() == 2  # given back
+    assert torch.get_num_threads() == 1  # the module's own setting, restored by the context manager
+    for bad in (0, -1, True, 1.5):
+        with pytest.raises(UsageError, match=r"torch_threads: expected an integer >= 1"):
+            train_run(config, "rl", None, seed=0, out_dir=tmp_path / "bad", progress=False, torch_threads=bad)
+    assert not (tmp_path / "bad").exists()

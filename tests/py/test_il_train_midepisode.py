@@ -5,30 +5,19 @@ checkpoints (without the rollout state) still resume, with the old fresh-episode
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import os
 import shutil
-import signal
-import subprocess
-import sys
-import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
+from il_train_fixtures import assert_same_run, episodes, kill_after_first_checkpoint, run_setup
 
-import hapticsim
 from hapticsim import _core
 from hapticsim.il.config import load_config
 from hapticsim.il.train import OldCheckpointWarning, find_checkpoints, train_run
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*recorded with other dynamics:RuntimeWarning")
-
-PYTHON_DIR = Path(hapticsim.__file__).resolve().parents[1]
 
 # 4 envs x 16 steps = 64 steps per rollout, a checkpoint at every rollout boundary, episodes of up to 30 steps:
 # most episodes run across a boundary. GAIL + BC, VecNormalize and time_horizon trajectories are on, so every
@@ -58,25 +47,7 @@ STEPS_PER_ROLLOUT = 16
 
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    from hapticsim.dci.collect import collect
-
-    torch.set_num_threads(1)
-    root = tmp_path_factory.mktemp("midepisode")
-    config = root / "config.yaml"
-    config.write_text(CONFIG)
-    demos = root / "demos"
-    collect(demos, demos=2, progress=False)
-    return config, demos
-
-
-def _params(model_zip: Path) -> dict[str, torch.Tensor]:
-    with zipfile.ZipFile(model_zip) as z:
-        return torch.load(io.BytesIO(z.read("policy.pth")), weights_only=True)
-
-
-def _episodes(path: Path) -> list[list[str]]:
-    with open(path, newline="") as fh:
-        return list(csv.reader(fh))
+    return run_setup(tmp_path_factory, "midepisode", CONFIG)
 
 
 def _task_states(checkpoint: Path) -> np.ndarray:
@@ -84,40 +55,16 @@ def _task_states(checkpoint: Path) -> np.ndarray:
     return np.asarray(state["rollout"]["venv"]["task_states"])
 
 
-def _kill_after_first_checkpoint(config: Path, demos: Path, run: Path) -> int:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(PYTHON_DIR), os.environ.get("PYTHONPATH", "")]),
-           "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-c", "import sys, torch; torch.set_num_threads(1); from hapticsim.cli import main; "
-           "sys.exit(main())", "train", "--config", str(config), "--group", "force", "--demos", str(demos),
-           "--seed", "5", "--out", str(run), "--steps", str(TOTAL), "--no-progress"]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        deadline = time.monotonic() + 60
-        while not find_checkpoints(run):
-            assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
-            assert time.monotonic() < deadline, "no checkpoint appeared"
-            time.sleep(0.01)
-        proc.send_signal(signal.SIGKILL)
-    finally:
-        proc.wait()
-    assert proc.returncode == -signal.SIGKILL
-    first, _ = find_checkpoints(run)[0]
-    for step, path in find_checkpoints(run):  # always resume from the first one
-        if step > first:
-            shutil.rmtree(path)
-    return first
-
-
 def test_resume_mid_episode_matches_uninterrupted(setup: tuple[Path, Path], tmp_path: Path) -> None:
     config_path, demos = setup
     reference = train_run(load_config(config_path), "force", demos, seed=5, out_dir=tmp_path / "ref",
                           total_steps=TOTAL, progress=False)
-    ref_rows = _episodes(reference.reward_curve_path)
+    ref_rows = episodes(reference.reward_curve_path)
     # episodes now run across rollout (= checkpoint) boundaries: longer than one rollout's steps per env
     assert any(int(r[2]) > STEPS_PER_ROLLOUT for r in ref_rows[1:]), ref_rows
 
     run = tmp_path / "killed"
-    first = _kill_after_first_checkpoint(config_path, demos, run)
+    first = kill_after_first_checkpoint(config_path, demos, run, seed=5, total=TOTAL)
     assert first < TOTAL
     states = _task_states(find_checkpoints(run)[0][1])
     offsets = {name: offset for name, offset, _ in _core.task_state_layout()}
@@ -126,15 +73,8 @@ def test_resume_mid_episode_matches_uninterrupted(setup: tuple[Path, Path], tmp_
 
     resumed = train_run(load_config(config_path), "force", demos, seed=5, out_dir=run, total_steps=TOTAL,
                         resume=True, progress=False)
-    assert find_checkpoints(run)[-1][0] == find_checkpoints(tmp_path / "ref")[-1][0] >= TOTAL
-    ref_params, res_params = _params(reference.final_model_path), _params(resumed.final_model_path)
-    assert ref_params.keys() == res_params.keys()
-    for key in ref_params:
-        torch.testing.assert_close(res_params[key], ref_params[key], rtol=0, atol=1e-6, msg=key)
-    res_rows = _episodes(resumed.reward_curve_path)
-    assert len(ref_rows) == len(res_rows) > 1
-    for a, b in zip(ref_rows[1:], res_rows[1:], strict=True):
-        assert a[0] == b[0] and a[2:] == b[2:] and abs(float(a[1]) - float(b[1])) <= 1e-6
+    assert find_checkpoints(run)[-1][0] >= TOTAL
+    res_rows = assert_same_run(reference, resumed)
     # an episode that was running at the checkpoint finished after it with its full length
     assert any(int(r[0]) > first and int(r[2]) > (int(r[0]) - first) // 4 for r in res_rows[1:])
     # the checkpoints of both runs hold the same rollout state
@@ -145,7 +85,7 @@ def test_resume_mid_episode_matches_uninterrupted(setup: tuple[Path, Path], tmp_
         assert a_state["episode_length"] == b_state["episode_length"]
 
 
-def test_format_1_checkpoint_resumes_with_fresh_episodes(setup: tuple[Path, Path], tmp_path: Path) -> None:
+def test_format_1_checkpoint_resumes_with_freshepisodes(setup: tuple[Path, Path], tmp_path: Path) -> None:
     config_path, demos = setup
     run = tmp_path / "old"
     train_run(load_config(config_path), "force", demos, seed=5, out_dir=run, total_steps=192, progress=False)

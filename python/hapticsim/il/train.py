@@ -83,7 +83,8 @@ from hapticsim.il.artifacts import (
     save_vec_normalize,
 )
 from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config
-from hapticsim.il.devices import resolve_device
+from hapticsim.il.devices import DEFAULT_TORCH_THREADS, check_torch_threads, resolve_device
+from hapticsim.il.devices import torch_threads as _torch_threads
 from hapticsim.il.factory import make_guided_ppo
 from hapticsim.il.guided_ppo import GuidedPPO
 
@@ -517,7 +518,8 @@ def _demo_list(demo_paths: Sequence[Path] | Path | str | None) -> list[Path] | P
 
 def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path | None, seed: int, out_dir: Path,
               total_steps: int | None = None, num_envs: int = 4, resume: bool = False, progress: bool = True,
-              device: str = "cpu", behavior: str | None = None) -> RunResult:
+              device: str = "cpu", behavior: str | None = None,
+              torch_threads: int | None = DEFAULT_TORCH_THREADS) -> RunResult:
     """Train one agent of ``group`` (see :data:`GROUPS`) for ``total_steps`` environment steps (default
     the behavior's ``max_steps``), writing TensorBoard logs, ``episodes.csv`` and checkpoints to ``out_dir``.
     ``behavior`` names the ``behaviors:`` entry to use; None is the group's (``StudyConfig.group_behavior``).
@@ -525,7 +527,22 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     ``resume=True`` continues from the newest complete checkpoint in ``out_dir`` (a fresh start when there
     is none); without it a folder that already has checkpoints is refused. The resumed run ends where the
     uninterrupted one would, episodes running at the checkpoint included (module docstring).
+
+    ``torch_threads``: torch's intra-op threads during the run (default
+    :data:`~hapticsim.il.devices.DEFAULT_TORCH_THREADS`, one, so that two runs on a 2-core machine do not
+    oversubscribe it; None keeps the caller's setting), restored when the run returns; the manifest records
+    the count used.
     """
+    if torch_threads is not None:
+        check_torch_threads(torch_threads)
+    with _torch_threads(torch_threads) as threads:
+        return _train_run(config, group, demo_paths, seed, out_dir, total_steps, num_envs, resume, progress, device,
+                          behavior, threads)
+
+
+def _train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path | None, seed: int, out_dir: Path,
+               total_steps: int | None, num_envs: int, resume: bool, progress: bool, device: str,
+               behavior: str | None, threads: int) -> RunResult:
     if group not in GROUPS:
         raise UsageError(f"group: expected one of {', '.join(GROUPS)}, got {group!r}")
     device = resolve_device(device)  # before anything is built; the manifest records the device really used
@@ -556,7 +573,8 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
         raise UsageError(f"{out_dir} already holds checkpoints (newest: step {existing[-1][0]}); use --resume to "
                          "continue that run, or another output folder")
     manifest = {"format": CHECKPOINT_FORMAT, "seed": int(seed), "group": group, "num_envs": int(num_envs),
-                "total_steps": total, "device": device, "behavior": behavior, "config": dump_config(config),
+                "total_steps": total, "device": device, "torch_threads": threads, "behavior": behavior,
+                "config": dump_config(config),
                 "env_config": env_config.to_dict(),
                 "demos": None if demo_paths is None else [str(p) for p in (
                     [demo_paths] if isinstance(demo_paths, (str, os.PathLike)) else demo_paths)]}

@@ -233,7 +233,8 @@ def train_job(spec: RunSpec, session: str, cpus: int) -> dict[str, Any]:
     try:
         config = load_config_text(spec.config_text)
         train_run(config, spec.group, [Path(spec.demo)] if spec.demo else None, spec.seed, run_dir,
-                  total_steps=spec.total_steps, num_envs=spec.num_envs, resume=True, progress=False)
+                  total_steps=spec.total_steps, num_envs=spec.num_envs, resume=True, progress=False,
+                  torch_threads=cpus)
     except (HapticsimError, ValueError) as exc:
         _append(run_dir / LOG_FILE, f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {spec.run_id}: refused: {exc}\n")
         raise RunInputError(f"run {spec.name} ({run_dir}): {exc}") from None
