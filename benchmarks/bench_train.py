@@ -23,7 +23,8 @@ thread:
 (2,400 steps/s marginal, 24 s fixed, the same run on this 2-core machine); ``speedup_fixed_vs_before``
 the fixed cost's ratio, ``speedup_run_500k_vs_before`` a whole 500k-step run's, ``guided_vs_sb3_cost``
 the guided learner's cost per step relative to SB3's PPO (issue goal: <= 1.5; ``guided_vs_sb3_cost_cpu``
-the same from CPU time). ``load_average`` is the
+the same from CPU time). The ``*_cpu`` speedups compare the CPU figures with the same state's CPU
+figures (2,608 steps per CPU second, 30.4 CPU s fixed: the README's issue-15 table). ``load_average`` is the
 machine's 1-minute load when the benchmark ends: figures taken on a loaded machine are slower. The
 ``*_cpu_s`` figures are the same from the run's CPU time (one torch and one environment thread, so about
 one core's time), much less sensitive to other load than the wall-clock ones.
@@ -48,6 +49,8 @@ from typing import Any
 
 BEFORE_GUIDED_STEPS_PER_S = 2400.0  # issue 15, measured on this 2-core machine before the speed-up
 BEFORE_GUIDED_FIXED_S = 24.0
+BEFORE_GUIDED_STEPS_PER_CPU_S = 2608.0  # the same state from CPU time (README, issue 15's first part, "before")
+BEFORE_GUIDED_FIXED_CPU_S = 30.4
 
 
 Clock = tuple[float, float]  # (wall seconds, CPU seconds of this process)
@@ -91,7 +94,8 @@ def _worker(job: dict[str, Any]) -> None:
 
     from hapticsim.il.config import load_config
 
-    torch.set_num_threads(int(job["threads"]))
+    threads = int(job["threads"])
+    torch.set_num_threads(threads)
     config = load_config(Path(job["config"]))
     if job["quick"]:
         config = dataclasses.replace(config, guidance=dataclasses.replace(config.guidance, bc_pretrain_updates=20))
@@ -100,11 +104,12 @@ def _worker(job: dict[str, Any]) -> None:
         _sb3_ppo(config, int(job["steps"]), int(job["envs"]))
     else:
         report = _train_run(config, job["group"], None if job["demo"] is None else Path(job["demo"]),
-                            int(job["steps"]), int(job["envs"]), Path(job["out"]))
+                            int(job["steps"]), int(job["envs"]), Path(job["out"]), threads)
     print(json.dumps(report))
 
 
-def _train_run(config: Any, group: str, demo: Path | None, steps: int, envs: int, out: Path) -> dict[str, Any]:
+def _train_run(config: Any, group: str, demo: Path | None, steps: int, envs: int, out: Path,
+               threads: int) -> dict[str, Any]:
     from hapticsim.il.train import train_run
     from hapticsim.il.trainer import GuidedPPO
 
@@ -121,7 +126,7 @@ def _train_run(config: Any, group: str, demo: Path | None, steps: int, envs: int
     GuidedPPO.pretrain_bc = timed  # type: ignore[method-assign]
     try:
         train_run(config, group, [demo] if demo is not None else None, seed=0, out_dir=out, total_steps=steps,
-                  num_envs=envs, progress=False)
+                  num_envs=envs, progress=False, torch_threads=threads)
     finally:
         GuidedPPO.pretrain_bc = original  # type: ignore[method-assign]
     return pretrain
@@ -229,6 +234,11 @@ def main() -> None:
         result["speedup_fixed_vs_before"] = round(BEFORE_GUIDED_FIXED_S / fixed, 2)
         result["speedup_run_500k_vs_before"] = round(
             (BEFORE_GUIDED_FIXED_S + run / BEFORE_GUIDED_STEPS_PER_S) / (fixed + run / rate), 2)
+        cpu_rate, cpu_fixed = result["guided_force_steps_per_cpu_s"], max(result["guided_force_fixed_cpu_s"], 1e-3)
+        result["speedup_vs_before_cpu"] = round(cpu_rate / BEFORE_GUIDED_STEPS_PER_CPU_S, 2)
+        result["speedup_fixed_vs_before_cpu"] = round(BEFORE_GUIDED_FIXED_CPU_S / cpu_fixed, 2)
+        result["speedup_run_500k_vs_before_cpu"] = round(
+            (BEFORE_GUIDED_FIXED_CPU_S + run / BEFORE_GUIDED_STEPS_PER_CPU_S) / (cpu_fixed + run / cpu_rate), 2)
         if "sb3_plain_ppo_steps_per_s" in result:
             result["guided_vs_sb3_cost"] = round(result["sb3_plain_ppo_steps_per_s"] / rate, 2)
             result["guided_vs_sb3_cost_cpu"] = round(
