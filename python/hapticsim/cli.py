@@ -57,7 +57,8 @@ def _collect(args: argparse.Namespace) -> int:
     from hapticsim.dci.collect import collect, summary_rows
 
     paths = collect(args.out, demos=args.demos, condition=args.condition, seed=args.seed, obs_mode=args.obs_mode,
-                    realtime=args.realtime, poor=args.poor, progress=not args.no_progress, overwrite=args.overwrite)
+                    realtime=args.realtime, poor=args.poor, progress=not args.no_progress, overwrite=args.overwrite,
+                    task=args.task)
     print(_summary_table(summary_rows(paths)))
     print(f"{len(paths)} demonstrations in {args.out}")
     return 0
@@ -66,12 +67,12 @@ def _collect(args: argparse.Namespace) -> int:
 def _demos_show(args: argparse.Namespace) -> int:
     import json
 
-    from hapticsim.demos import FORMAT_VERSION, printable, read_demonstration
+    from hapticsim.demos import printable, read_demonstration
 
     demo = read_demonstration(args.file)
     s = demo.summary()
     meta = demo.meta
-    print(f"{printable(demo.path)}: hapticsim demonstration, format version {FORMAT_VERSION}")
+    print(f"{printable(demo.path)}: hapticsim demonstration, format version {demo.version}, task {demo.task}")
     print(f"  seed {printable(meta.get('seed'))}, condition {printable(meta.get('condition'))}, {s['length']} steps "
           f"({s['duration_s']:.2f} s), {'success' if s['success'] else 'no success'}")
     print(f"  peak |F_normal| {s['peak_normal_force_n']:.2f} N, peak |F_friction| {s['peak_friction_force_n']:.2f} N, "
@@ -135,26 +136,26 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    import dataclasses
-
     from hapticsim.envs import EnvConfig
     from hapticsim.eval import evaluate_policy, load_policy
     from hapticsim.eval.report import format_table, write_tables
+    from hapticsim.il.env_factory_6d import evaluation_config
 
-    base = EnvConfig()
+    base, task = EnvConfig(), None
     if args.config is not None:
         from hapticsim.configs import resolve
         from hapticsim.il.config import load_config
 
-        base = load_config(resolve(args.config)).hapticsim
+        study = load_config(resolve(args.config))
+        base, task = study.hapticsim, study.task
     if args.groups and len(args.groups) not in (1, len(args.run)):
         raise ValueError(f"--group: give one group or one per run ({len(args.run)}), got {len(args.groups)}")
     results, group_of, selection = {}, {}, {}
     for k, run in enumerate(args.run):
         policy = load_policy(run, deterministic=args.deterministic)
         name = run.stem if run.suffix == ".zip" else run.name
-        mode = policy.obs_mode or base.obs_mode  # the model's observation size decides the layout
-        config = dataclasses.replace(base, obs_mode=mode, distance_obs=policy.distance_obs or base.distance_obs)
+        config = evaluation_config(policy, base, task)  # the run's task; the model's input size decides the layout
+        mode = config.obs_mode
         results[name] = {c: evaluate_policy(policy, config, condition=c, trials=args.trials, seed=args.seed,
                                             num_envs=args.num_envs) for c in args.condition}
         selection[name] = policy.deterministic
@@ -280,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--poor", type=_int_list, default=[],
                          help="demo numbers (from 1) with a poor operator, e.g. 8,20 as in the paper")
     collect.add_argument("--realtime", action="store_true", help="pace the 1 kHz loop in wall-clock time")
+    collect.add_argument("--task", choices=["3d", "6d"], default="3d",
+                         help="3d: the paper's task (default); 6d: the 6-DOF task (hapticsim/PipeInsertion6D-v0)")
     collect.add_argument("--overwrite", action="store_true",
                          help="record again over existing files, also ones that cannot be read")
     collect.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -104,11 +104,12 @@ def check_hsdemo(data: bytes) -> None:
 
     for candidate in (data, with_checksum(data)):
         try:
-            arrays, meta = codec.decode_demonstration(candidate, "<fuzzed.hsdemo>")
+            decoded = codec.decode_file(candidate, "<fuzzed.hsdemo>")
         except codec.DemoFormatError as err:
             _check_message(err, "<fuzzed.hsdemo>")
             continue
-        _check_demonstration(Demonstration(arrays=arrays, meta=meta))
+        _check_demonstration(Demonstration(arrays=decoded.arrays, meta=decoded.meta, task=decoded.task,
+                                           version=decoded.version))
 
 
 def _check_demonstration(demo: Any) -> None:
@@ -116,9 +117,10 @@ def _check_demonstration(demo: Any) -> None:
     from hapticsim.demos import codec
 
     n = demo.length
-    for name, (dtype, tail, rows) in {**codec.ARRAY_SCHEMA, **codec.OPTIONAL_ARRAY_SCHEMA}.items():
+    required, optional = codec.task_schema(demo.task)
+    for name, (dtype, tail, rows) in {**required, **optional}.items():
         if name not in demo.arrays:
-            if name in codec.ARRAY_SCHEMA:
+            if name in required:
                 raise PropertyViolation(f"accepted without the required array {name!r}")
             continue
         arr = demo.arrays[name]
@@ -128,7 +130,7 @@ def _check_demonstration(demo: Any) -> None:
     if demo.meta.get("length") != n or not isinstance(demo.meta.get("success"), bool):
         raise PropertyViolation(f"accepted meta that does not match the arrays: {str(demo.meta)[:200]}")
     demo.summary()
-    for mode in ("force", "visual", "position"):
+    for mode in ("force", "position") if demo.task == codec.TASK_6D else ("force", "visual", "position"):
         if demo.observations(mode).shape[0] != n:
             raise PropertyViolation(f"{mode} observations do not have N = {n} rows")
     demo.actions()

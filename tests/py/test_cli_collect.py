@@ -19,7 +19,7 @@ def test_demos_show_prints_summary_and_writes_png(tmp_path: Path, capsys: pytest
     assert main(["demos", "show", str(path), "--plot", str(png)]) == 0
     text = capsys.readouterr().out
     peak_fn = np.linalg.norm(arrays["normal_force_n"], axis=1).max()
-    for words in (str(path), "format version 1", "seed 4", "condition 1", "25 steps", "success",
+    for words in (str(path), "format version 2, task 3d", "seed 4", "condition 1", "25 steps", "success",
                   f"peak |F_normal| {peak_fn:.2f} N", "peak feedback", "operator style", "reaction_delay_s",
                   "env config", "decision_period_ticks", f"force trace written to {png}"):
         assert words in text, words
@@ -133,18 +133,18 @@ def test_collect_progress_without_tqdm(tmp_path: Path, monkeypatch: pytest.Monke
 
 
 def _newer_version(path: Path) -> None:
-    """Make `path` a correctly checksummed file of format version 2 (what a newer hapticsim might write)."""
+    """Make `path` a correctly checksummed file of format version 3 (what a newer hapticsim might write)."""
     import hashlib
     import struct
 
     data = bytearray(path.read_bytes()[:-32])
-    struct.pack_into("<I", data, 10, 2)
+    struct.pack_into("<I", data, 10, 3)
     path.write_bytes(bytes(data) + hashlib.sha256(data).digest())
 
 
 @pytest.mark.parametrize("damage, words", [
     (lambda p: p.write_bytes(p.read_bytes()[:-10]), "truncated"),
-    (_newer_version, "unsupported format version 2 (written by a newer hapticsim)"),
+    (_newer_version, "unsupported format version 3 (written by a newer hapticsim)"),
     (lambda p: (p.unlink(), p.mkdir()), "is a directory"),
     (lambda p: (p.unlink(), p.symlink_to(p.with_name("elsewhere.hsdemo"))), "no such file"),
 ])

@@ -100,11 +100,12 @@ def test_layout_on_disk(tmp_path: Path) -> None:
     arrays, meta = synthetic_demonstration(n=5)
     data = write_demonstration(tmp_path / "d", arrays, meta).read_bytes()
     magic, version, header_len = struct.unpack_from("<10sIQ", data, 0)
-    assert magic == b"HSDEMO\r\n\x1a\n" and version == 1
+    assert magic == b"HSDEMO\r\n\x1a\n" and version == 2 == codec.FORMAT_VERSION
     header_bytes = data[22:22 + header_len]
     header = json.loads(header_bytes)
     assert json.dumps(header, sort_keys=True, separators=(",", ":")).encode() == header_bytes
     assert header["format"] == "hapticsim.demonstration" and header["length"] == 5
+    assert header["task"] == "3d" and header["version"] == 2
     names = [e["name"] for e in header["arrays"]]
     assert names == sorted(arrays)
     data_start = 22 + header_len + (-(22 + header_len)) % 64
@@ -196,9 +197,9 @@ def test_bad_magic(good_file: Path) -> None:
 
 def test_future_version(good_file: Path) -> None:
     data = bytearray(good_file.read_bytes())
-    struct.pack_into("<I", data, 10, 2)
+    struct.pack_into("<I", data, 10, 3)
     good_file.write_bytes(bytes(data))
-    _expect_error(good_file, "unsupported format version 2", "newer hapticsim", "reads version 1")
+    _expect_error(good_file, "unsupported format version 3", "newer hapticsim", "reads versions 1, 2")
 
 
 def test_trailing_bytes(good_file: Path) -> None:
@@ -239,7 +240,8 @@ def _split(data: bytes) -> tuple[dict, bytes]:
     return json.loads(data[22:end]), data[end + (-end) % 64:-32]
 
 
-def _forge(header: dict | bytes, body: bytes, version: int = 1, header_len: int | None = None) -> bytes:
+def _forge(header: dict | bytes, body: bytes, version: int = codec.FORMAT_VERSION, header_len: int | None = None
+          ) -> bytes:
     """A file of this header (a dict, or raw bytes) and data section, with a correct checksum."""
     raw = header if isinstance(header, bytes) else json.dumps(header, sort_keys=True, separators=(",", ":")).encode()
     head = struct.pack("<10sIQ", b"HSDEMO\r\n\x1a\n", version, len(raw) if header_len is None else header_len) + raw
@@ -465,8 +467,10 @@ def test_version_1_files_of_the_first_writer_still_load() -> None:
     extras = read_demonstration(CORPUS / "v1_lateral_extras.hsdemo")
     assert extras.arrays["extra_counts"].dtype == np.uint16 and extras.arrays["extra_empty"].shape == (0, 3)
     assert extras.observations("force", distance_obs="lateral").shape == (2, 9)
-    # and the current writer still writes exactly those bytes
-    assert codec.encode_demonstration(minimal.arrays, minimal.meta) == (CORPUS / "v1_minimal.hsdemo").read_bytes()
+    assert minimal.version == extras.version == 1 and minimal.task == extras.task == "3d"
+    # and the current writer's version-1 path still writes exactly those bytes
+    assert codec.encode_demonstration(minimal.arrays, minimal.meta, version=1) == \
+        (CORPUS / "v1_minimal.hsdemo").read_bytes()
 
 
 def test_file_names_and_meta_are_printable(tmp_path: Path) -> None:

@@ -5,7 +5,7 @@ Layout of a file (all integers little-endian)::
 
     offset  size  content
     0       10    magic  b"HSDEMO\\r\\n\\x1a\\n"
-    10      4     format version, uint32 (this module writes and reads version 1)
+    10      4     format version, uint32 (this module writes version 2 and reads versions 1 and 2)
     14      8     H = header length in bytes, uint64
     22      H     header: UTF-8 JSON object, keys sorted, no whitespace (see below)
     22+H    ...   zero padding up to a multiple of 64 bytes: the data section starts there (D)
@@ -14,13 +14,17 @@ Layout of a file (all integers little-endian)::
     end-32  32    SHA-256 of every byte before it
 
 Header: ``{"arrays": [{"dtype", "name", "nbytes", "offset", "shape"}, ...], "format": "hapticsim.demonstration",
-"length": N, "meta": {...}, "version": 1}``; arrays are listed by name (sorted), ``dtype`` is numpy's
+"length": N, "meta": {...}, "task": "3d" | "6d", "version": 2}``; a version-1 header has no ``task`` (it is a
+3-DOF demonstration). ``task`` names the environment and so the array schema: ``"3d"`` the paper's task
+(``hapticsim/PipeInsertion-v0``, :data:`ARRAY_SCHEMA`), ``"6d"`` the 6-DOF task (``hapticsim/PipeInsertion6D-v0``,
+:data:`ARRAY_SCHEMA_6D`). Version 2 is what a version-1 reader would misread: the task and its arrays.
+Arrays are listed by name (sorted), ``dtype`` is numpy's
 type string (``"<f8"``, ``"|u1"``, ``"|i1"``), ``offset`` counts from D. ``meta`` is the demonstration's
 metadata as JSON (tuples become lists, numpy scalars and arrays plain numbers and lists; non-finite
 floats are written as Python's json does, ``NaN``/``Infinity``). No timestamps or host data: the same
 arrays and meta always give a byte-identical file.
 
-Arrays of a demonstration of N decision steps (float64 unless noted; "observation-like" fields have
+Arrays of a 3-DOF demonstration of N decision steps (float64 unless noted; "observation-like" fields have
 N + 1 rows, the state before each step plus the final one):
 
     time_s (N+1,)                 handle_pose_world (N+1, 4, 4)     handle_velocity_m_per_s (N+1, 3)
@@ -33,7 +37,22 @@ N + 1 rows, the state before each step plus the final one):
 Optional (validated when present): lateral_offset_m (N+1, 2), the tip centre's y, z in the outer pipe's
 frame (m), recorded by the collector since the ``distance_obs="lateral"`` layout; a file without it gives
 only the paper's scalar-distance observations. Further arrays may be stored (readers ignore what they do
-not know). Required meta keys: ``seed``,
+not know).
+
+Arrays of a 6-DOF demonstration (task ``"6d"``; no haptic device or visual sensor in that task)::
+
+    time_s (N+1,)                 action (N, 6)  [env action units: force, torque]
+    operator_force_n (N, 3)       operator_torque_n_m (N, 3)       [action x the action scales, world]
+    normal_force_n (N+1, 3)       friction_force_n (N+1, 3)        depth_m (N+1,)   distance_m (N+1,)
+    contact_torque_n_m (N+1, 3)   tilt_rad (N+1,)                  axis_yz (N+1, 2)
+    lateral_offset_m (N+1, 2)     tip_position_m (N+1, 3)          orientation_wxyz (N+1, 4)
+    delta_coll (N+1,) uint8       reward (N,)                      success (N,) uint8
+
+normal_force_n ... axis_yz are the environment's observation values (float32, stored exactly as float64);
+lateral_offset_m is the tip centre's y, z in the outer pipe's frame, tip_position_m and orientation_wxyz the
+pose of the inner pipe's frame I in the world (tip centre; unit quaternion w, x, y, z with w >= 0), float64;
+delta_coll is 1 when the step before the row had a contact tick. Meta ``start`` also holds
+``T_world_inner`` (4x4, the tilted start pose). Required meta keys: ``seed``,
 ``condition``, ``start`` ({``T_world_outer`` 4x4, ``inner_tip_position_m`` 3}), ``success``, ``length``
 (= N) and the environment's ``EnvConfig.to_dict()`` under ``env_config`` (``env`` or ``config`` are
 accepted too); ``operator_style`` and ``tick_stats`` are recorded by the collector.
@@ -75,7 +94,10 @@ import numpy as np
 from hapticsim import _core
 
 MAGIC = b"HSDEMO\r\n\x1a\n"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READ_VERSIONS = (1, 2)
+TASK_3D, TASK_6D = "3d", "6d"
+TASKS = (TASK_3D, TASK_6D)
 FORMAT_NAME = "hapticsim.demonstration"
 SUFFIX = ".hsdemo"
 PARTIAL_SUFFIX = ".partial"
@@ -95,7 +117,8 @@ MAX_NDIM = 8
 MAX_NAME_CHARS = 128
 # Every dtype the writer can store: the schema's and those it keeps for extra arrays.
 STORABLE_DTYPES = ("|u1", "|i1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f2", "<f4", "<f8")
-_HEADER_KEYS = frozenset({"arrays", "format", "length", "meta", "version"})
+_HEADER_KEYS = {1: frozenset({"arrays", "format", "length", "meta", "version"}),
+                2: frozenset({"arrays", "format", "length", "meta", "task", "version"})}
 _ENTRY_KEYS = frozenset({"dtype", "name", "nbytes", "offset", "shape"})
 
 # name -> (dtype, shape after the row dimension, rows: "obs" = N + 1, "step" = N)
@@ -121,11 +144,41 @@ ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...], str]] = {
 OPTIONAL_ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...], str]] = {
     "lateral_offset_m": ("<f8", (2,), "obs"),
 }
+# The 6-DOF task's arrays (task "6d", format version 2).
+ARRAY_SCHEMA_6D: dict[str, tuple[str, tuple[int, ...], str]] = {
+    "time_s": ("<f8", (), "obs"),
+    "action": ("<f8", (6,), "step"),
+    "operator_force_n": ("<f8", (3,), "step"),
+    "operator_torque_n_m": ("<f8", (3,), "step"),
+    "normal_force_n": ("<f8", (3,), "obs"),
+    "friction_force_n": ("<f8", (3,), "obs"),
+    "depth_m": ("<f8", (), "obs"),
+    "distance_m": ("<f8", (), "obs"),
+    "contact_torque_n_m": ("<f8", (3,), "obs"),
+    "tilt_rad": ("<f8", (), "obs"),
+    "axis_yz": ("<f8", (2,), "obs"),
+    "lateral_offset_m": ("<f8", (2,), "obs"),
+    "tip_position_m": ("<f8", (3,), "obs"),
+    "orientation_wxyz": ("<f8", (4,), "obs"),
+    "delta_coll": ("|u1", (), "obs"),
+    "reward": ("<f8", (), "step"),
+    "success": ("|u1", (), "step"),
+}
 REQUIRED_META = ("seed", "condition", "start", "success", "length")
 ENV_CONFIG_KEYS = ("env_config", "env", "config")
 
 class DemoFormatError(ValueError):
     """A demonstration file (or the data given to write one) is malformed; the message names the file."""
+
+
+_Schema = dict[str, tuple[str, tuple[int, ...], str]]
+
+
+def task_schema(task: str) -> tuple[_Schema, _Schema]:
+    """(required arrays, optional arrays validated when present) of `task` (looked up at each call)."""
+    if task == TASK_6D:
+        return ARRAY_SCHEMA_6D, {}
+    return ARRAY_SCHEMA, OPTIONAL_ARRAY_SCHEMA
 
 
 # ---------------------------------------------------------------------------------------- helpers
@@ -193,17 +246,19 @@ def env_config_of(meta: Mapping[str, Any]) -> dict[str, Any] | None:
     return None
 
 
-def _check_arrays(arrays: Mapping[str, np.ndarray], where: str) -> tuple[dict[str, np.ndarray], int]:
-    """Validated little-endian C-contiguous copies of `arrays` (schema dtypes, exact casts) and N."""
+def _check_arrays(arrays: Mapping[str, np.ndarray], where: str, task: str = TASK_3D
+                  ) -> tuple[dict[str, np.ndarray], int]:
+    """Validated little-endian C-contiguous copies of `arrays` (`task`'s schema dtypes, exact casts) and N."""
+    required, optional = task_schema(task)
     bad_names = [k for k in arrays if not isinstance(k, str) or not 1 <= len(k) <= MAX_NAME_CHARS]
     if bad_names:
         raise DemoFormatError(f"{where}: array names must be strings of 1 to {MAX_NAME_CHARS} characters, "
                               f"got {_short(bad_names[0])}")
     if len(arrays) > MAX_ARRAYS:
         raise DemoFormatError(f"{where}: {len(arrays)} arrays, more than the {MAX_ARRAYS} a file may hold")
-    missing = [k for k in ARRAY_SCHEMA if k not in arrays]
+    missing = [k for k in required if k not in arrays]
     if missing:
-        raise DemoFormatError(f"{where}: missing arrays {missing}")
+        raise DemoFormatError(f"{where}: missing arrays {missing} (task {task!r})")
     action = np.asarray(arrays["action"])
     if action.ndim < 1:
         raise DemoFormatError(f"{where}: 'action' must have a step dimension, got shape {action.shape}")
@@ -213,7 +268,7 @@ def _check_arrays(arrays: Mapping[str, np.ndarray], where: str) -> tuple[dict[st
     out: dict[str, np.ndarray] = {}
     for name in sorted(arrays):
         raw = np.asarray(arrays[name])
-        schema = ARRAY_SCHEMA.get(name) or OPTIONAL_ARRAY_SCHEMA.get(name)
+        schema = required.get(name) or optional.get(name)
         if schema is not None:
             dtype_str, tail, rows = schema
             dtype = np.dtype(dtype_str)
@@ -242,7 +297,7 @@ def _check_arrays(arrays: Mapping[str, np.ndarray], where: str) -> tuple[dict[st
     return out, n
 
 
-def _check_meta(meta: Mapping[str, Any], n: int, where: str) -> None:
+def _check_meta(meta: Mapping[str, Any], n: int, where: str, task: str = TASK_3D) -> None:
     missing = [k for k in REQUIRED_META if k not in meta]
     if missing:
         raise DemoFormatError(f"{where}: meta is missing keys {missing}")
@@ -265,17 +320,33 @@ def _check_meta(meta: Mapping[str, Any], n: int, where: str) -> None:
     if T.shape != (4, 4) or tip.shape != (3,) or not (np.all(np.isfinite(T)) and np.all(np.isfinite(tip))):
         raise DemoFormatError(f"{where}: meta['start'] must be a finite 4x4 T_world_outer and a finite 3-vector "
                               f"inner_tip_position_m, got shapes {T.shape} and {tip.shape}")
+    if task == TASK_6D:
+        try:
+            inner = np.asarray(start.get("T_world_inner"), dtype=np.float64)
+        except (TypeError, ValueError, OverflowError) as err:
+            raise DemoFormatError(f"{where}: meta['start']['T_world_inner'] is not numeric: {_short(str(err))}") \
+                from None
+        if inner.shape != (4, 4) or not np.all(np.isfinite(inner)):
+            raise DemoFormatError(f"{where}: meta['start'] of a 6-DOF demonstration must hold a finite 4x4 "
+                                  f"T_world_inner, got shape {inner.shape}")
 
 
 def _pad(size: int) -> int:
     return (-size) % ALIGN
 
 
-def _encode(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], where: str) -> list[bytes]:
+def _encode(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], where: str, task: str = TASK_3D,
+            version: int = FORMAT_VERSION) -> list[bytes]:
     """The file's bytes as chunks (the last one is the digest)."""
-    checked, n = _check_arrays(arrays, where)
+    if task not in TASKS:
+        raise DemoFormatError(f"{where}: task {_short(task)} is not one of {list(TASKS)}")
+    if isinstance(version, bool) or version not in READ_VERSIONS:
+        raise DemoFormatError(f"{where}: format version {_short(version)} is not one of {list(READ_VERSIONS)}")
+    if version == 1 and task != TASK_3D:
+        raise DemoFormatError(f"{where}: format version 1 holds only 3-DOF demonstrations, not task {task!r}")
+    checked, n = _check_arrays(arrays, where, task)
     meta_json = _jsonable(meta, "meta", depth=2)
-    _check_meta(meta_json, n, where)
+    _check_meta(meta_json, n, where, task)
     entries, blobs, offset = [], [], 0
     for name, arr in checked.items():
         offset += _pad(offset)
@@ -283,7 +354,9 @@ def _encode(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], where: st
                         "shape": list(arr.shape)})
         blobs.append((offset, arr.tobytes(order="C")))
         offset += arr.nbytes
-    header = {"arrays": entries, "format": FORMAT_NAME, "length": n, "meta": meta_json, "version": FORMAT_VERSION}
+    header = {"arrays": entries, "format": FORMAT_NAME, "length": n, "meta": meta_json, "version": version}
+    if version >= 2:
+        header["task"] = task
     header_bytes = json.dumps(header, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
                               allow_nan=True).encode("utf-8")
     if len(header_bytes) > MAX_HEADER_BYTES:
@@ -293,7 +366,7 @@ def _encode(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], where: st
     if size > MAX_FILE_BYTES:
         raise DemoFormatError(f"{where}: the file would be {size} bytes, more than the {MAX_FILE_BYTES} a "
                               "reader accepts (split the recording)")
-    head = _PREAMBLE.pack(MAGIC, FORMAT_VERSION, len(header_bytes)) + header_bytes
+    head = _PREAMBLE.pack(MAGIC, version, len(header_bytes)) + header_bytes
     chunks = [head + b"\0" * _pad(len(head))]
     position = 0
     for off, blob in blobs:
@@ -325,14 +398,17 @@ def _fsync_dir(directory: Path) -> None:
 
 
 # ------------------------------------------------------------------------------------------- API
-def encode_demonstration(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> bytes:
+def encode_demonstration(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], task: str = TASK_3D,
+                         version: int = FORMAT_VERSION) -> bytes:
     """The exact bytes :func:`write_demonstration` writes (validated)."""
-    return b"".join(_encode(arrays, meta, "demonstration"))
+    return b"".join(_encode(arrays, meta, "demonstration", task, version))
 
 
 def write_demonstration(path: str | os.PathLike[str], arrays: Mapping[str, np.ndarray],
-                        meta: Mapping[str, Any]) -> Path:
-    """Validate and write one demonstration crash-safely to `path` (``.hsdemo`` is appended if missing).
+                        meta: Mapping[str, Any], task: str = TASK_3D, version: int = FORMAT_VERSION) -> Path:
+    """Validate and write one demonstration of `task` ("3d" or "6d") crash-safely to `path` (``.hsdemo`` is
+    appended if missing), in format `version` (the current one; ``version=1``, 3-DOF only, writes the bytes
+    the version-1 writer wrote, for compatibility tests and older readers).
 
     Written to ``<path>.partial``, flushed, fsync'ed, renamed over `path`, then the directory fsync'ed.
     Raises DemoFormatError (before touching the disk) when the arrays or meta do not fit the format.
@@ -340,7 +416,7 @@ def write_demonstration(path: str | os.PathLike[str], arrays: Mapping[str, np.nd
     path = Path(path)
     if not path.name.endswith(SUFFIX):
         path = path.with_name(path.name + SUFFIX)
-    chunks = _encode(arrays, meta, str(path))
+    chunks = _encode(arrays, meta, str(path), task, version)
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(path.name + PARTIAL_SUFFIX)
     try:
@@ -419,14 +495,19 @@ def _parse_header(raw: bytes) -> dict[str, Any]:
     return header
 
 
-def _check_header(header: dict[str, Any], version: int) -> tuple[list[_Entry], int, dict[str, Any]]:
-    """The array entries (in file order), N and meta of a parsed header, every field checked against the
-    schema before anything is allocated: types, signs and bounds, dtypes and shapes of the known arrays
+def _check_header(header: dict[str, Any], version: int) -> tuple[list[_Entry], int, dict[str, Any], str]:
+    """The array entries (in file order), N, meta and task of a parsed header, every field checked against the
+    task's schema before anything is allocated: types, signs and bounds, dtypes and shapes of the known arrays
     against N, nbytes against shape and dtype, and the layout (each array 64-byte aligned right after the
     previous one: no negative offset, overlap, duplicate or gap). _Malformed otherwise."""
-    if set(header) != _HEADER_KEYS:
-        missing, extra = sorted(_HEADER_KEYS - set(header)), sorted(set(header) - _HEADER_KEYS)
+    keys = _HEADER_KEYS[version]
+    if set(header) != keys:
+        missing, extra = sorted(keys - set(header)), sorted(set(header) - keys)
         raise _Malformed(f"header keys: missing {missing}, unknown {_short(extra)}")
+    task = header.get("task", TASK_3D)
+    if not isinstance(task, str) or task not in TASKS:
+        raise _Malformed(f"header task {_short(task)} is not one of {list(TASKS)}")
+    required, optional = task_schema(task)
     if header["format"] != FORMAT_NAME:
         raise _Malformed(f"header format is {_short(header['format'])}, expected {FORMAT_NAME!r}")
     if type(header["version"]) is not int or header["version"] != version:
@@ -458,7 +539,7 @@ def _check_header(header: dict[str, Any], version: int) -> tuple[list[_Entry], i
         if not isinstance(shape, list) or len(shape) > MAX_NDIM or not all(_is_count(d) for d in shape):
             raise _Malformed(f"array {name!r}: shape {_short(shape)} is not a list of at most {MAX_NDIM} "
                              "non-negative integers")
-        schema = ARRAY_SCHEMA.get(name) or OPTIONAL_ARRAY_SCHEMA.get(name)
+        schema = required.get(name) or optional.get(name)
         if schema is not None:
             expected = ((n + 1) if schema[2] == "obs" else n, *schema[1])
             if dtype_str != schema[0]:
@@ -485,10 +566,10 @@ def _check_header(header: dict[str, Any], version: int) -> tuple[list[_Entry], i
         if position > MAX_FILE_BYTES:
             raise _Malformed(f"the arrays up to {name!r} need {position} bytes, more than a file may have")
         out.append(_Entry(name, dtype, tuple(shape), offset, nbytes))
-    missing = [k for k in ARRAY_SCHEMA if k not in seen]
+    missing = [k for k in required if k not in seen]
     if missing:
-        raise _Malformed(f"missing arrays {missing}")
-    return out, n, header["meta"]
+        raise _Malformed(f"missing arrays {missing} (task {task!r})")
+    return out, n, header["meta"], task
 
 
 def _read_exact(fh: _Source, size: int) -> bytes:
@@ -520,7 +601,17 @@ def _checksum_ok(fh: _Source, size: int) -> bool:
     return digest.digest() == fh.read(DIGEST_BYTES)
 
 
-def _decode(fh: _Source, size: int, path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+@dataclass(frozen=True)
+class DecodedFile:
+    """What a file holds: its arrays, meta, format version and task ("3d" or "6d")."""
+
+    arrays: dict[str, np.ndarray]
+    meta: dict[str, Any]
+    version: int
+    task: str
+
+
+def _decode(fh: _Source, size: int, path: Path) -> DecodedFile:
     """Validate and decode a file of `size` bytes read from `fh` (at its start). Reads the preamble, then
     the header (bounded), checks every header field, then reads exactly the arrays the header describes
     into their own buffers while hashing: memory stays within the file's size plus the header."""
@@ -532,10 +623,10 @@ def _decode(fh: _Source, size: int, path: Path) -> tuple[dict[str, np.ndarray], 
     magic, version, header_len = _PREAMBLE.unpack(preamble)
     if magic != MAGIC:
         raise _fail(path, f"bad magic {magic!r}: not a hapticsim demonstration file (expected {MAGIC!r})")
-    if version != FORMAT_VERSION:
+    if version not in READ_VERSIONS:
         newer = " (written by a newer hapticsim)" if version > FORMAT_VERSION else ""
-        raise _fail(path, f"unsupported format version {version}{newer}; this hapticsim reads version "
-                          f"{FORMAT_VERSION}")
+        raise _fail(path, f"unsupported format version {version}{newer}; this hapticsim reads versions "
+                          f"{', '.join(map(str, READ_VERSIONS))}")
     if size > MAX_FILE_BYTES:
         raise _fail(path, f"{size} bytes, more than the {MAX_FILE_BYTES} a demonstration file may have (not read)")
     header_end = _PREAMBLE.size + header_len
@@ -549,7 +640,7 @@ def _decode(fh: _Source, size: int, path: Path) -> tuple[dict[str, np.ndarray], 
     if len(header_bytes) != header_len:
         raise _fail(path, "truncated while reading the header (the file shrank)")
     try:
-        entries, n, meta = _check_header(_parse_header(header_bytes), version)
+        entries, n, meta, task = _check_header(_parse_header(header_bytes), version)
     except _Malformed as err:
         if not _checksum_ok(fh, size):
             raise _fail(path, f"corrupted: checksum mismatch ({err})") from None
@@ -580,18 +671,30 @@ def _decode(fh: _Source, size: int, path: Path) -> tuple[dict[str, np.ndarray], 
         position = e.offset + e.nbytes
     if digest.digest() != _read_exact(fh, DIGEST_BYTES):
         raise _fail(path, "corrupted: SHA-256 checksum mismatch (the file was altered or damaged)")
-    _check_meta(meta, n, str(printable(path)))
-    return arrays, meta
+    _check_meta(meta, n, str(printable(path)), task)
+    return DecodedFile(arrays, meta, version, task)
 
 
 def decode_demonstration(data: bytes, path: str | os.PathLike[str] = "<bytes>") -> tuple[dict[str, np.ndarray],
                                                                                        dict[str, Any]]:
     """Validate `data` (a whole file) and return (arrays, meta); DemoFormatError naming `path` otherwise."""
+    decoded = _decode(io.BytesIO(data), len(data), Path(path))
+    return decoded.arrays, decoded.meta
+
+
+def decode_file(data: bytes, path: str | os.PathLike[str] = "<bytes>") -> DecodedFile:
+    """Validate `data` (a whole file) and return what it holds, version and task included."""
     return _decode(io.BytesIO(data), len(data), Path(path))
 
 
 def read_file(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """(arrays, meta) of one ``.hsdemo`` file, validated; DemoFormatError naming the file and the problem otherwise.
+    """(arrays, meta) of one ``.hsdemo`` file, validated (:func:`read_decoded` also gives its version and task)."""
+    decoded = read_decoded(path)
+    return decoded.arrays, decoded.meta
+
+
+def read_decoded(path: str | os.PathLike[str]) -> DecodedFile:
+    """One ``.hsdemo`` file, validated; DemoFormatError naming the file and the problem otherwise.
 
     Only regular files are read (a device such as /dev/zero, a pipe or a socket is refused before it is
     opened), the magic and the bounded header first, then exactly the bytes the header describes."""
@@ -610,9 +713,9 @@ def read_file(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], dict
             info = os.fstat(fh.fileno())
             if not stat.S_ISREG(info.st_mode):
                 raise _fail(path, "not a regular file (a device, pipe or socket): refused")
-            arrays, meta = _decode(fh, info.st_size, path)
+            decoded = _decode(fh, info.st_size, path)
     except FileNotFoundError:
         raise _fail(path, "no such file") from None
     except OSError as err:
         raise _fail(path, f"cannot read: {err.strerror or err}") from None
-    return arrays, meta
+    return decoded

@@ -51,6 +51,7 @@ from hapticsim.il.artifacts import (
     load_obs_rms,
     run_deterministic,
 )
+from hapticsim.il.env_factory_6d import Task6DConfig
 
 __all__ = ["OBS_DIM_TO_LAYOUT", "OBS_RMS_FILE", "OBS_RMS_FILES", "EvalResult", "LoadedPolicy", "ObsRMS", "PolicyFn",
            "SamplingPolicyFn", "evaluate_policy", "find_model", "load_model", "load_obs_rms", "load_policy",
@@ -107,7 +108,7 @@ class EvalResult:
 
 
 # ------------------------------------------------------------------------------------------ evaluation
-def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfig | None = None,
+def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfig | Task6DConfig | None = None,
                     condition: str | int = 1, trials: int = 100, seed: int = 0, num_envs: int = 10,
                     num_threads: int = 1, env_hook: Callable[[Any], None] | None = None) -> EvalResult:
     """Run ``trials`` episodes of ``condition`` with ``policy_fn`` and count successes.
@@ -118,7 +119,7 @@ def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfi
     ``env_hook``, if given, is called once with the :class:`PipeInsertionVecEnv` before the first step
     (for policies that need the environment itself, e.g. a privileged scripted controller in tests).
     """
-    from hapticsim.envs.vec_env import PipeInsertionVecEnv
+    from hapticsim.il.env_factory_6d import make_vec_env
 
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise UsageError(f"trials: expected an integer >= 1, got {trials!r}")
@@ -127,7 +128,7 @@ def evaluate_policy(policy_fn: PolicyFn | SamplingPolicyFn, env_config: EnvConfi
     base = env_config if env_config is not None else EnvConfig()
     config = dataclasses.replace(base, condition=normalize_condition(condition))
     n = min(num_envs, trials)
-    venv = PipeInsertionVecEnv(n, config=config, num_threads=num_threads)
+    venv = make_vec_env(n, config, num_threads=num_threads)  # either task (hapticsim.il.env_factory_6d)
     if env_hook is not None:
         env_hook(venv)
     stochastic = not getattr(policy_fn, "deterministic", True)

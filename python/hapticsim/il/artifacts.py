@@ -55,11 +55,10 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 
-from hapticsim.envs.config import EnvConfig
-from hapticsim.envs.pipe_insertion import observation_space
 from hapticsim.errors import ArtifactError, HapticsimError
 from hapticsim.il.config import load_config_text
 from hapticsim.il.devices import resolve_device
+from hapticsim.il.env_factory_6d import env_config_from_dict, observation_space_for
 from hapticsim.il.policy import MultiHeadActorCriticPolicy
 
 __all__ = [
@@ -381,7 +380,7 @@ def _check_against_manifest(spec: PolicySpec, manifest_path: Path) -> spaces.Box
     length, make_guided_ppo's SiLU); return the run's observation space."""
     manifest = read_manifest(manifest_path)
     try:
-        env = EnvConfig(**manifest["env_config"]) if "env_config" in manifest else None
+        env = env_config_from_dict(manifest["env_config"]) if "env_config" in manifest else None
     except (TypeError, ValueError) as exc:
         raise ArtifactError(f"{manifest_path}: env_config: {_short(exc)}") from None
     if "config" in manifest:
@@ -399,7 +398,7 @@ def _check_against_manifest(spec: PolicySpec, manifest_path: Path) -> spaces.Box
     if env.obs_dim != spec.obs_dim:
         raise ArtifactError(f"{manifest_path}: the model takes {spec.obs_dim} observation values, the run's "
                             f"env_config {env.obs_dim} ({env.obs_mode}, {env.distance_obs})")
-    return observation_space(env)
+    return observation_space_for(env)
 
 
 def _floats(text: Any) -> list[float] | None:

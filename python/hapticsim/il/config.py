@@ -66,6 +66,7 @@ from typing import Any
 import yaml
 
 from hapticsim.envs.config import EnvConfig
+from hapticsim.il.env_factory_6d import check_task, split_task, task_section
 from hapticsim.il.settings import (
     CONDITIONING_TYPES,
     ENCODER_TYPES,
@@ -409,7 +410,9 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
 
     raw_env = data.get("hapticsim")
     with at_key("hapticsim"):
+        task, raw_env = split_task(raw_env)  # task: 3d | 6d (hapticsim.il.env_factory_6d)
         env = build(EnvConfig, raw_env if raw_env is not None else {})
+        check_task(task, env)
     raw_guidance = data.get("guidance")
     with at_key("guidance"):
         guidance = build(GuidanceSettings, raw_guidance if raw_guidance is not None else {})
@@ -420,7 +423,7 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
                                   did_you_mean(override.behavior, behaviors).replace("unknown key",
                                                                                       "unknown behavior"))
     return StudyConfig(behaviors=behaviors, hapticsim=env, guidance=guidance, source=source,
-                       default_settings=default_settings)
+                       default_settings=default_settings, task=task)
 
 
 def dump_config(config: StudyConfig) -> str:
@@ -429,7 +432,7 @@ def dump_config(config: StudyConfig) -> str:
     if config.default_settings is not None:
         data["default_settings"] = _settings_dict(config.default_settings)
     data["behaviors"] = {name: _settings_dict(s) for name, s in config.behaviors.items()}
-    data["hapticsim"] = config.hapticsim.to_dict()
+    data["hapticsim"] = task_section(config.task, config.hapticsim)
     data["guidance"] = dataclasses.asdict(config.guidance)
     header = ("# hapticsim study configuration (ML-Agents trainer format + hapticsim and guidance sections), "
               "written by dump_config\n")

@@ -387,6 +387,7 @@ class StudyConfig:
     guidance: GuidanceSettings = field(default_factory=GuidanceSettings)
     source: Path | None = field(default=None, compare=False)  # the file it was read from, if any
     default_settings: TrainerSettings | None = None  # ML-Agents' default_settings (already merged into behaviors)
+    task: str = "3d"  # hapticsim.task: "3d" (the paper's task) | "6d" (hapticsim.il.env_factory_6d)
 
     def group_behavior(self, group: str) -> str | None:
         """The behavior name ``group``'s runs use: ``guidance.groups.<group>.behavior`` if given, else the

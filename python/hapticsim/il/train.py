@@ -84,6 +84,7 @@ from hapticsim.il.artifacts import (
 )
 from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config
 from hapticsim.il.devices import resolve_device
+from hapticsim.il.env_factory_6d import make_vec_env, training_env_config
 from hapticsim.il.factory import make_guided_ppo
 from hapticsim.il.guided_ppo import GuidedPPO
 
@@ -536,7 +537,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     if total <= 0:
         raise UsageError(f"total_steps must be positive, got {total}")
     out_dir = Path(out_dir)
-    env_config = dataclasses.replace(config.hapticsim, obs_mode=spec.obs_mode)
+    env_config = training_env_config(config.task, dataclasses.replace(config.hapticsim, obs_mode=spec.obs_mode))
 
     demo_obs = demo_actions = None
     if spec.demos:
@@ -575,7 +576,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
                                  f"version of hapticsim reads formats 1 and {CHECKPOINT_FORMAT}")
             break
 
-    venv = PipeInsertionVecEnv(num_envs, config=env_config)
+    venv = make_vec_env(num_envs, env_config)
     model = make_guided_ppo(venv, settings, demo_obs, demo_actions, seed, use_gail=spec.demos, use_bc=spec.demos,
                             device=device)
     pretrain = config.guidance.pretrain_updates(group) if model.bc is not None else 0
