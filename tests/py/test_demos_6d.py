@@ -253,3 +253,19 @@ def test_cli_collect_task_6d(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert main(["demos", "show", str(out / "demo_000.hsdemo")]) == 0
     shown = capsys.readouterr().out
     assert "format version 2, task 6d" in shown and "seed 7, condition 2" in shown
+
+
+def test_minari_export_of_6d_demonstrations(tmp_path: Path, demos_6d: list[Path]) -> None:
+    pytest.importorskip("minari")
+    from hapticsim.demos import export_minari
+
+    dataset = export_minari(demos_6d[:1], "hapticsim/force6d-v0", data_path=tmp_path / "minari")
+    demo = read_demonstration(demos_6d[0])
+    assert dataset.total_episodes == 1 and dataset.total_steps == demo.length
+    episode = next(dataset.iterate_episodes())
+    assert episode.actions.shape == (demo.length, 6) and episode.observations.shape == (demo.length + 1, 14)
+    assert np.array_equal(episode.observations, demo.observations("force", include_final=True).astype(np.float32))
+    env = dataset.recover_environment()
+    assert env.action_space.shape == (6,) and env.unwrapped.config.obs_mode == "force"
+    with pytest.raises(ValueError, match="the 6-DOF environment observes the scalar distance only"):
+        export_minari(demos_6d[:1], "hapticsim/force6d-v1", distance_obs="lateral", data_path=tmp_path / "minari")

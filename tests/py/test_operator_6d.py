@@ -34,6 +34,7 @@ def run_operator(env: PipeInsertion6DEnv, operator: SimulatedOperator6D, seed: i
         steps += 1
         if terminated or truncated:
             return {"success": float(info["is_success"]), "steps": float(steps), "jams": float(operator.jams),
+                    "impatient": float(operator.impatient),
                     "tilt0": float(env.start.T_world_inner[:3, 0] @ env.start.T_world_outer[:3, 0]),
                     "actions": np.asarray(actions)}  # type: ignore[dict-item]
 
@@ -54,6 +55,7 @@ def test_expert_operators_insert_tilted_pipes(condition: int) -> None:
     assert tilts.max() > 2.0 and np.all(tilts <= 3.0 + 1e-6)
     steps = np.array([r["steps"] for r in results if r["success"]])
     assert 100 < steps.mean() < 400 and steps.std() > 10
+    assert not any(r["impatient"] for r in results)  # experts align before their patience runs out
 
 
 def test_seeded_and_varied() -> None:
@@ -109,10 +111,13 @@ def test_delay_acts_on_old_perception() -> None:
 
 
 def test_poor_operators_are_slower() -> None:
+    """Poor styles (slow, noisy, sloppy) take far longer; they run out of patience in front of the mouth and
+    push in anyway, feeling their way in over the rim (and mostly get in: 9 of these 12 within 1000 steps)."""
     env = PipeInsertion6DEnv(condition=1)
-    poor = [run_operator(env, operator_for(seed, poor=True), seed) for seed in range(4)]
+    poor = [run_operator(env, operator_for(seed, poor=True), seed) for seed in range(12)]
     expert = [run_operator(env, operator_for(seed), seed) for seed in range(4)]
     assert np.mean([r["steps"] for r in poor]) > 2 * np.mean([r["steps"] for r in expert])
+    assert sum(r["impatient"] for r in poor) >= 6 and sum(r["success"] for r in poor) >= 6
 
 
 def test_bad_input_is_refused() -> None:

@@ -15,7 +15,12 @@ with the same seeded styles as the 3-DOF operator (:class:`hapticsim.dci.operato
 - hand noise: seeded Gaussian force noise (N per axis) and torque noise (``force_noise_n`` x
   ``TORQUE_NOISE_LEVER_M``, N m per axis) on every command;
 - a speed preference: the fraction of the maximum force it pushes (and approaches) with; its tilt gain falls
-  with the delay as its lateral gain does (a delayed proportional correction would oscillate otherwise).
+  with the delay as its lateral gain does (a delayed proportional correction would oscillate otherwise);
+- patience: after ``PATIENCE_STEPS_AT_ZERO_SKILL`` + ``PATIENCE_STEPS_PER_SKILL`` x skill decision steps in
+  front of the mouth (the tip within 5 cm of it) it stops waiting for the pipe to look straight and centred and
+  pushes in (it no longer aligns the axis, the grip and the walls straighten the pipe, and it takes its lateral
+  offset for within its tolerance, correcting it only that hard; the rim corrects it if it misses), as a slow
+  operator who cannot get it right eventually does. Experts (skill >= 0.7: at least 360 steps) do not get there.
 
 Forces and torques are in newtons and newton metres, world frame; the collector converts them into actions
 (force / max_action_force_n, torque / max_action_torque_n_m, clipped).
@@ -40,6 +45,11 @@ TORQUE_CORRECTION = 0.3
 FELT_TORQUE_N_M = 0.2
 # Hand torque noise per newton of force noise (m): 1 N of force noise comes with 0.02 N m of torque noise.
 TORQUE_NOISE_LEVER_M = 0.02
+# Decision steps in front of the mouth before the operator pushes in whatever the tilt: this + per skill x skill.
+PATIENCE_STEPS_AT_ZERO_SKILL = 150
+PATIENCE_STEPS_PER_SKILL = 300
+# "In front of the mouth": the perceived tip this far before the mouth plane or closer (m).
+WAITING_ZONE_M = 0.05
 
 
 def scripted_params_6d(style: OperatorStyle) -> Scripted6DParams:
@@ -81,6 +91,8 @@ class SimulatedOperator6D:
         self._history: deque[tuple[np.ndarray, dict[str, Any]]] = deque(maxlen=self.style.reaction_delay_steps + 1)
         self._touching_rim = False
         self._feeling_torque = False
+        self._waiting_steps = 0
+        self.impatient = False
         self.rim_touches = 0
         self.torque_touches = 0
         if self._controller is not None:
@@ -122,8 +134,20 @@ class SimulatedOperator6D:
         self._feeling_torque = feeling
         axis = np.asarray(perceived_view["axis_in_outer"], dtype=np.float64) + self._tilt_bias
         axis = axis / np.linalg.norm(axis)
+        perceived_depth = float(tip[0] + self._bias[0])
+        self._waiting_steps = self._waiting_steps + 1 if -WAITING_ZONE_M <= perceived_depth < 0.0 else 0
+        patience = PATIENCE_STEPS_AT_ZERO_SKILL + PATIENCE_STEPS_PER_SKILL * self.style.skill
+        if self._waiting_steps > patience:
+            self.impatient = True
+        seen_tip = tip + self._bias
+        if self.impatient:  # it no longer waits for the pipe to look straight and centred: it pushes in
+            axis = np.array([1.0, 0.0, 0.0])
+            offset = float(np.hypot(seen_tip[1], seen_tip[2]))
+            tolerance = 0.9 * controller.params.translation.align_tolerance_m
+            if offset > tolerance:
+                seen_tip = np.concatenate([seen_tip[:1], seen_tip[1:] * (tolerance / offset)])
         in_contact = bool(np.any(perceived_obs[0:6] != 0.0))
-        f_outer, t_outer = controller.wrench(tip + self._bias, axis, fn_outer, torque_outer, in_contact)
+        f_outer, t_outer = controller.wrench(seen_tip, axis, fn_outer, torque_outer, in_contact)
         noise_n = self.style.force_noise_n
         if noise_n > 0.0:
             f_noise = self._rng.normal(0.0, noise_n, 3)

@@ -4,7 +4,9 @@ One Minari episode per demonstration: observations (N + 1, D) of the chosen mode
 Gymnasium environment returns them), actions (N, 3), rewards (N,), terminations = success on the last
 step, truncations = the last step of an unsuccessful demonstration. The dataset's environment spec is
 ``env_id`` with the demonstrations' EnvConfig as keyword arguments, so
-``dataset.recover_environment()`` builds the environment they were recorded in. Nothing is downloaded:
+``dataset.recover_environment()`` builds the environment they were recorded in (6-DOF demonstrations:
+``hapticsim/PipeInsertion6D-v0`` when `env_id` is left at the 3-DOF default, actions (N, 6), the environment's
+own scalar-distance layout only). Nothing is downloaded:
 the dataset is written under ``data_path`` (or ``$MINARI_DATASETS_PATH``, else ``~/.minari/datasets``).
 """
 
@@ -18,9 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from hapticsim.demos.codec import TASK_6D
 from hapticsim.demos.dataset import Demonstration, _as_demonstrations
 
 DEFAULT_ENV_ID = "hapticsim/PipeInsertion-v0"
+DEFAULT_ENV_ID_6D = "hapticsim/PipeInsertion6D-v0"
 
 
 def _import_minari() -> Any:
@@ -46,10 +50,17 @@ def export_minari(demos: Iterable[Demonstration] | str | os.PathLike[str], datas
     demonstrations = _as_demonstrations(demos)
     if not demonstrations:
         raise ValueError("export_minari: no demonstrations given")
-    config = {**demonstrations[0].env_config, "obs_mode": obs_mode, "distance_obs": distance_obs}
+    config = {**demonstrations[0].env_config, "obs_mode": obs_mode, "distance_obs": distance_obs,
+              "task": demonstrations[0].task}
     for demo in demonstrations:
         demo.check_compatible(config)
-    kwargs = {k: v for k, v in config.items()}
+    kwargs = {k: v for k, v in config.items() if k != "task"}
+    if demonstrations[0].task == TASK_6D:
+        if distance_obs != "scalar":
+            raise ValueError(f"distance_obs: the 6-DOF environment observes the scalar distance only, not "
+                             f"{distance_obs!r} (a Minari dataset must match its environment)")
+        kwargs.pop("distance_obs")
+        env_id = DEFAULT_ENV_ID_6D if env_id == DEFAULT_ENV_ID else env_id
     env = gym.make(env_id, **kwargs)
     buffers = []
     for i, demo in enumerate(demonstrations):
