@@ -5,11 +5,13 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import socket
 import struct
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -206,3 +208,77 @@ def test_device_client_renders_zero_when_the_simulation_stops_answering() -> Non
     finally:
         client.close()
         silent.close()
+
+
+def _realtime_allowed() -> bool:
+    """Whether this process may use SCHED_FIFO (probed on a scratch thread: Linux applies it per thread)."""
+    result: list[bool] = []
+
+    def probe() -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+            result.append(True)
+        except OSError:
+            result.append(False)
+
+    t = threading.Thread(target=probe)
+    t.start()
+    t.join()
+    return result[0]
+
+
+_REALTIME_SCRIPT = """
+import json, logging
+from hapticsim.dci.bridge import BridgeParams, BridgeServer
+from hapticsim.dci.teleop import TeleopSession
+records = []
+class Keep(logging.Handler):
+    def emit(self, record):
+        records.append(record.getMessage())
+logging.getLogger("hapticsim.dci").addHandler(Keep())
+session = TeleopSession(condition="fixed", out_dir={out!r}, realtime=True, realtime_priority=20)
+server = BridgeServer(session, BridgeParams(port=0, realtime_priority=21))
+session.set_target(session.frame().tip_position_m)
+for _ in range(3):
+    session.step()
+stats = session.loop.stats
+print(json.dumps({{"loop": stats.realtime_priority_applied, "loop_refusal": stats.realtime_priority_refusal,
+                  "ticks": stats.ticks, "receiver": server.receiver_scheduling.applied,
+                  "receiver_refusal": server.receiver_scheduling.refusal, "warnings": records}}))
+server.close()
+session.close()
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="SCHED_FIFO and setpriv are Linux")
+def test_realtime_priority_takes_effect_or_is_refused_with_one_warning_each(tmp_path) -> None:
+    # Where allowed (this process), both threads run at SCHED_FIFO and nothing is logged.
+    script = _REALTIME_SCRIPT.format(out=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True)
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    allowed = _realtime_allowed()
+    assert report["ticks"] == 3 * 20
+    assert report["loop"] is allowed and report["receiver"] is allowed, report
+    assert (report["loop_refusal"] == "" and report["receiver_refusal"] == "") is allowed, report
+    if allowed:
+        assert report["warnings"] == [], report
+    # Without CAP_SYS_NICE and with RLIMIT_RTPRIO 0 the OS refuses: one warning from each, and the loop runs.
+    if shutil.which("setpriv") is None or shutil.which("prlimit") is None:
+        pytest.skip("setpriv/prlimit (util-linux) not installed: the refusal is tested in C++ only")
+    out = subprocess.run(["prlimit", "--rtprio=0", "setpriv", "--bounding-set", "-sys_nice", sys.executable, "-c",
+                          script], capture_output=True, text=True, timeout=120, check=True)
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    assert report["ticks"] == 3 * 20 and report["loop"] is False and report["receiver"] is False, report
+    assert "SCHED_FIFO priority 20 refused" in report["loop_refusal"], report
+    assert "SCHED_FIFO priority 21 refused" in report["receiver_refusal"], report
+    warnings = report["warnings"]
+    assert len(warnings) == 2, warnings  # once each, not once per step
+    assert any(w.startswith("device bridge: receive thread SCHED_FIFO priority 21 refused") for w in warnings)
+    assert any(w.startswith("haptic loop: SCHED_FIFO priority 20 refused") for w in warnings)
+
+
+def test_a_bad_realtime_priority_is_rejected_naming_the_field(tmp_path) -> None:
+    with pytest.raises(ValueError, match="realtime_priority"):
+        BridgeParams(port=0, realtime_priority=100)
+    with pytest.raises(ValueError, match="realtime_priority"):
+        TeleopSession(condition="fixed", out_dir=tmp_path, realtime=True, realtime_priority=-1)

@@ -23,10 +23,12 @@ void BindDci(py::module_& m) {
   BindResult<FeedbackFlags>(m, "FeedbackFlags", "What the safety rules did to one tick's feedback (read-only).");
   BindResult<BridgeCounters>(m, "BridgeCounters", "What the device bridge did with the datagrams (read-only).");
   BindResult<DeviceInput>(m, "DeviceInput", "The device bridge's newest accepted device state (read-only).");
+  BindResult<RealtimeScheduling>(m, "RealtimeScheduling",
+                                 "What became of a thread's request for SCHED_FIFO scheduling (read-only).");
 
   py::class_<DeviceBridgeParams>(m, "DeviceBridgeParams", "Device bridge options: address and the safety bounds.")
       .def(py::init([](const std::string& host, int port, double max_age_s, double watchdog_s, double max_position_m,
-                       double max_speed_m_per_s) {
+                       double max_speed_m_per_s, int realtime_priority) {
              DeviceBridgeParams p;
              p.host = host;
              p.port = port;
@@ -34,6 +36,7 @@ void BindDci(py::module_& m) {
              p.watchdog_s = watchdog_s;
              p.max_position_m = max_position_m;
              p.max_speed_m_per_s = max_speed_m_per_s;
+             p.realtime_priority = realtime_priority;
              p.Validate();
              return p;
            }),
@@ -41,17 +44,21 @@ void BindDci(py::module_& m) {
            py::arg("max_age_s") = DeviceBridgeParams().max_age_s,
            py::arg("watchdog_s") = DeviceBridgeParams().watchdog_s,
            py::arg("max_position_m") = DeviceBridgeParams().max_position_m,
-           py::arg("max_speed_m_per_s") = DeviceBridgeParams().max_speed_m_per_s)
+           py::arg("max_speed_m_per_s") = DeviceBridgeParams().max_speed_m_per_s,
+           py::arg("realtime_priority") = DeviceBridgeParams().realtime_priority)
       .def_readonly("host", &DeviceBridgeParams::host, "IPv4 address bound")
       .def_readonly("port", &DeviceBridgeParams::port, "UDP port asked for (0 = any free port)")
       .def_readonly("max_age_s", &DeviceBridgeParams::max_age_s, "older datagrams are ignored (s)")
       .def_readonly("watchdog_s", &DeviceBridgeParams::watchdog_s, "silence that releases the input (s)")
       .def_readonly("max_position_m", &DeviceBridgeParams::max_position_m, "|position| bound (m)")
-      .def_readonly("max_speed_m_per_s", &DeviceBridgeParams::max_speed_m_per_s, "|velocity| bound (m/s)");
+      .def_readonly("max_speed_m_per_s", &DeviceBridgeParams::max_speed_m_per_s, "|velocity| bound (m/s)")
+      .def_readonly("realtime_priority", &DeviceBridgeParams::realtime_priority,
+                    "the receive thread's SCHED_FIFO priority (1..99; 0 = normal scheduling)");
 
   py::class_<DeviceBridge>(m, "DeviceBridge",
-                           "The simulation side of the UDP device bridge; answered by the thread running the "
-                           "HapticLoop it is attached to (HapticLoop.attach_bridge).")
+                           "The simulation side of the UDP device bridge: its receive thread (start_receiver) "
+                           "answers each datagram at once with the reply the attached HapticLoop sets every tick; "
+                           "without one, the loop's thread answers (HapticLoop.attach_bridge).")
       .def(py::init<const DeviceBridgeParams&>(), py::arg("params"))
       .def_property_readonly("port", &DeviceBridge::port, "the bound UDP port")
       .def_property_readonly("params", &DeviceBridge::params)
@@ -66,18 +73,25 @@ void BindDci(py::module_& m) {
                                                                  std::chrono::duration<double>(seconds)));
           },
           py::arg("seconds"),
-          "Answer datagrams for `seconds` (>= 0) with the current reply, releasing the GIL. For a bridge "
-          "not attached to a running loop; an attached one is answered by the loop's thread.")
+          "Answer datagrams for `seconds` (>= 0) with the current reply, releasing the GIL (only waits while "
+          "the receive thread runs). For a bridge with no receive thread and no running loop.")
       .def(
           "set_reply",
           [](DeviceBridge& bridge, const ArrayLike& force, std::uint32_t flags) {
             bridge.SetReply(ToVector3(force, "force_n"), flags);
           },
           py::arg("force_n"), py::arg("flags") = 0, "What the following replies carry: force (3,) N and flags.")
-      .def("start_standby", &DeviceBridge::StartStandby,
-           "Start the standby thread (idempotent): it answers whenever the attached loop is not stepping or "
-           "idling (between two steps, or with no loop at all).")
-      .def_property_readonly("standby_running", &DeviceBridge::standby_running)
+      .def(
+          "start_receiver",
+          [](DeviceBridge& bridge) {
+            py::gil_scoped_release release;
+            bridge.StartReceiver();
+          },
+          "Start the receive thread (idempotent): it answers every datagram at once, at SCHED_FIFO "
+          "params.realtime_priority when > 0 and the OS allows it (see receiver_scheduling).")
+      .def_property_readonly("receiver_running", &DeviceBridge::receiver_running)
+      .def_property_readonly("receiver_scheduling", &DeviceBridge::receiver_scheduling,
+                             "RealtimeScheduling of the receive thread (final once start_receiver returned)")
       .def("reset_answer_times", &DeviceBridge::ResetAnswerTimes,
            "Clear the arrival-to-reply times (counters.answer_*); any thread.")
       .def("close", &DeviceBridge::Close, "Close the socket (idempotent).")
@@ -87,25 +101,31 @@ void BindDci(py::module_& m) {
   py::class_<HapticLoopParams>(m, "HapticLoopParams",
                                "Haptic loop options: real-time pacing and the feedback safety limits.")
       .def(py::init(
-               [](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick, double tick_budget_s) {
+               [](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick, double tick_budget_s,
+                  int realtime_priority) {
                  HapticLoopParams p;
                  p.realtime = realtime;
                  p.feedback_limit_n = feedback_limit_n;
                  p.feedback_rate_limit_n_per_tick = feedback_rate_limit_n_per_tick;
                  p.tick_budget_s = tick_budget_s;
+                 p.realtime_priority = realtime_priority;
                  p.Validate();
                  return p;
                }),
            py::kw_only(), py::arg("realtime") = HapticLoopParams().realtime,
            py::arg("feedback_limit_n") = HapticLoopParams().feedback_limit_n,
            py::arg("feedback_rate_limit_n_per_tick") = HapticLoopParams().feedback_rate_limit_n_per_tick,
-           py::arg("tick_budget_s") = HapticLoopParams().tick_budget_s)
+           py::arg("tick_budget_s") = HapticLoopParams().tick_budget_s,
+           py::arg("realtime_priority") = HapticLoopParams().realtime_priority)
       .def_readwrite("realtime", &HapticLoopParams::realtime, "pace ticks at the task's dt_s (1 kHz)")
       .def_readwrite("feedback_limit_n", &HapticLoopParams::feedback_limit_n, "max |rendered force| (N), > 0")
       .def_readwrite("feedback_rate_limit_n_per_tick", &HapticLoopParams::feedback_rate_limit_n_per_tick,
                      "max |change| of the rendered force per tick (N), > 0")
       .def_readwrite("tick_budget_s", &HapticLoopParams::tick_budget_s,
                      "compute budget of one tick (s), > 0; a real-time tick over it renders zero")
+      .def_readwrite("realtime_priority", &HapticLoopParams::realtime_priority,
+                     "SCHED_FIFO priority of the stepping thread inside step/idle in real time (1..99; 0 = "
+                     "normal scheduling); a refusal is reported in stats, never raised")
       .def("validate", &HapticLoopParams::Validate, "Raise ValueError naming the first bad field.");
 
   m.def(
@@ -177,8 +197,9 @@ void BindDci(py::module_& m) {
       .def(
           "attach_bridge", [](HapticLoop& loop, DeviceBridge& bridge) { loop.AttachBridge(&bridge); },
           py::arg("bridge"), py::keep_alive<1, 2>(),
-          "Answer `bridge` (a DeviceBridge) from the thread that steps this loop: while waiting for each tick "
-          "and in idle(). Call between steps only.")
+          "Set `bridge`'s reply (a DeviceBridge) to every tick's rendered force; unless its receive thread runs, "
+          "also answer it from the thread that steps this loop (while waiting for each tick and in idle()). "
+          "Call between steps only.")
       .def(
           "detach_bridge", [](HapticLoop& loop) { loop.AttachBridge(nullptr); },
           "Stop answering the attached bridge (if any). Call between steps only.")
@@ -189,8 +210,8 @@ void BindDci(py::module_& m) {
             loop.Idle(seconds);
           },
           py::arg("seconds"),
-          "Wait `seconds` of wall-clock time without stepping (GIL released), answering the attached bridge "
-          "with zero force and DeviceBridge.FLAG_NOT_STEPPING.")
+          "Wait `seconds` of wall-clock time without stepping (GIL released); the attached bridge answers "
+          "zero force and DeviceBridge.FLAG_NOT_STEPPING meanwhile.")
       .def("reset_stats", &HapticLoop::ResetStats,
            "Clear statistics, events, the real-time schedule and the feedback history.");
 }

@@ -106,6 +106,9 @@ struct Fields<TickStats> {
     v("compute_samples", &T::compute_samples, "tick computes measured (real time only)");
     v("median_compute_us", &T::median_compute_us, "median tick compute (us, 1 us resolution; 0 when none)");
     v("p99_compute_us", &T::p99_compute_us, "99th percentile tick compute (us, 1 us resolution)");
+    v("realtime_priority_applied", &T::realtime_priority_applied,
+      "a real-time step ran at SCHED_FIFO realtime_priority and none was refused");
+    v("realtime_priority_refusal", &T::realtime_priority_refusal, "the OS's first refusal ('' when none)");
   }
 };
 
@@ -152,6 +155,17 @@ struct Fields<TickEvent> {
     v("tick", &T::tick, "tick index since the last reset_stats");
     v("kind", &T::kind, "'overrun' or 'non_finite'");
     v("value", &T::value, "overrun: compute time (us); non_finite: 0");
+  }
+};
+
+template <>
+struct Fields<RealtimeScheduling> {
+  template <typename V>
+  static void Visit(V&& v) {
+    using T = RealtimeScheduling;
+    v("requested_priority", &T::requested_priority, "SCHED_FIFO priority asked for (0 = normal scheduling)");
+    v("applied", &T::applied, "the thread runs at it");
+    v("refusal", &T::refusal, "the OS's message when it refused ('' otherwise)");
   }
 };
 

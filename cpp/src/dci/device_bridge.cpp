@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <limits>
 #include <stdexcept>
 #include <thread>
@@ -91,6 +92,7 @@ void DeviceBridgeParams::Validate() const {
   RequirePositive("watchdog_s", watchdog_s);
   RequirePositive("max_position_m", max_position_m);
   RequirePositive("max_speed_m_per_s", max_speed_m_per_s);
+  RequireRealtimePriority("realtime_priority", realtime_priority);
 }
 
 DeviceBridge::DeviceBridge(const DeviceBridgeParams& params) : params_(params) {
@@ -117,51 +119,82 @@ DeviceBridge::DeviceBridge(const DeviceBridgeParams& params) : params_(params) {
   socklen_t len = sizeof addr;
   getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
   port_ = ntohs(addr.sin_port);
+  if (pipe(wake_fds_) != 0) {
+    const std::string error = std::strerror(errno);
+    close(fd_);
+    fd_ = -1;
+    throw std::runtime_error(where + ": wake-up pipe: " + error);
+  }
+  for (const int fd : wake_fds_) fcntl(fd, F_SETFL, fcntl(fd, F_GETFL, 0) | O_NONBLOCK);
 }
 
 DeviceBridge::~DeviceBridge() { Close(); }
 
 void DeviceBridge::Close() {
   {
-    std::lock_guard<std::mutex> lock(standby_mutex_);
-    stop_standby_ = true;
-  }
-  standby_cv_.notify_all();
-  if (standby_.joinable() && standby_.get_id() != std::this_thread::get_id()) standby_.join();
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (fd_ >= 0) close(fd_);
-  fd_ = -1;
-}
-
-void DeviceBridge::StartStandby() {
-  std::lock_guard<std::mutex> lock(standby_mutex_);
-  if (standby_.joinable() || stop_standby_) return;
-  standby_ = std::thread([this] { StandbyLoop(); });
-}
-
-void DeviceBridge::SetLoopPresent(bool present) {
-  {
-    std::lock_guard<std::mutex> lock(standby_mutex_);
-    loop_present_ = present;
-  }
-  if (!present) {
-    standby_cv_.notify_all();
-  } else {
-    std::lock_guard<std::mutex> service(service_mutex_);  // wait for a standby slice under way to end
-  }
-}
-
-void DeviceBridge::StandbyLoop() {
-  while (true) {
-    {
-      std::unique_lock<std::mutex> lock(standby_mutex_);
-      standby_cv_.wait(lock, [this] { return stop_standby_ || !loop_present_; });
-      if (stop_standby_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_receiver_ = true;
+    if (wake_fds_[1] >= 0) {
+      const unsigned char byte = 1;
+      [[maybe_unused]] const ssize_t n = write(wake_fds_[1], &byte, 1);  // the pipe is empty: cannot fail
     }
-    // Short slices, so a returning loop gets the socket back quickly; each slice still answers
-    // every datagram the moment it arrives.
-    std::lock_guard<std::mutex> service(service_mutex_);
-    ServiceLocked(Clock::now() + std::chrono::microseconds(kStandbySliceUs));
+  }
+  if (receiver_.joinable() && receiver_.get_id() != std::this_thread::get_id()) receiver_.join();
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (int* fd : {&fd_, &wake_fds_[0], &wake_fds_[1]}) {
+    if (*fd >= 0) close(*fd);
+    *fd = -1;
+  }
+}
+
+void DeviceBridge::StartReceiver() {
+  std::promise<void> scheduled;
+  std::future<void> ready = scheduled.get_future();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (receiver_started_ || stop_receiver_) return;
+    receiver_started_ = true;
+    receiver_ = std::thread([this, scheduled = std::move(scheduled)]() mutable {
+      const RealtimeScheduling s = SetCurrentThreadRealtime(params_.realtime_priority);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        receiver_scheduling_ = s;
+      }
+      scheduled.set_value();
+      ReceiveLoop();
+    });
+  }
+  ready.wait();
+}
+
+bool DeviceBridge::receiver_running() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return receiver_started_ && !stop_receiver_;
+}
+
+RealtimeScheduling DeviceBridge::receiver_scheduling() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return receiver_scheduling_;
+}
+
+void DeviceBridge::ReceiveLoop() {
+  while (true) {
+    int fd;
+    int wake;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stop_receiver_ || fd_ < 0) return;
+      fd = fd_;
+      wake = wake_fds_[0];
+      CheckWatchdog(Clock::now());
+    }
+    {
+      std::lock_guard<std::mutex> service(service_mutex_);
+      Drain(fd);
+    }
+    // Sleeps until a datagram arrives or Close wakes it (EINTR just loops).
+    pollfd p[2] = {{fd, POLLIN, 0}, {wake, POLLIN, 0}};
+    poll(p, 2, -1);
   }
 }
 
@@ -209,12 +242,15 @@ void DeviceBridge::ResetAnswerTimes() {
 }
 
 void DeviceBridge::ServiceUntil(Clock::time_point deadline) {
+  if (receiver_running()) {  // the receive thread answers
+    std::this_thread::sleep_until(deadline);
+    return;
+  }
   std::lock_guard<std::mutex> service(service_mutex_);
   ServiceLocked(deadline);
 }
 
 void DeviceBridge::ServiceLocked(Clock::time_point deadline) {
-  unsigned char buffer[2048];
   while (true) {
     int fd;
     {
@@ -226,36 +262,40 @@ void DeviceBridge::ServiceLocked(Clock::time_point deadline) {
       std::this_thread::sleep_until(deadline);
       return;
     }
-    // Drain what is waiting, answering each datagram as it is read.
-    while (true) {
-      sockaddr_in from{};
-      iovec iov{buffer, sizeof buffer};
-      alignas(cmsghdr) unsigned char control[128];
-      msghdr msg{};
-      msg.msg_name = &from;
-      msg.msg_namelen = sizeof from;
-      msg.msg_iov = &iov;
-      msg.msg_iovlen = 1;
-      msg.msg_control = control;
-      msg.msg_controllen = sizeof control;
-      const ssize_t n = recvmsg(fd, &msg, 0);
-      if (n < 0) break;  // EAGAIN (nothing left) or an error: nothing to answer
-      std::int64_t arrived_ns = -1;
-#ifdef SCM_TIMESTAMPNS
-      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-          timespec ts;
-          std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
-          arrived_ns = static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-        }
-      }
-#endif
-      if (arrived_ns < 0) arrived_ns = RealtimeNs();
-      Handle(buffer, static_cast<long>(n), &from, static_cast<unsigned>(msg.msg_namelen), Clock::now(), arrived_ns);
-    }
+    Drain(fd);
     if (!WaitReadable(fd, deadline)) {
       if (Clock::now() >= deadline) return;
     }
+  }
+}
+
+void DeviceBridge::Drain(int fd) {
+  unsigned char buffer[2048];
+  while (true) {
+    sockaddr_in from{};
+    iovec iov{buffer, sizeof buffer};
+    alignas(cmsghdr) unsigned char control[128];
+    msghdr msg{};
+    msg.msg_name = &from;
+    msg.msg_namelen = sizeof from;
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const ssize_t n = recvmsg(fd, &msg, 0);
+    if (n < 0) return;  // EAGAIN (nothing left) or an error: nothing to answer
+    std::int64_t arrived_ns = -1;
+#ifdef SCM_TIMESTAMPNS
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec ts;
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        arrived_ns = static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+      }
+    }
+#endif
+    if (arrived_ns < 0) arrived_ns = RealtimeNs();
+    Handle(buffer, static_cast<long>(n), &from, static_cast<unsigned>(msg.msg_namelen), Clock::now(), arrived_ns);
   }
 }
 

@@ -33,6 +33,7 @@ void HapticLoopParams::Validate() const {
   RequirePositive("feedback_limit_n", feedback_limit_n);
   RequirePositive("feedback_rate_limit_n_per_tick", feedback_rate_limit_n_per_tick);
   RequirePositive("tick_budget_s", tick_budget_s);
+  RequireRealtimePriority("realtime_priority", realtime_priority);
 }
 
 Eigen::Vector3d SafeFeedback(const Eigen::Vector3d& raw_force_n, const Eigen::Vector3d& previous_rendered_n,
@@ -70,6 +71,12 @@ void HapticLoop::LogEvent(const char* kind, double value) {
   if (events_.size() < kMaxLoggedEvents) events_.push_back(TickEvent{stats_.ticks, kind, value});
 }
 
+void HapticLoop::NoteScheduling(const RealtimeScheduling& scheduling) {
+  if (scheduling.requested_priority == 0) return;
+  if (!scheduling.applied && realtime_refusals_++ == 0) stats_.realtime_priority_refusal = scheduling.refusal;
+  stats_.realtime_priority_applied = realtime_refusals_ == 0;
+}
+
 void HapticLoop::ResetStats() {
   previous_feedback_.setZero();
   periods_us_.clear();
@@ -77,6 +84,7 @@ void HapticLoop::ResetStats() {
   events_.clear();
   stats_ = TickStats();
   stats_dirty_ = false;
+  realtime_refusals_ = 0;
   have_schedule_ = false;
   have_last_tick_start_ = false;
 }
@@ -97,35 +105,16 @@ const TickStats& HapticLoop::stats() const {
   return stats_;
 }
 
-namespace {
-
-// Marks the loop's thread present at a bridge for a scope (so its standby thread stays off).
-class Presence {
- public:
-  explicit Presence(DeviceBridge* bridge) : bridge_(bridge) {
-    if (bridge_ != nullptr) bridge_->SetLoopPresent(true);
-  }
-  ~Presence() {
-    if (bridge_ != nullptr) bridge_->SetLoopPresent(false);
-  }
-  Presence(const Presence&) = delete;
-  Presence& operator=(const Presence&) = delete;
-
- private:
-  DeviceBridge* bridge_;
-};
-
-}  // namespace
-
 void HapticLoop::Idle(double seconds) {
   RequireNonNegative("seconds", seconds);
   const Clock::time_point until = Clock::now() + Seconds(seconds);
-  if (bridge_ == nullptr) {
+  if (bridge_ != nullptr) bridge_->SetReply(Eigen::Vector3d::Zero(), DeviceBridge::kFlagNotStepping);
+  if (bridge_ == nullptr || bridge_->receiver_running()) {  // nothing for this thread to answer
     std::this_thread::sleep_until(until);
     return;
   }
-  Presence present(bridge_);
-  bridge_->SetReply(Eigen::Vector3d::Zero(), DeviceBridge::kFlagNotStepping);
+  const ScopedRealtime scheduling(params_.realtime ? params_.realtime_priority : 0);
+  NoteScheduling(scheduling.result());
   bridge_->ServiceUntil(until);
 }
 
@@ -147,7 +136,8 @@ void HapticLoop::Step(TaskState& state, const double* action, double* obs, StepR
   Clock::time_point slot_start;
   Clock::time_point tick_start;
   DeviceBridge* const bridge = bridge_;
-  Presence present(bridge);
+  const ScopedRealtime scheduling(realtime ? params_.realtime_priority : 0);
+  NoteScheduling(scheduling.result());
   if (bridge != nullptr) bridge->SetReply(previous_feedback_, 0);
   auto start_tick = [&](Clock::time_point at) {
     if (bridge != nullptr) {

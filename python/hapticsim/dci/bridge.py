@@ -2,13 +2,15 @@
 
 A device driver's 1 kHz loop (a Panda under impedance control, a Touch, a Falcon, a Force Dimension
 device) sends its handle's state and receives the force to render. The simulation side
-(:class:`BridgeServer`, the C++ ``DeviceBridge`` of ``hapticsim/dci/device_bridge.hpp``) is answered by
-the thread that runs the session's 1 kHz haptic loop: the loop waits for each tick's slot on the bridge's
-socket, answers each datagram the moment it arrives with the force rendered on the newest computed tick,
-and between episodes answers with zero force; while that thread is away between two decision steps (in
-Python, possibly waiting for the interpreter lock) a C++ standby thread answers in its place. The
-device's handle position is the operator's target of a :class:`~hapticsim.dci.teleop.TeleopSession` (the
-virtual coupling pulls the simulated handle towards it), read at the start of every decision step.
+(:class:`BridgeServer`, the C++ ``DeviceBridge`` of ``hapticsim/dci/device_bridge.hpp``) answers from its
+own receive thread: it blocks on the socket and answers each datagram the moment it arrives with the
+force the session's 1 kHz haptic loop rendered on its newest computed tick (the loop hands each tick's
+force to the bridge as soon as it is computed), whether the loop is computing a tick, waiting for the
+next one or back in Python between two decision steps; between episodes it answers zero force. With
+``realtime_priority`` > 0 the receive thread runs at SCHED_FIFO (where the OS refuses: one warning, normal
+priority; ``BridgeServer.receiver_scheduling`` says which). The device's handle position is the operator's
+target of a :class:`~hapticsim.dci.teleop.TeleopSession` (the virtual coupling pulls the simulated handle
+towards it), read at the start of every decision step.
 :class:`DeviceClient` is the reference device side: call :meth:`DeviceClient.exchange` once per tick of
 the device SDK's loop.
 
@@ -36,7 +38,7 @@ Layout, version 1 (``struct`` format strings, ``<`` = little-endian, no padding)
                       it resumes from the next decision step); bit 1: no episode is being stepped
                       (waiting for the first input, or the episode is over): zero force
 
-Safety on the simulation side (in C++, on the loop's thread). A datagram of the wrong size, magic,
+Safety on the simulation side (in C++, on the receive thread). A datagram of the wrong size, magic,
 version or kind, with a non-finite number, a position beyond ``max_position_m`` from the origin or a speed
 above ``max_speed_m_per_s`` is counted (``malformed`` / ``out_of_range``) and dropped. A packet whose seq
 is not newer than the last accepted one (duplicate, reordered) or that is older than ``max_age_s`` is
@@ -49,11 +51,15 @@ watchdog: the session's input is released (zero coupling force from its next dec
 datagram holds can raise in the loop.
 
 Force content: the loop's safe feedback of the newest computed tick (N, world), so the device gets a new
-1 kHz force sample in every reply, at most one tick behind the simulation.
+1 kHz force sample in every reply: while an episode is stepped, at most one tick (1 ms) behind the
+simulation; in the short gap between two decision steps (the loop's thread in Python, normally well under
+a millisecond) the last tick's force is held. A reply is sent the moment its STATE packet is read, not at
+the loop's next tick, so the round trip is the two sides' wake-ups and the loopback, not the tick period.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import select
 import socket
@@ -68,6 +74,8 @@ from hapticsim import _core
 
 if TYPE_CHECKING:
     from hapticsim.dci.teleop import TeleopSession
+
+logger = logging.getLogger("hapticsim.dci")
 
 MAGIC = b"HSBR"
 VERSION = 1
@@ -142,6 +150,7 @@ class BridgeParams:
     watchdog_s: float = 0.010
     max_position_m: float = 10.0
     max_speed_m_per_s: float = 10.0
+    realtime_priority: int = 0  # the receive thread's SCHED_FIFO priority, 1..99; 0 = normal scheduling
 
     def __post_init__(self) -> None:
         self.to_core()  # ValueError naming the first bad field
@@ -149,12 +158,14 @@ class BridgeParams:
     def to_core(self) -> _core.DeviceBridgeParams:
         return _core.DeviceBridgeParams(host=self.host, port=int(self.port), max_age_s=self.max_age_s,
                                         watchdog_s=self.watchdog_s, max_position_m=self.max_position_m,
-                                        max_speed_m_per_s=self.max_speed_m_per_s)
+                                        max_speed_m_per_s=self.max_speed_m_per_s,
+                                        realtime_priority=int(self.realtime_priority))
 
 
 class BridgeServer:
     """The simulation side (module docstring) for a :class:`~hapticsim.dci.teleop.TeleopSession`: binds the
-    socket and attaches it to the session, whose loop thread (:meth:`TeleopSession.start`) then answers it."""
+    socket, attaches it to the session (whose loop hands it every tick's force) and starts its receive
+    thread, which answers from then on."""
 
     def __init__(self, session: TeleopSession, params: BridgeParams | None = None) -> None:
         self.session = session
@@ -167,7 +178,15 @@ class BridgeServer:
         self._seen = 0
         self._trips = 0
         session.attach_device(self)
-        self.core.start_standby()  # answers while the loop's thread is away between steps
+        self.core.start_receiver()
+        scheduling = self.core.receiver_scheduling
+        if self.params.realtime_priority > 0 and not scheduling.applied:
+            logger.warning("device bridge: receive thread %s; it runs at normal priority", scheduling.refusal)
+
+    @property
+    def receiver_scheduling(self) -> _core.RealtimeScheduling:
+        """Whether the receive thread runs at SCHED_FIFO ``params.realtime_priority`` (or why not)."""
+        return self.core.receiver_scheduling
 
     @property
     def port(self) -> int:
@@ -204,7 +223,7 @@ class BridgeServer:
             session.set_target(np.asarray(state.position_m))
 
     def start(self) -> None:
-        """Nothing to start: the session's loop thread answers the device (kept for symmetry with close)."""
+        """Nothing to start: the receive thread runs from construction (kept for symmetry with close)."""
 
     def close(self) -> None:
         self.session.detach_device(self)

@@ -10,16 +10,20 @@ Each tick it calls :meth:`hapticsim.dci.bridge.DeviceClient.exchange` once, exac
 Between ticks it waits for the next slot either in ``select`` on the socket (``--wait select``, the
 default: reads each reply the moment the kernel wakes it) or spinning on non-blocking reads (``--wait
 spin``: no wake-up latency, one CPU busy), so the benchmark can show how much of the round trip is the
-device side's own scheduling.
+device side's own scheduling. ``--realtime-priority N`` runs the process at SCHED_FIFO N, as a device
+driver's 1 kHz loop runs (libfranka's, for one); where the OS refuses, it says so on stderr and in its
+report and runs at normal priority.
 
 At the end (``--duration`` s, or SIGTERM/SIGINT) it prints one JSON object: ticks, sent, received, lost,
-rtt_us_p50 / p99 / max, the late ticks (> 2 ms after their slot) and the final position.
+rtt_us_p50 / p99 / max, the late ticks (> 2 ms after their slot), the final position and whether the
+real-time priority took effect.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 import time
@@ -45,7 +49,26 @@ def goal_at(t: float, start: np.ndarray, mouth: np.ndarray, pad_depth_m: float, 
     return np.asarray(standoff + a * (deep - standoff), dtype=np.float64)
 
 
+def set_realtime_priority(priority: int) -> str | None:
+    """SCHED_FIFO `priority` (1..99) for this process; 0 changes nothing. None when it took effect (or was not
+    asked for), else the refusal (the caller runs on at normal priority)."""
+    if priority == 0:
+        return None
+    if not 1 <= priority <= 99:
+        raise ValueError(f"realtime_priority: must be in [0, 99] (0 = normal scheduling), got {priority}")
+    if not hasattr(os, "sched_setscheduler"):
+        return "SCHED_FIFO is not available on this system"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as e:
+        return f"SCHED_FIFO priority {priority} refused: {e.strerror}"
+    return None
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
+    refusal = set_realtime_priority(args.realtime_priority)
+    if refusal is not None:
+        print(f"bridge_hand: {refusal}; running at normal priority", file=sys.stderr, flush=True)
     client = DeviceClient(args.host, args.port)
     start = np.asarray(args.start, dtype=np.float64)
     mouth = np.asarray(args.mouth, dtype=np.float64)
@@ -86,7 +109,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             "rtt_us_p50": float(np.percentile(rtt, 50)) if len(rtt) else None,
             "rtt_us_p99": float(np.percentile(rtt, 99)) if len(rtt) else None,
             "rtt_us_max": float(rtt.max()) if len(rtt) else None, "late_ticks": late,
-            "final_position_m": x.tolist(), "wait": args.wait}
+            "final_position_m": x.tolist(), "wait": args.wait, "realtime_priority": args.realtime_priority,
+            "realtime_priority_applied": args.realtime_priority > 0 and refusal is None}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,6 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=6.0, help="seconds to run (default 6)")
     p.add_argument("--wait", choices=("select", "spin"), default="select",
                    help="between ticks: block in select (default) or spin on non-blocking reads")
+    p.add_argument("--realtime-priority", type=int, default=0,
+                   help="run at SCHED_FIFO with this priority, 1-99, as a device driver's loop does (default 0: "
+                        "normal scheduling)")
     p.add_argument("--mass", type=float, default=1.0, help="handle mass (kg)")
     p.add_argument("--arm-stiffness", type=float, default=400.0, help="arm spring (N/m)")
     p.add_argument("--arm-damping", type=float, default=40.0, help="arm damping (N s/m)")

@@ -48,12 +48,26 @@ ARRAY_KEYS: tuple[str, ...] = (
 )
 
 
-def loop_params(realtime: bool = False, params: _core.HapticLoopParams | None = None) -> _core.HapticLoopParams:
-    """A copy of `params` (default limits if None) with ``realtime`` set."""
+def loop_params(realtime: bool = False, params: _core.HapticLoopParams | None = None,
+                realtime_priority: int | None = None) -> _core.HapticLoopParams:
+    """A copy of `params` (default limits if None) with ``realtime`` set, and ``realtime_priority`` (the
+    stepping thread's SCHED_FIFO priority inside each step in real time, 1..99; 0 = normal scheduling) when
+    given."""
     base = params if params is not None else _core.HapticLoopParams()
+    priority = base.realtime_priority if realtime_priority is None else int(realtime_priority)
     return _core.HapticLoopParams(realtime=bool(realtime), feedback_limit_n=base.feedback_limit_n,
                                   feedback_rate_limit_n_per_tick=base.feedback_rate_limit_n_per_tick,
-                                  tick_budget_s=base.tick_budget_s)
+                                  tick_budget_s=base.tick_budget_s, realtime_priority=priority)
+
+
+def warn_if_realtime_refused(stats: _core.TickStats, params: _core.HapticLoopParams) -> bool:
+    """Log one warning when a real-time loop asked for SCHED_FIFO and the OS refused; True when it did."""
+    if not (params.realtime and params.realtime_priority > 0) or stats.realtime_priority_applied \
+            or not stats.realtime_priority_refusal:
+        return False
+    logger.warning("haptic loop: %s; the loop runs at normal priority (a busy machine can then delay its ticks)",
+                   stats.realtime_priority_refusal)
+    return True
 
 
 def append_observation(rows: dict[str, list[Any]], loop: _core.HapticLoop, state: _core.TaskState,
@@ -143,6 +157,7 @@ def run_demonstration(env: PipeInsertionEnv, operator: SimulatedExpertOperator, 
             break
 
     stats = tick_stats_meta(loop.stats, bool(params.realtime))
+    warn_if_realtime_refused(loop.stats, params)
     for event in loop.events:
         logger.warning("haptic loop: %s at tick %d (%.1f us): rendered zero force", event.kind, event.tick,
                        event.value)
@@ -164,13 +179,15 @@ def run_demonstration(env: PipeInsertionEnv, operator: SimulatedExpertOperator, 
 
 def tick_stats_meta(stats: _core.TickStats, realtime: bool) -> dict[str, Any]:
     """The ``tick_stats`` meta of a demonstration file (keys of format version 1: periods as ``*_us``; tick
-    compute percentiles ``median_compute_us`` / ``p99_compute_us`` with 1 us resolution)."""
+    compute percentiles ``median_compute_us`` / ``p99_compute_us`` with 1 us resolution;
+    ``realtime_priority_applied`` whether the loop's thread ran at SCHED_FIFO)."""
     return {"ticks": stats.ticks, "periods": stats.periods, "median_us": stats.median_period_us,
             "p99_us": stats.p99_period_us, "max_us": stats.max_period_us, "overruns": stats.overruns,
             "non_finite_events": stats.non_finite_events, "clamped_ticks": stats.clamped_ticks,
             "rate_limited_ticks": stats.rate_limited_ticks, "max_compute_us": stats.max_compute_us,
             "compute_samples": stats.compute_samples, "median_compute_us": stats.median_compute_us,
-            "p99_compute_us": stats.p99_compute_us, "realtime": realtime}
+            "p99_compute_us": stats.p99_compute_us, "realtime_priority_applied": stats.realtime_priority_applied,
+            "realtime": realtime}
 
 
 def _make_params(realtime: bool, params: _core.HapticLoopParams | None) -> _core.HapticLoopParams:

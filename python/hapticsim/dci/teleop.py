@@ -20,8 +20,16 @@ watchdog act on the rendered force as in :mod:`hapticsim.dci.loop`.
 
 Threading: :meth:`TeleopSession.start` runs the loop in its own thread in real time (the C++
 ``HapticLoop`` paces its 1 kHz ticks and releases the GIL while it does); inputs may come from any thread
-at any rate. Without :meth:`start`, :meth:`TeleopSession.step` runs one decision step synchronously (in
-simulated time unless ``realtime``), which the tests use.
+at any rate. ``realtime_priority`` (1..99; None or 0 = normal scheduling, the default) runs that thread at
+SCHED_FIFO for its whole life in real time: inside every decision step (the C++ loop), so a browser or a
+device process on the same cores cannot preempt a tick, and between steps too, where it runs Python and
+must take the interpreter lock back from the viewer's threads (at normal priority it would also wait behind
+every runnable process for a CPU there; README, teleoperation figures). The lock can still keep it waiting
+while a viewer thread holding it waits for a CPU; the loop's schedule then resynchronises (ticks are
+skipped, never bunched). Where the OS refuses, one warning is logged (``hapticsim.dci``) and the loop runs
+at normal priority (the tick statistics' ``realtime_priority_applied`` says which). Without :meth:`start`,
+:meth:`TeleopSession.step` runs one decision step synchronously (in simulated time unless ``realtime``),
+which the tests use.
 
 Episodes and recording. An episode does not run until its first target arrives (a person may look at the scene
 first; nothing is stepped, so the recording starts when the operator does). :meth:`new_episode` starts a
@@ -54,7 +62,7 @@ import numpy as np
 
 from hapticsim import _core
 from hapticsim.dci.device import SimulatedPandaDevice
-from hapticsim.dci.loop import ARRAY_KEYS, _to_arrays, append_observation, loop_params
+from hapticsim.dci.loop import ARRAY_KEYS, _to_arrays, append_observation, loop_params, warn_if_realtime_refused
 from hapticsim.demos.format import write_demonstration
 from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion import PipeInsertionEnv, info_from_step
@@ -136,7 +144,8 @@ class TeleopSession:
                  out_dir: str | os.PathLike[str] = "demos", seed: int = 0,
                  coupling: CouplingParams | None = None, loop: _core.HapticLoopParams | None = None,
                  realtime: bool = False, input_kind: str = "browser-gizmo",
-                 clock: Callable[[], float] = time.monotonic, with_rays: bool = False) -> None:
+                 clock: Callable[[], float] = time.monotonic, with_rays: bool = False,
+                 realtime_priority: int | None = None) -> None:
         base = config if config is not None else EnvConfig()
         if condition is not None:
             base = dataclasses.replace(base, condition=normalize_condition(condition))
@@ -144,7 +153,9 @@ class TeleopSession:
         self.env = PipeInsertionEnv(config=self.config)
         self.coupling = coupling if coupling is not None else CouplingParams()
         self.realtime = bool(realtime)
-        self.loop = _core.HapticLoop(self.env.task, loop_params(realtime=self.realtime, params=loop))
+        self.loop = _core.HapticLoop(self.env.task, loop_params(realtime=self.realtime, params=loop,
+                                                                realtime_priority=realtime_priority))
+        self._scheduling_checked = False
         self.device = SimulatedPandaDevice(self.env)
         self.out_dir = Path(out_dir)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -314,6 +325,9 @@ class TeleopSession:
             self.device.set_operator_force(applied)
             _, reward, terminated, truncated, info, feedback = self.loop.step(state, action)
             feedback = np.asarray(feedback)
+            if not self._scheduling_checked:  # a refused real-time priority is said once per session
+                self._scheduling_checked = True
+                warn_if_realtime_refused(self.loop.stats, self.loop.params)
             self._force = applied
             self.env._last_info = info_from_step(info, terminated, truncated)
             self.env._last_reward = float(reward)
@@ -412,9 +426,9 @@ class TeleopSession:
         self._thread.start()
 
     def attach_device(self, device: Any) -> None:
-        """Let this session's loop thread answer `device` (a :class:`~hapticsim.dci.bridge.BridgeServer`):
-        while the loop waits for its ticks and while it idles; ``device.update(self)`` runs at every decision
-        step (and every idle millisecond) to take its input."""
+        """Hand `device` (a :class:`~hapticsim.dci.bridge.BridgeServer`) every tick's rendered force (zero
+        while idling) for its receive thread's replies; ``device.update(self)`` runs at every decision step
+        (and every idle millisecond) to take its input."""
         with self._lock:
             self._device = device
             self.loop.attach_bridge(device.core)
@@ -436,6 +450,15 @@ class TeleopSession:
             self.loop.idle(seconds)
 
     def _run(self) -> None:
+        priority = int(self.loop.params.realtime_priority)
+        if self.realtime and priority > 0 and hasattr(os, "sched_setscheduler"):
+            # The whole thread, not only the C++ steps: between two steps it must take the interpreter lock
+            # back the moment it is released (see the module docstring). Linux applies this to the calling
+            # thread only. A refusal is not an error: the loop's statistics report it and step() warns once.
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            except OSError:
+                pass
         while not self._stop.is_set():
             if self.waiting_for_input:
                 self._idle(0.001)  # wait for the first target (the device's first packet arms the episode)

@@ -20,6 +20,11 @@ from typing import Any
 # Python hands the GIL between threads every 5 ms by default; the haptic loop's thread waits for it between
 # decision steps, so the teleop process asks for 0.5 ms (the loop, the bridge and the page share one process).
 SWITCH_INTERVAL_S = 0.0005
+# teleop's real-time priority: tried by default (a person at a device should get a 1 kHz loop that a browser
+# on the same cores cannot preempt), falling back to normal scheduling with one warning where the OS refuses;
+# below the kernel's threaded interrupt handlers (SCHED_FIFO 50), so the interrupts that deliver a device's
+# packets still come first.
+TELEOP_REALTIME_PRIORITY = 40
 
 
 def _add_server_args(p: argparse.ArgumentParser) -> None:
@@ -64,6 +69,10 @@ def add_teleop_parser(sub: argparse._SubParsersAction[Any]) -> argparse.Argument
                         help="also accept a physical device through the UDP bridge on this port of --device-host "
                              "(see hapticsim.dci.bridge; the gizmo still works)")
     teleop.add_argument("--device-host", default="127.0.0.1", help="bridge address (default 127.0.0.1)")
+    teleop.add_argument("--realtime-priority", type=int, default=TELEOP_REALTIME_PRIORITY,
+                        help="SCHED_FIFO priority (1-99) of the haptic loop's thread inside each step and of the "
+                             "device bridge's receive thread; 0 = normal scheduling (default "
+                             f"{TELEOP_REALTIME_PRIORITY}; where the OS refuses, a warning and normal priority)")
     _add_server_args(teleop)
     teleop.set_defaults(func=run_teleop)
     return teleop
@@ -141,12 +150,13 @@ def run_teleop(args: argparse.Namespace) -> int:
     config = EnvConfig() if args.max_steps is None else EnvConfig(max_episode_steps=args.max_steps)
     session = TeleopSession(config, condition=args.condition, out_dir=args.out, seed=args.seed, coupling=coupling,
                             realtime=True, input_kind="browser-gizmo" if args.device_port is None else "device-bridge",
-                            with_rays=args.rays)
+                            with_rays=args.rays, realtime_priority=args.realtime_priority)
     closers: list[Any] = []
     if args.device_port is not None:
         from hapticsim.dci.bridge import BridgeParams, BridgeServer
 
-        bridge = BridgeServer(session, BridgeParams(host=args.device_host, port=args.device_port))
+        bridge = BridgeServer(session, BridgeParams(host=args.device_host, port=args.device_port,
+                                                    realtime_priority=args.realtime_priority))
         bridge.start()
         closers.append(bridge.close)
         print(f"device bridge listening on udp://{bridge.address[0]}:{bridge.port} (layout: hapticsim.dci.bridge)",

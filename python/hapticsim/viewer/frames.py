@@ -23,7 +23,7 @@ from hapticsim import _core
 
 TICK_STAT_FIELDS = ("ticks", "periods", "median_us", "p99_us", "max_us", "overruns", "non_finite_events",
                     "clamped_ticks", "rate_limited_ticks", "max_compute_us", "compute_samples", "median_compute_us",
-                    "p99_compute_us")
+                    "p99_compute_us", "realtime_priority_applied")
 
 
 def field(result: Any, name: str, default: Any = None) -> Any:

@@ -1,11 +1,13 @@
 // The device bridge's simulation side (issue 12, section 3): the datagram layout, the safety rules
-// (malformed, out of range, stale, the watchdog), and the haptic loop's thread answering a device
-// with each tick's rendered force.
+// (malformed, out of range, stale, the watchdog), the receive thread answering at once with the
+// newest rendered force, and the haptic loop's thread answering a device without one.
 #include "hapticsim/dci/device_bridge.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sched.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
 #include <sys/time.h>
 #include <unistd.h>
 
@@ -21,6 +23,7 @@
 #include <vector>
 
 #include "hapticsim/dci/haptic_loop.hpp"
+#include "realtime_test_util.hpp"
 #include "test_util.hpp"
 
 namespace hapticsim {
@@ -274,32 +277,75 @@ TEST(DeviceBridge, OneDeviceAtATimeAndARestartedDriverIsAcceptedAfterTheWatchdog
   EXPECT_EQ(bridge.Input().position_m, Eigen::Vector3d(0.3, 0, 0));
 }
 
-TEST(DeviceBridge, TheStandbyThreadAnswersOnlyWhileTheLoopIsAway) {
+TEST(DeviceBridge, TheReceiveThreadAnswersEachDatagramAtOnceWithTheLatestReply) {
   DeviceBridgeParams params = AnyPort();
   params.watchdog_s = 1.0;
-  params.max_age_s = 1.0;  // the datagram held below is not stale when it is finally read
   DeviceBridge bridge(params);
-  bridge.SetReply(Eigen::Vector3d(0.0, 0.0, 2.0), 0);
-  bridge.StartStandby();
-  bridge.StartStandby();  // idempotent
-  EXPECT_TRUE(bridge.standby_running());
+  EXPECT_FALSE(bridge.receiver_running());
+  bridge.StartReceiver();
+  bridge.StartReceiver();  // idempotent
+  EXPECT_TRUE(bridge.receiver_running());
+  const RealtimeScheduling s = bridge.receiver_scheduling();
+  EXPECT_EQ(s.requested_priority, 0);  // normal scheduling asked: nothing applied, nothing refused
+  EXPECT_FALSE(s.applied);
+  EXPECT_TRUE(s.refusal.empty());
   Device device(bridge.port());
   device.SetTimeout(500);
   const Eigen::Vector3d p(0.1, 0, 0), zero = Eigen::Vector3d::Zero();
-  device.Send(State(1, NowNs(), p, zero));
   Reply r;
-  ASSERT_TRUE(device.Receive(&r));  // nobody present: the standby answers
-  EXPECT_EQ(r.force_n, Eigen::Vector3d(0.0, 0.0, 2.0));
-  bridge.SetLoopPresent(true);  // the loop's thread is here (but not servicing): the standby keeps off
-  device.Send(State(2, NowNs(), p, zero));
+  // Nobody services: the receive thread answers, each time with the reply set last.
+  for (std::uint32_t seq = 1; seq <= 20; ++seq) {
+    const Eigen::Vector3d force(0.5 * seq, -1.0, 2.0);
+    bridge.SetReply(force, 0);
+    device.Send(State(seq, NowNs(), p, zero));
+    ASSERT_TRUE(device.Receive(&r)) << seq;
+    EXPECT_EQ(r.echo_seq, seq);
+    EXPECT_EQ(r.force_n, force);
+    EXPECT_EQ(r.flags, seq == 1 ? DeviceBridge::kFlagWatchdog : 0u);
+  }
+  bridge.SetReply(zero, DeviceBridge::kFlagNotStepping);
+  device.Send(State(21, NowNs(), p, zero));
+  ASSERT_TRUE(device.Receive(&r));
+  EXPECT_EQ(r.flags, DeviceBridge::kFlagNotStepping);
+  EXPECT_TRUE(r.force_n.isZero(0.0));
+  // ServiceUntil only waits while the receive thread owns the socket.
+  const auto t0 = Clock::now();
+  bridge.ServiceUntil(t0 + std::chrono::milliseconds(3));
+  EXPECT_GE(Clock::now() - t0, std::chrono::milliseconds(3));
+  const BridgeCounters c = bridge.counters();
+  EXPECT_EQ(c.accepted, 21);
+  EXPECT_EQ(c.replies, 21);
+  EXPECT_EQ(c.answer_samples, 21);
+  // The safety rules hold on the receive thread too: a malformed datagram is counted, not answered.
+  device.Send({'H', 'S', 'B', 'R'});
   device.SetTimeout(50);
   EXPECT_FALSE(device.Receive(&r));
-  bridge.SetLoopPresent(false);  // away again: the waiting datagram is answered at once
+  EXPECT_EQ(bridge.counters().malformed, 1);
+  bridge.Close();  // wakes and joins the receive thread
+  EXPECT_FALSE(bridge.receiver_running());
+  bridge.StartReceiver();  // not after Close
+  EXPECT_FALSE(bridge.receiver_running());
+}
+
+TEST(DeviceBridge, TheReceiveThreadRunsAtTheRealtimePriorityOrReportsTheRefusal) {
+  DeviceBridgeParams params = AnyPort();
+  params.realtime_priority = 11;
+  DeviceBridge bridge(params);
+  bridge.StartReceiver();
+  const RealtimeScheduling s = bridge.receiver_scheduling();
+  EXPECT_EQ(s.requested_priority, 11);
+  // Whether the OS allows SCHED_FIFO here decides which; either way the bridge answers.
+  const bool allowed = testing::RealtimeAllowed();
+  EXPECT_EQ(s.applied, allowed) << s.refusal;
+  EXPECT_EQ(s.refusal.empty(), allowed) << s.refusal;
+  Device device(bridge.port());
   device.SetTimeout(500);
-  ASSERT_TRUE(device.Receive(&r));
-  EXPECT_EQ(r.echo_seq, 2u);
-  bridge.Close();  // stops and joins the standby thread
-  EXPECT_FALSE(bridge.standby_running());
+  device.Send(State(1, NowNs(), Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d::Zero()));
+  Reply r;
+  EXPECT_TRUE(device.Receive(&r));
+  DeviceBridgeParams bad = AnyPort();
+  bad.realtime_priority = 100;
+  testing::ExpectInvalid([&] { bad.Validate(); }, "realtime_priority");
 }
 
 TEST(DeviceBridge, ClosedBridgeOnlyWaits) {
@@ -387,6 +433,120 @@ TEST_F(HapticLoopBridgeTest, TheLoopThreadAnswersTheDeviceWithEachTicksRenderedF
   loop.AttachBridge(nullptr);
   EXPECT_EQ(loop.bridge(), nullptr);
 }
+
+// With a receive thread every datagram is answered at once, while the loop computes or waits, with
+// exactly the force the loop rendered on its newest tick; the loop's thread runs at SCHED_FIFO
+// realtime_priority inside Step (where the OS allows it) and at its own policy outside.
+TEST_F(HapticLoopBridgeTest, TheReceiveThreadAnswersWithTheNewestRenderedForceAndTheLoopRunsAtItsPriority) {
+  const bool allowed = testing::RealtimeAllowed();
+  HapticLoopParams lp;
+  lp.realtime = true;
+  lp.realtime_priority = 12;
+  HapticLoop loop(task_, lp);
+  DeviceBridgeParams bp = AnyPort();
+  bp.max_age_s = 1.0;  // a device thread preempted on a loaded machine sends late: not stale here
+  bp.watchdog_s = 1.0;
+  bp.realtime_priority = 13;
+  DeviceBridge bridge(bp);
+  bridge.StartReceiver();
+  EXPECT_EQ(bridge.receiver_scheduling().applied, allowed);
+  loop.AttachBridge(&bridge);
+  TaskState s;
+  std::vector<double> obs(task_.obs_dim());
+  StartState start;
+  start.inner_tip_position_m = Eigen::Vector3d(-0.01, 0.08, 0.0);  // in front of the rim
+  task_.Reset(s, start, obs.data());
+
+#ifdef __linux__
+  const auto loop_tid = static_cast<pid_t>(syscall(SYS_gettid));
+#endif
+  const int policy_before = testing::CurrentPolicy();
+  std::atomic<bool> done{false};
+  std::atomic<bool> saw_fifo{false};
+  std::vector<Reply> replies;
+  std::thread device_thread([&] {
+    Device device(bridge.port());
+    device.SetTimeout(100);
+    std::uint32_t seq = 0;
+    while (!done.load()) {
+      device.Send(State(++seq, NowNs(), Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d::Zero()));
+      Reply r;
+      if (device.Receive(&r)) replies.push_back(r);
+#ifdef __linux__
+      if (sched_getscheduler(loop_tid) == SCHED_FIFO) saw_fifo = true;  // the loop's thread, mid-step
+#endif
+      std::this_thread::sleep_for(std::chrono::microseconds(300));
+    }
+  });
+  const double push[3] = {1.0, 0.0, 0.0};
+  Eigen::Matrix<double, Eigen::Dynamic, 3> feedback;
+  std::vector<Eigen::Vector3d> rendered = {Eigen::Vector3d::Zero()};  // before the first tick
+  for (int i = 0; i < 15 && !s.done; ++i) {
+    StepResult r;
+    loop.Step(s, push, obs.data(), &r, &feedback);
+    for (Eigen::Index k = 0; k < feedback.rows(); ++k) rendered.push_back(feedback.row(k).transpose());
+    EXPECT_EQ(testing::CurrentPolicy(), policy_before);  // restored after every step
+  }
+  loop.Idle(0.05);  // the receive thread answers zero force meanwhile
+  done = true;
+  device_thread.join();
+  EXPECT_EQ(loop.stats().realtime_priority_applied, allowed) << loop.stats().realtime_priority_refusal;
+  EXPECT_EQ(loop.stats().realtime_priority_refusal.empty(), allowed);
+#ifdef __linux__
+  EXPECT_EQ(saw_fifo.load(), allowed);
+#endif
+  ASSERT_GE(replies.size(), 20u);
+  int stepping = 0, nonzero = 0;
+  for (const Reply& r : replies) {
+    if ((r.flags & DeviceBridge::kFlagNotStepping) != 0) {
+      EXPECT_TRUE(r.force_n.isZero(0.0));
+      continue;
+    }
+    ++stepping;
+    nonzero += r.force_n.isZero(0.0) ? 0 : 1;
+    // Bit for bit one of the forces the loop rendered (the newest at the reply's time).
+    EXPECT_NE(std::find(rendered.begin(), rendered.end(), r.force_n), rendered.end()) << r.force_n.transpose();
+  }
+  EXPECT_GE(stepping, 20);
+  EXPECT_GT(nonzero, 0) << "the push should reach the rim and the device feel it";
+  EXPECT_NE(replies.back().flags & DeviceBridge::kFlagNotStepping, 0u);  // answered while idling
+  const BridgeCounters c = bridge.counters();
+  EXPECT_EQ(c.replies, c.accepted);
+  EXPECT_EQ(c.answer_samples, c.replies);
+  loop.AttachBridge(nullptr);
+}
+
+#ifdef __linux__
+TEST_F(HapticLoopBridgeTest, ARefusedPriorityIsReportedInTheStatsAndTheLoopStillRuns) {
+  HapticLoopParams lp;
+  lp.realtime = true;
+  lp.realtime_priority = 12;
+  HapticLoop loop(task_, lp);
+  TaskState s;
+  std::vector<double> obs(task_.obs_dim());
+  task_.Reset(s, StartState(), obs.data());
+  std::thread stepper([&] {
+    const testing::ForbidRealtime forbid;
+    const double push[3] = {0.5, 0.0, 0.0};
+    for (int i = 0; i < 3; ++i) {
+      StepResult r;
+      loop.Step(s, push, obs.data(), &r, nullptr);
+    }
+  });
+  stepper.join();
+  const TickStats& st = loop.stats();
+  EXPECT_EQ(st.ticks, 3 * task_.params().decision_period_ticks);
+  EXPECT_FALSE(st.realtime_priority_applied);
+  EXPECT_NE(st.realtime_priority_refusal.find("SCHED_FIFO priority 12 refused"), std::string::npos)
+      << st.realtime_priority_refusal;
+  loop.ResetStats();
+  EXPECT_FALSE(loop.stats().realtime_priority_applied);
+  EXPECT_TRUE(loop.stats().realtime_priority_refusal.empty());
+  HapticLoopParams bad = lp;
+  bad.realtime_priority = -1;
+  testing::ExpectInvalid([&] { bad.Validate(); }, "realtime_priority");
+}
+#endif
 
 TEST_F(HapticLoopBridgeTest, IdleRejectsNegativeSeconds) {
   HapticLoop loop(task_);

@@ -9,17 +9,17 @@
 //   FORCE simulation -> device, 52 bytes: magic, u16 version 1, u16 kind 2, u32 reply seq,
 //         u32 echo_seq, u64 echo_time_ns, f64 force_n[3], u32 flags (kFlag* below).
 //
-// Who answers. The thread that runs the HapticLoop: the loop waits for each tick's slot inside
-// ServiceUntil (blocking on the socket, answering each datagram the moment it arrives) and sets the
-// reply force after every tick (SetReply), so a reply carries the force of the newest computed tick
-// and is sent within microseconds of the datagram's arrival, not at the next decision step. Between
-// episodes the loop's Idle does the same with zero force. Between two steps the loop's thread is
-// away (in Python, where it may wait milliseconds for the interpreter lock on a busy machine): a
-// standby thread (StartStandby) answers then, with the newest tick's force, and only then, so a
-// datagram never waits for the next decision step. The loop marks itself present from the start to
-// the end of each Step and Idle (SetLoopPresent); the standby thread gives the socket back within
-// kStandbySliceUs of the loop's return. ServiceUntil calls are serialised; the accessors (Input,
-// counters) may be called from any thread.
+// Who answers. Normally the bridge's own receive thread (StartReceiver): it blocks on the socket and
+// answers each datagram the moment it arrives with the reply set last (SetReply), which the haptic
+// loop sets to each tick's rendered force as soon as the tick is computed. A reply's force is thus the
+// newest computed tick's, at most one tick (1 ms) old while the loop steps; between two decision steps
+// (the loop's thread back in its caller, e.g. Python) the last tick's force is held. The thread runs
+// at SCHED_FIFO params.realtime_priority when that is > 0 and the OS allows it (receiver_scheduling()
+// says whether it did; a refusal leaves it at normal priority). Without a receive thread, ServiceUntil
+// answers from the calling thread: the HapticLoop's thread then waits for each tick's slot inside it
+// (and in Idle), and answers what is waiting after each tick in simulated time. While the receive
+// thread runs, ServiceUntil only waits (one thread owns the socket). ServiceUntil calls are
+// serialised; the accessors (Input, counters, SetReply) may be called from any thread.
 //
 // Safety (per datagram, nothing a datagram holds can throw):
 //   - wrong size, magic, version or kind, or a non-finite number: counted as malformed, dropped;
@@ -39,12 +39,12 @@
 #include <Eigen/Core>
 
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <string>
 #include <thread>
 
+#include "hapticsim/dci/realtime_thread.hpp"
 #include "hapticsim/dci/timing_histogram.hpp"
 
 namespace hapticsim {
@@ -56,6 +56,7 @@ struct DeviceBridgeParams {
   double watchdog_s = 0.010;        // silence that releases the input, > 0
   double max_position_m = 10.0;     // |position| bound, > 0
   double max_speed_m_per_s = 10.0;  // |velocity| bound, > 0
+  int realtime_priority = 0;        // the receive thread's SCHED_FIFO priority, 1..99; 0 = normal scheduling
 
   // Throws std::invalid_argument naming the first bad field and its value.
   void Validate() const;
@@ -97,7 +98,6 @@ class DeviceBridge {
   static constexpr std::uint32_t kFlagNotStepping = 2;  // no episode is being stepped (zero force)
   static constexpr int kStateBytes = 72;
   static constexpr int kForceBytes = 52;
-  static constexpr int kStandbySliceUs = 100;  // the standby thread's longest hold of the socket
 
   // Binds the UDP socket; throws std::invalid_argument for bad params, std::runtime_error naming
   // host:port when the socket cannot be opened or bound.
@@ -110,24 +110,24 @@ class DeviceBridge {
   int port() const { return port_; }  // the bound port (the chosen one when params.port is 0)
 
   // Answers every datagram waiting now or arriving before `deadline`, then returns (at once when the
-  // deadline has passed, after one non-blocking read). A closed bridge just waits.
+  // deadline has passed, after one non-blocking read). A closed bridge, or one whose receive thread
+  // runs, just waits.
   void ServiceUntil(Clock::time_point deadline);
   // What the following replies carry: the force to render (N, world) and the flags.
   void SetReply(const Eigen::Vector3d& force_n, std::uint32_t flags);
 
-  // Starts the standby thread (idempotent): it answers whenever the loop is not present.
-  void StartStandby();
-  bool standby_running() const { return standby_.joinable(); }
-  // The loop's thread is (true) or is no longer (false) answering; HapticLoop calls it around
-  // every Step and Idle. Initially false (nobody present: the standby answers). true returns once
-  // the standby thread has stopped answering (at most one slice, kStandbySliceUs, later).
-  void SetLoopPresent(bool present);
+  // Starts the receive thread (idempotent; not after Close): from then on it answers every datagram.
+  // Returns once the thread has set its scheduling (receiver_scheduling() is then final).
+  void StartReceiver();
+  bool receiver_running() const;
+  // The receive thread's scheduling (requested priority 0 and not applied before StartReceiver).
+  RealtimeScheduling receiver_scheduling() const;
 
   DeviceInput Input() const;
   BridgeCounters counters() const;
   // Clears the arrival-to-reply times (BridgeCounters::answer_*), e.g. at a benchmark phase's start.
   void ResetAnswerTimes();
-  // Stops the standby thread and closes the socket (idempotent); later ServiceUntil calls only wait.
+  // Stops the receive thread and closes the socket (idempotent); later ServiceUntil calls only wait.
   void Close();
 
  private:
@@ -136,15 +136,13 @@ class DeviceBridge {
               std::int64_t arrived_ns);
   void CheckWatchdog(Clock::time_point now) const;
   void ServiceLocked(Clock::time_point deadline);  // with service_mutex_ held
-  void StandbyLoop();
+  void Drain(int fd);                                // answers what is waiting, with service_mutex_ held
+  void ReceiveLoop();
 
   DeviceBridgeParams params_;
-  std::mutex service_mutex_;  // one ServiceUntil at a time (the loop's or the standby's)
-  std::mutex standby_mutex_;  // guards loop_present_ and stop_standby_
-  std::condition_variable standby_cv_;
-  bool loop_present_ = false;
-  bool stop_standby_ = false;
-  std::thread standby_;
+  std::mutex service_mutex_;  // one reader of the socket at a time (a ServiceUntil or the receive thread)
+  std::thread receiver_;
+  int wake_fds_[2] = {-1, -1};  // a pipe: Close writes to it to wake the receive thread
   int fd_ = -1;
   int port_ = 0;
   mutable std::mutex mutex_;  // guards everything below
@@ -165,6 +163,9 @@ class DeviceBridge {
   std::uint32_t reply_flags_ = kFlagNotStepping;
   std::uint32_t reply_seq_ = 0;
   TimingHistogram answer_us_;
+  bool receiver_started_ = false;
+  bool stop_receiver_ = false;
+  RealtimeScheduling receiver_scheduling_;
 };
 
 }  // namespace hapticsim

@@ -27,14 +27,21 @@
 // (its start to its feedback being ready) goes into a TimingHistogram: TickStats gives its
 // median/p99 with 1 us resolution (timing_histogram.hpp) and its exact max.
 //
-// Device bridge (optional, AttachBridge): the loop's thread answers the device. In real time it waits
-// for each tick's slot inside DeviceBridge::ServiceUntil instead of sleeping, so every datagram is
-// answered as it arrives, and it sets the reply force to each tick's rendered force as soon as it is
-// computed (after the tick's compute is timed); at the end of a step it answers what is waiting. In
-// simulated time it answers what is waiting after every tick. Idle() waits the same way between
-// steps (zero force, DeviceBridge::kFlagNotStepping). Step and Idle mark the loop present at the
-// bridge (DeviceBridge::SetLoopPresent), so its standby thread answers only while the caller is away
-// between them.
+// Real-time scheduling (realtime_priority > 0, real-time mode only): the calling thread runs at
+// SCHED_FIFO realtime_priority for the duration of every Step, and of every Idle that answers a
+// bridge itself (one without a receive thread; otherwise Idle only sleeps) (ScopedRealtime,
+// realtime_thread.hpp) and is restored after, so a browser or a device process on the same cores
+// cannot preempt a tick's compute, while the caller's own code between steps keeps its normal
+// priority. When the OS refuses, the loop runs at normal priority and says so in TickStats
+// (realtime_priority_applied false, realtime_priority_refusal the OS's message); it never fails.
+//
+// Device bridge (optional, AttachBridge). Each tick's rendered force becomes the bridge's reply
+// (SetReply) as soon as it is computed (after the tick's compute is timed), so a bridge with a
+// receive thread (DeviceBridge::StartReceiver, the normal case) answers every datagram at once with a
+// force at most one tick old. A bridge without one is answered by the loop's thread: in real time it
+// waits for each tick's slot inside DeviceBridge::ServiceUntil instead of sleeping, and at the end of
+// a step it answers what is waiting; in simulated time it answers what is waiting after every tick.
+// Idle() sets zero force and DeviceBridge::kFlagNotStepping (and waits in ServiceUntil the same way).
 #pragma once
 
 #include <Eigen/Core>
@@ -45,6 +52,7 @@
 #include <vector>
 
 #include "hapticsim/dci/device_bridge.hpp"
+#include "hapticsim/dci/realtime_thread.hpp"
 #include "hapticsim/dci/timing_histogram.hpp"
 #include "hapticsim/env/pipe_insertion.hpp"
 
@@ -55,6 +63,7 @@ struct HapticLoopParams {
   double feedback_limit_n = 100.0;               // max |rendered force| (N), > 0
   double feedback_rate_limit_n_per_tick = 20.0;  // max |change| per tick (N), > 0
   double tick_budget_s = 0.001;                  // compute budget of one tick (= dt_s), > 0
+  int realtime_priority = 0;                     // SCHED_FIFO priority inside Step/Idle, 1..99; 0 = normal
 
   // Throws std::invalid_argument naming the first bad field and its value.
   void Validate() const;
@@ -86,6 +95,10 @@ struct TickStats {
   std::int64_t compute_samples = 0;  // tick computes measured (real-time mode only)
   double median_compute_us = 0.0;    // of the measured computes, 1 us resolution (0 when none)
   double p99_compute_us = 0.0;       // 99th percentile, 1 us resolution
+  // Real-time scheduling (realtime_priority > 0, real-time mode): true when at least one Step or Idle
+  // ran at SCHED_FIFO realtime_priority and none was refused; the first refusal's message otherwise.
+  bool realtime_priority_applied = false;
+  std::string realtime_priority_refusal;
 };
 
 // One logged safety event (overrun or non-finite feedback).
@@ -114,8 +127,9 @@ class HapticLoop {
   // The force rendered on the last tick (N, world); zero before the first step.
   const Eigen::Vector3d& last_feedback_n() const { return previous_feedback_; }
 
-  // Uses `bridge` (not owned; must outlive the loop or be detached with nullptr) from the thread
-  // that calls Step and Idle; nullptr detaches. Call between steps only.
+  // Sets `bridge`'s reply (not owned; must outlive the loop or be detached with nullptr) every tick,
+  // and answers it from the thread that calls Step and Idle unless its receive thread runs; nullptr
+  // detaches. Call between steps only.
   void AttachBridge(DeviceBridge* bridge) { bridge_ = bridge; }
   DeviceBridge* bridge() const { return bridge_; }
   // Waits `seconds` of wall-clock time (>= 0, else std::invalid_argument) without stepping,
@@ -131,6 +145,7 @@ class HapticLoop {
  private:
   using Clock = std::chrono::steady_clock;
   void LogEvent(const char* kind, double value);
+  void NoteScheduling(const RealtimeScheduling& scheduling);
 
   const PipeInsertionTask& task_;
   HapticLoopParams params_;
@@ -141,6 +156,7 @@ class HapticLoop {
   std::vector<TickEvent> events_;
   mutable TickStats stats_;
   mutable bool stats_dirty_ = false;
+  std::int64_t realtime_refusals_ = 0;
   bool have_schedule_ = false;
   Clock::time_point next_slot_;
   bool have_last_tick_start_ = false;
