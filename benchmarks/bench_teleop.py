@@ -19,10 +19,11 @@ served on 127.0.0.1 and Debian's headless Chromium connected to it, in three pha
 3. throughout: ``viewer_updates_per_s`` is the page's scene redraws per second (server side, each batched
    by viser into its ~60 Hz messages); ``haptic_tick_compute_us_p99_with_viewer`` is the 99th percentile of
    the loop's tick compute (its histogram, 1 us resolution; ``_max`` the longest),
-   ``haptic_overruns_with_viewer`` its overruns and ``haptic_ticks_per_s_with_viewer`` the ticks it ran per
-   second (1000 when it keeps real time; fewer when its thread waits between steps, e.g. for Python's
-   interpreter lock, and its schedule resynchronises), over the ticks of phase 2's first hand (the
-   recording's start resets the loop's statistics).
+   ``haptic_overruns_with_viewer`` its overruns (``haptic_overrun_ticks`` the first 20 overrun ticks' indices;
+   a multiple of 20 is a decision step's first tick), over the ticks of phase 2's first hand (the
+   recording's start resets the loop's statistics); ``haptic_ticks_per_s_with_viewer`` the ticks it ran per
+   second over the last 50 decision steps of that phase (1000 when it keeps real time; fewer when its thread
+   waits between steps, e.g. for Python's interpreter lock, and its schedule resynchronises).
 
 Scheduling as ``hapticsim-train teleop`` does by default (``--realtime-priority``, default 40; 0 = normal
 scheduling throughout): the session's haptic loop thread, the bridge's receive thread and the select hand (a
@@ -113,11 +114,8 @@ def main() -> None:
         latency_ms = (np.asarray(session.input_to_step_s) + dt) * 1e3
 
         # 2. bridge: the spring-mass hand drives an insertion at 1 kHz, then the same with a spinning client
-        recorded_at: list[float] = []
-
         def run_hand(wait: str) -> tuple[dict[str, Any], Any]:
             session.record()
-            recorded_at.append(time.monotonic())
             tip = session.frame().tip_position_m
             answered0 = bridge.counters.answer_samples
             hand_priority = priority if wait == "select" else 0
@@ -132,7 +130,8 @@ def main() -> None:
         hand, answers = run_hand("select")
         draw_rate = (app.draws - draws0) / (time.monotonic() - t_draw0)
         stats = tick_stats_dict(session.loop.stats)
-        tick_rate = float(stats.get("ticks", 0)) / (time.monotonic() - recorded_at[0])
+        tick_rate = session.status().steps_per_s * session.config.decision_period_ticks
+        overrun_ticks = [int(e.tick) for e in session.loop.events if e.kind == "overrun"]
         success = bool(session.frame().success)
         bridge.core.reset_answer_times()
         spin, spin_answers = run_hand("spin")
@@ -174,6 +173,7 @@ def main() -> None:
         "haptic_tick_period_us_p99_with_viewer": round(float(stats.get("p99_us", 0.0)), 1),
         "haptic_overruns_with_viewer": int(stats.get("overruns", 0)),
         "haptic_ticks_per_s_with_viewer": round(tick_rate, 1),
+        "haptic_overrun_ticks": overrun_ticks[:20],
         "device_bridge_rtt_us_p50": round(float(hand["rtt_us_p50"]), 1),
         "device_bridge_rtt_us_p99": round(float(hand["rtt_us_p99"]), 1),
         "device_bridge_lost_packets": int(hand["lost"]),
