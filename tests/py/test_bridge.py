@@ -228,7 +228,7 @@ def _realtime_allowed() -> bool:
 
 
 _REALTIME_SCRIPT = """
-import json, logging
+import json, logging, os, time
 from hapticsim.dci.bridge import BridgeParams, BridgeServer
 from hapticsim.dci.teleop import TeleopSession
 records = []
@@ -242,9 +242,14 @@ session.set_target(session.frame().tip_position_m)
 for _ in range(3):
     session.step()
 stats = session.loop.stats
+session.new_episode()  # waits for its first target: the thread idles, outside any C++ step
+session.start()  # the session's own loop thread: real-time for its whole life, not only inside steps
+time.sleep(0.2)
+thread_fifo = os.sched_getscheduler(session._thread.native_id) == os.SCHED_FIFO
 print(json.dumps({{"loop": stats.realtime_priority_applied, "loop_refusal": stats.realtime_priority_refusal,
                   "ticks": stats.ticks, "receiver": server.receiver_scheduling.applied,
-                  "receiver_refusal": server.receiver_scheduling.refusal, "warnings": records}}))
+                  "receiver_refusal": server.receiver_scheduling.refusal, "thread_fifo": thread_fifo,
+                  "warnings": records}}))
 server.close()
 session.close()
 """
@@ -258,7 +263,7 @@ def test_realtime_priority_takes_effect_or_is_refused_with_one_warning_each(tmp_
     report = json.loads(out.stdout.strip().splitlines()[-1])
     allowed = _realtime_allowed()
     assert report["ticks"] == 3 * 20
-    assert report["loop"] is allowed and report["receiver"] is allowed, report
+    assert report["loop"] is allowed and report["receiver"] is allowed and report["thread_fifo"] is allowed, report
     assert (report["loop_refusal"] == "" and report["receiver_refusal"] == "") is allowed, report
     if allowed:
         assert report["warnings"] == [], report
@@ -269,6 +274,7 @@ def test_realtime_priority_takes_effect_or_is_refused_with_one_warning_each(tmp_
                           script], capture_output=True, text=True, timeout=120, check=True)
     report = json.loads(out.stdout.strip().splitlines()[-1])
     assert report["ticks"] == 3 * 20 and report["loop"] is False and report["receiver"] is False, report
+    assert report["thread_fifo"] is False, report
     assert "SCHED_FIFO priority 20 refused" in report["loop_refusal"], report
     assert "SCHED_FIFO priority 21 refused" in report["receiver_refusal"], report
     warnings = report["warnings"]
