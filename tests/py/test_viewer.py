@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import socket
 
 import numpy as np
@@ -154,6 +155,11 @@ def test_panel_text_and_force_trace(demo_file) -> None:
     text = status_markdown(frame, {"speed": "2x"})
     for needle in ("depth", "distance", "**in contact**", "δ_coll / δ_mov", "‖F_normal‖", "overruns", "2x"):
         assert needle in text
+    # A real-time loop's statistics also say how its thread was scheduled.
+    stats = {"ticks": 40, "periods": 39, "median_us": 1000.0, "p99_us": 1100.0, "realtime_priority_applied": True}
+    assert "| loop scheduling | SCHED_FIFO |" in status_markdown(dataclasses.replace(frame, tick_stats=stats))
+    stats["realtime_priority_applied"] = False
+    assert "| loop scheduling | normal |" in status_markdown(dataclasses.replace(frame, tick_stats=stats))
     trace = ForceTrace(window_s=1.0)
     for f in src.frames:
         trace.add(f)

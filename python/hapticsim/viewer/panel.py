@@ -41,6 +41,8 @@ def status_markdown(frame: ViewFrame, extra: dict[str, str] | None = None) -> st
             rows.append(("tick compute p50 / p99 / max",
                          f"{stats.get('median_compute_us', 0.0):.0f} / {stats.get('p99_compute_us', 0.0):.0f} / "
                          f"{stats.get('max_compute_us', 0.0):.0f} µs"))
+            if "realtime_priority_applied" in stats:
+                rows.append(("loop scheduling", "SCHED_FIFO" if stats["realtime_priority_applied"] else "normal"))
         rows.append(("overruns / clamped / rate-limited",
                      f"{stats.get('overruns', 0)} / {stats.get('clamped_ticks', 0)} / "
                      f"{stats.get('rate_limited_ticks', 0)}"))
