@@ -404,3 +404,58 @@ def test_mlp_actor_layers_only_for_plain_mlp_actors() -> None:
 
     custom = GuidedPPO(OwnDistribution, PipeInsertionVecEnv(1, condition=1), n_steps=8, batch_size=8).policy
     assert mlp_actor_layers(custom) is None
+
+
+@pytest.mark.parametrize("n_heads", [1, 2])
+def test_hand_written_ppo_gradients_equal_autograd(n_heads: int) -> None:
+    """Issue 15: :func:`ppo_minibatch_gradients` gives the loss and statistics (float tolerance) and the parameter
+    gradients (bit for bit) of SB3's PPO loss built through ``evaluate_actions`` and ``backward()``, with ratios
+    below, inside and above the clip range, advantages of both signs and one or two value heads."""
+    from hapticsim.il.guided_ppo import ppo_minibatch_gradients
+    from hapticsim.il.policy import mlp_actor_layers, mlp_critic_layers
+
+    model = make_guided_ppo(PipeInsertionVecEnv(2, condition=1), settings(gail=n_heads == 2), *demos(), seed=7)
+    policy = model.policy
+    assert isinstance(policy, MultiHeadActorCriticPolicy) and policy.n_value_heads == n_heads
+    with torch.no_grad():
+        policy.log_std.add_(torch.tensor([0.3, -0.2, 0.1]))
+    rng = np.random.default_rng(5)
+    n = 48
+    obs = torch.as_tensor(rng.normal(0.0, 1.0, (n, OBS_DIM)).astype(np.float32))
+    with torch.no_grad():
+        actions, _, log_prob = policy(obs)
+    old_log_prob = log_prob + torch.as_tensor(rng.normal(0.0, 0.3, n).astype(np.float32))
+    adv = torch.as_tensor(rng.normal(0.0, 1.0, n).astype(np.float32))
+    returns = torch.as_tensor(rng.normal(0.0, 1.0, (n, n_heads)).astype(np.float32))
+    clip_range, ent_coef, vf_coef = 0.2, 0.01, 0.5
+    ratio = torch.exp(log_prob - old_log_prob)
+    assert bool((ratio < 0.8).any()) and bool((ratio > 1.2).any()) and bool(((ratio > 0.8) & (ratio < 1.2)).any())
+
+    values, lp, entropy = policy.evaluate_actions_all(obs, actions)  # SB3's path, as GuidedPPO.train builds it
+    assert entropy is not None
+    r = torch.exp(lp - old_log_prob)
+    policy_loss = -torch.min(adv * r, adv * torch.clamp(r, 1.0 - clip_range, 1.0 + clip_range)).mean()
+    per_signal = ((returns - values) ** 2).mean(dim=0)
+    loss = policy_loss + ent_coef * -torch.mean(entropy) + vf_coef * per_signal.sum()
+    for p in policy.parameters():
+        p.grad = None
+    loss.backward()
+    reference = {name: p.grad.clone() for name, p in policy.named_parameters() if p.grad is not None}
+
+    actor, critic = mlp_actor_layers(policy), mlp_critic_layers(policy)
+    assert actor is not None and critic is not None
+    for p in policy.parameters():
+        p.grad = None
+    hand_loss, row, approx_kl = ppo_minibatch_gradients(actor, critic, policy.log_std, obs, actions, old_log_prob,
+                                                        adv, returns, clip_range, ent_coef, vf_coef)
+    torch.testing.assert_close(hand_loss, loss.detach(), rtol=1e-6, atol=1e-7)
+    expected_row = torch.cat([torch.stack([policy_loss, per_signal.sum()]), per_signal,
+                              torch.stack([-torch.mean(entropy), torch.mean((torch.abs(r - 1.0) > clip_range).float()),
+                                           torch.mean(r - 1.0 - (lp - old_log_prob))])]).detach()
+    torch.testing.assert_close(row, expected_row, rtol=1e-5, atol=1e-7)
+    assert float(approx_kl) == float(row[-1])
+    hand = {name: p.grad for name, p in policy.named_parameters() if p.grad is not None}
+    assert hand.keys() == reference.keys() == {name for name, _ in policy.named_parameters()}
+    for name, ref in reference.items():
+        assert float(ref.abs().max()) > 0.0, name
+        assert torch.equal(hand[name], ref), name  # the same operations in the same order: the same bits

@@ -5,6 +5,7 @@ Part of :mod:`hapticsim.il.trainer` (its module docstring describes the whole tr
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, cast
 
@@ -20,10 +21,20 @@ from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 from hapticsim.il.bc import BehavioralCloning
 from hapticsim.il.gail import GAILRewardSignal
 from hapticsim.il.optim import fused_adam_step
-from hapticsim.il.policy import MultiHeadActorCriticPolicy
+from hapticsim.il.policy import (
+    MlpLayers,
+    MultiHeadActorCriticPolicy,
+    UncheckedDiagGaussianDistribution,
+    mlp_actor_layers,
+    mlp_backward,
+    mlp_critic_layers,
+    mlp_forward,
+)
 from hapticsim.il.rollout import MultiSignalRolloutBuffer, RolloutRecorder, check_time_horizon, gae, trajectory_cuts
 
-__all__ = ["GuidedPPO", "LinearDecay"]
+__all__ = ["GuidedPPO", "LinearDecay", "ppo_minibatch_gradients"]
+
+_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # as torch's Normal writes it
 
 
 class LinearDecay:
@@ -37,6 +48,69 @@ class LinearDecay:
 
     def __repr__(self) -> str:
         return f"LinearDecay({self.start}, {self.end})"
+
+
+@torch.no_grad()
+def ppo_minibatch_gradients(actor: MlpLayers, critic: MlpLayers, log_std: torch.nn.Parameter, obs: torch.Tensor,
+                            actions: torch.Tensor, old_log_prob: torch.Tensor, advantages: torch.Tensor,
+                            returns: torch.Tensor, clip_range: float, ent_coef: float, vf_coef: float
+                            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One PPO minibatch's loss (SB3's ``PPO.train``: clipped surrogate, per-signal squared value errors
+    summed, entropy bonus; ``advantages`` already normalised, no value clipping) for a Gaussian policy with
+    plain MLP actor and critic, and its gradients written out by hand into the parameters' ``.grad``
+    (replaced). Returns (loss, statistics row ``[policy_loss, value_loss, *per-signal value losses,
+    entropy_loss, clip_fraction, approx_kl]``, approx_kl), all detached.
+
+    The same arithmetic as building the loss with SB3's ``evaluate_actions`` and calling ``backward()``,
+    operation for operation where it matters, so that the gradients come out bit for bit as autograd's
+    (``tests/py/test_il_trainer.py`` compares a short run with the autograd trainer): with
+    ``r = exp(log_prob - old)`` the surrogate's derivative is ``adv`` where the unclipped term is the
+    smaller, ``adv`` inside the clip range only where the clipped one is, half of each on a tie
+    (``torch.min``'s rule); ``d log_prob / d mean = (a - mean) / var``; ``log_std``'s gradient sums the
+    entropy's, the log-probability's ``-log std`` and its variance term's in autograd's order.
+    """
+    n = obs.shape[0]
+    x = obs.float()
+    mean, actor_cache = mlp_forward(actor, x)
+    values, critic_cache = mlp_forward(critic, x)  # (B, K)
+    std = torch.ones_like(mean) * log_std.exp()
+    var = std**2
+    diff = actions - mean
+    log_scale = std.log()
+    log_prob = (-(diff**2) / (2 * var) - log_scale - _LOG_SQRT_2PI).sum(dim=1)
+    entropy = (0.5 + 0.5 * math.log(2 * math.pi) + log_scale).sum(dim=1)
+    log_ratio = log_prob - old_log_prob
+    ratio = torch.exp(log_ratio)
+    clipped = torch.clamp(ratio, 1.0 - clip_range, 1.0 + clip_range)
+    plain_term, clipped_term = advantages * ratio, advantages * clipped
+    surrogate = torch.min(plain_term, clipped_term)
+    policy_loss = -surrogate.mean()
+    per_signal = ((returns - values) ** 2).mean(dim=0)
+    value_loss = per_signal.sum()
+    entropy_loss = -torch.mean(entropy)
+    loss = policy_loss + ent_coef * entropy_loss + vf_coef * value_loss
+    # d loss / d ratio through torch.min (ties: half to each) and the clamp (its mask, bounds included)
+    inside = (ratio >= 1.0 - clip_range) & (ratio <= 1.0 + clip_range)
+    to_plain = torch.where(plain_term < clipped_term, 1.0, torch.where(plain_term == clipped_term, 0.5, 0.0))
+    d_ratio = advantages * (to_plain + (1.0 - to_plain) * inside) * (-1.0 / n)
+    d_log_prob = (d_ratio * ratio).unsqueeze(1)
+    # the log-probability's backward as autograd runs it (same operations, same order: the same bits):
+    # -(a - mean)^2 / (2 var) to the mean; d loss / d std accumulated as autograd does (the entropy's log,
+    # log_prob's log, then its variance term), then through std = ones * exp(log_std)
+    g = d_log_prob.expand_as(mean)
+    t1, t2 = -(diff**2), 2 * var
+    grad_mean = -((-(g / t2)) * (2.0 * diff))
+    from_entropy = (torch.tensor(-ent_coef, dtype=mean.dtype, device=mean.device) / n).expand_as(mean) / std
+    grad_std = (from_entropy + (-g) / std) + ((-g) * ((t1 / t2) / t2)) * 2 * (2.0 * std)
+    log_std.grad = (grad_std * torch.ones_like(mean)).sum(0) * log_std.exp()
+    mlp_backward(actor, actor_cache, grad_mean)
+    vf = torch.tensor(vf_coef, dtype=values.dtype, device=values.device)
+    mlp_backward(critic, critic_cache, -((vf / n).expand_as(values) * (2.0 * (returns - values))))
+    approx_kl = torch.mean(ratio - 1.0 - log_ratio)
+    row = torch.cat([torch.stack([policy_loss, value_loss]), per_signal,
+                     torch.stack([entropy_loss, torch.mean((torch.abs(ratio - 1.0) > clip_range).float()),
+                                  approx_kl])])
+    return loss, row, approx_kl
 
 
 class GuidedPPO(PPO):
@@ -215,6 +289,35 @@ class GuidedPPO(PPO):
             self.logger.record(f"rewards/{name}_value_estimate", float(values[..., k].mean()))
 
     # ------------------------------------------------------------------------------------- update
+    def _by_hand_layers(self, clip_range_vf: float | None
+                        ) -> tuple[MlpLayers, MlpLayers, torch.nn.Parameter] | None:
+        """(actor, critic, log_std) when the minibatch step can use :func:`ppo_minibatch_gradients`: a
+        :class:`MultiHeadActorCriticPolicy` with the unchecked Gaussian, plain MLP actor and critic on Box
+        observations and actions, no value clipping; None (autograd, SB3's ``evaluate_actions``) otherwise."""
+        policy = self.policy
+        if not isinstance(policy, MultiHeadActorCriticPolicy) or clip_range_vf is not None or \
+                type(policy.action_dist) is not UncheckedDiagGaussianDistribution or \
+                not isinstance(self.action_space, spaces.Box):
+            return None
+        actor, critic = mlp_actor_layers(policy), mlp_critic_layers(policy)
+        if actor is None or critic is None:
+            return None
+        return actor, critic, policy.log_std
+
+    def _step_policy(self, params: list[torch.nn.Parameter]) -> None:
+        """The optimiser step on the gradients in ``.grad`` (clipped to ``max_grad_norm`` when finite)."""
+        if np.isfinite(self.max_grad_norm):
+            torch.nn.utils.clip_grad_norm_(params, self.max_grad_norm)
+        fused_adam_step(self.policy.optimizer)  # optimizer.step() unless fused Adam
+
+    def _update_gail(self, batch: Any, add: Callable[[str, float], None]) -> None:
+        """The discriminator's step on this minibatch (ML-Agents: the reward signals update once per
+        minibatch)."""
+        if self.gail is not None:
+            acts = batch.actions.cpu().numpy() if self.gail.use_actions else None
+            for key, value in self.gail.update_from_policy_batch(batch.raw_observations, acts).items():
+                add(f"gail/{key}", value)
+
     def train(self) -> None:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
@@ -236,9 +339,25 @@ class GuidedPPO(PPO):
         rows: list[torch.Tensor] = []
         losses: list[torch.Tensor] = []
         params = list(self.policy.parameters())
+        by_hand = self._by_hand_layers(clip_range_vf)
         stop = False
         for _ in range(self.n_epochs):
             for batch in buf.get(self.batch_size):
+                if by_hand is not None:
+                    adv = batch.advantages
+                    if self.normalize_advantage and adv.numel() > 1:
+                        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+                    loss, row, approx_kl_t = ppo_minibatch_gradients(
+                        *by_hand, batch.observations, batch.actions, batch.old_log_prob, adv, batch.signal_returns,
+                        clip_range, ent_coef, self.vf_coef)
+                    rows.append(row)
+                    if self.target_kl is not None and float(approx_kl_t.item()) > 1.5 * self.target_kl:
+                        stop = True
+                        break
+                    self._step_policy(params)
+                    losses.append(loss)
+                    self._update_gail(batch, add)
+                    continue
                 actions = batch.actions
                 if isinstance(self.action_space, spaces.Discrete):
                     actions = actions.long().flatten()
@@ -273,14 +392,9 @@ class GuidedPPO(PPO):
                 for param in params:  # zero_grad(set_to_none=True) without its overhead
                     param.grad = None
                 loss.backward()
-                if np.isfinite(self.max_grad_norm):
-                    torch.nn.utils.clip_grad_norm_(params, self.max_grad_norm)
-                fused_adam_step(self.policy.optimizer)  # optimizer.step() unless fused Adam
+                self._step_policy(params)
                 losses.append(loss.detach())
-                if self.gail is not None:
-                    acts = batch.actions.cpu().numpy() if self.gail.use_actions else None
-                    for key, value in self.gail.update_from_policy_batch(batch.raw_observations, acts).items():
-                        add(f"gail/{key}", value)
+                self._update_gail(batch, add)
             self._n_updates += 1
             if stop:
                 break

@@ -17,8 +17,8 @@ from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 from torch.distributions import Normal
 
-__all__ = ["ACTIVATION_BACKWARD", "ACTIVATION_FORWARD", "MultiHeadActorCriticPolicy",
-           "UncheckedDiagGaussianDistribution", "mlp_actor_layers"]
+__all__ = ["ACTIVATION_BACKWARD", "ACTIVATION_FORWARD", "MlpLayers", "MultiHeadActorCriticPolicy",
+           "UncheckedDiagGaussianDistribution", "mlp_actor_layers", "mlp_backward", "mlp_critic_layers", "mlp_forward"]
 
 _Self = TypeVar("_Self", bound="UncheckedDiagGaussianDistribution")
 _LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # as torch's Normal.log_prob writes it
@@ -51,6 +51,62 @@ def mlp_actor_layers(policy: ActorCriticPolicy) -> tuple[list[nn.Linear], list[n
             not all(type(a) in ACTIVATION_BACKWARD for a in activations) or policy.action_net.bias is None:
         return None
     return [*linears, policy.action_net], activations  # type: ignore[list-item]
+
+def mlp_critic_layers(policy: ActorCriticPolicy) -> tuple[list[nn.Linear], list[nn.Module]] | None:
+    """The critic as (linear layers, activations) under the conditions of :func:`mlp_actor_layers` (a
+    ``FlattenExtractor`` over a 1-D Box, shared or not: it has no parameters), ``mlp_extractor.value_net`` a
+    ``Sequential`` of (Linear, activation) pairs and ``value_net`` a Linear (its last layer). None otherwise."""
+    shape = policy.observation_space.shape
+    if not isinstance(policy.vf_features_extractor, FlattenExtractor) or shape is None or len(shape) != 1:
+        return None
+    net = policy.mlp_extractor.value_net
+    if not isinstance(net, nn.Sequential) or len(net) % 2 or not isinstance(policy.value_net, nn.Linear):
+        return None
+    modules = list(net)
+    linears, activations = modules[0::2], modules[1::2]
+    if not all(type(m) is nn.Linear and m.bias is not None for m in linears) or \
+            not all(type(a) in ACTIVATION_BACKWARD for a in activations) or policy.value_net.bias is None:
+        return None
+    return [*linears, policy.value_net], activations  # type: ignore[list-item]
+
+
+MlpLayers = tuple[list[nn.Linear], list[nn.Module]]
+"""(linear layers, activations between them) of a plain MLP: ``len(linears) == len(activations) + 1``."""
+
+
+def mlp_forward(layers: MlpLayers, x: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """The MLP's output for ``x`` and what :func:`mlp_backward` needs: each layer's input and each hidden
+    layer's pre-activation and output (the modules' own forward, as functions)."""
+    linears, activations = layers
+    cache: list[torch.Tensor] = []
+    h = x
+    for linear, activation in zip(linears[:-1], activations, strict=True):
+        z = nn.functional.linear(h, linear.weight, linear.bias)
+        out = ACTIVATION_FORWARD[type(activation)](z)
+        cache += [h, z, out]
+        h = out
+    cache.append(h)
+    return nn.functional.linear(h, linears[-1].weight, linears[-1].bias), cache
+
+
+def mlp_backward(layers: MlpLayers, cache: list[torch.Tensor], grad_out: torch.Tensor) -> None:
+    """Backpropagate ``grad_out`` (the gradient of a loss w.r.t. :func:`mlp_forward`'s output) into the layers'
+    ``.grad`` (replaced, as after ``zero_grad(set_to_none=True)``), with autograd's own activation kernels;
+    no gradient w.r.t. the input."""
+    linears, activations = layers
+    head = linears[-1]
+    h = cache[-1]
+    head.weight.grad = grad_out.t().mm(h)
+    head.bias.grad = grad_out.sum(0)
+    upstream = grad_out.mm(head.weight)
+    for i in range(len(activations) - 1, -1, -1):
+        inputs, z, out = cache[3 * i], cache[3 * i + 1], cache[3 * i + 2]
+        dz = ACTIVATION_BACKWARD[type(activations[i])](upstream, z, out)
+        linears[i].weight.grad = dz.t().mm(inputs)
+        linears[i].bias.grad = dz.sum(0)
+        if i > 0:
+            upstream = dz.mm(linears[i].weight)
+
 
 # the same activations as functions (what the modules' forward calls)
 ACTIVATION_FORWARD: dict[type[nn.Module], Callable[[torch.Tensor], torch.Tensor]] = {
