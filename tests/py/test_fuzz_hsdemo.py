@@ -153,11 +153,13 @@ def test_file_and_bytes_readers_agree(tmp_path_factory: pytest.TempPathFactory, 
 @pytest.mark.parametrize("path", corpus_files("hsdemo"), ids=lambda p: p.name)
 def test_corpus_file_replays(path: Path) -> None:
     """Seeds and every input a fuzzer found: each keeps giving a valid object or a DemoFormatError; the
-    ``v1_*`` seeds (written by the first version-1 writer) still load, and ``refused_*`` files (issue 11's
-    forged files, checksummed) are still refused."""
+    ``v1_*`` seeds (written by the first version-1 writer) and ``v2_*`` seeds (version 2: ``v2_6d_*`` a 6-DOF
+    demonstration) still load, and ``refused_*`` files (issue 11's forged files, checksummed) are still refused."""
     _check(path.read_bytes())
-    if path.name.startswith("v1_"):
-        codec.read_file(path)
+    if path.name.startswith(("v1_", "v2_")):
+        decoded = codec.read_decoded(path)
+        assert decoded.version == int(path.name[1]) and decoded.task == ("6d" if path.name.startswith("v2_6d_")
+                                                                        else "3d")
     if path.name.startswith("refused_"):
         with pytest.raises(DemoFormatError, match="malformed header"):
             codec.read_file(path)
