@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AnchorMode', 'BatchStepResult', 'BatchStepper', 'BridgeCounters', 'ContactFeatureParams', 'ContactForceParams', 'ContactPoint', 'ContactPointForce', 'ContactQuery', 'ContactRequest', 'ContactResult', 'ContactWrenchParams', 'DeviceBridge', 'DeviceBridgeParams', 'DeviceInput', 'DistanceObs', 'FORCE_OBS_DIM', 'FeedbackFlags', 'GripComplianceParams', 'HandleCommand', 'HandleCommandMode', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HandleTickOutput', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepOutput', 'HapticStepParams', 'HapticStepState', 'HapticStepTrace', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'MassProperties', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'PandaModel', 'PandaParams', 'PipeBody6Dof', 'PipeBody6DofParams', 'PipeBody6DofState', 'PipeBody6DofTrace', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'PipeStep6DofOutput', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'RigidBodyState', 'StartState', 'StepResult', 'TASK_STATE_SIZE', 'TASK_STATE_VERSION', 'TaskState', 'TickEvent', 'TickStats', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward', 'task_state_layout', 'tube_mass_properties']
+__all__: list[str] = ['ACTION_DIM_6D', 'AnchorMode', 'BatchStepResult', 'BatchStepResult6D', 'BatchStepper', 'BatchStepper6D', 'BridgeCounters', 'ContactFeatureParams', 'ContactForceParams', 'ContactPoint', 'ContactPointForce', 'ContactQuery', 'ContactRequest', 'ContactResult', 'ContactWrenchParams', 'DeviceBridge', 'DeviceBridgeParams', 'DeviceInput', 'DistanceObs', 'FORCE_OBS_DIM', 'FORCE_OBS_DIM_6D', 'FeedbackFlags', 'GripComplianceParams', 'HandleCommand', 'HandleCommandMode', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HandleTickOutput', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepOutput', 'HapticStepParams', 'HapticStepState', 'HapticStepTrace', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'MassProperties', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'POSITION_OBS_DIM_6D', 'PandaModel', 'PandaParams', 'PipeBody6Dof', 'PipeBody6DofParams', 'PipeBody6DofState', 'PipeBody6DofTrace', 'PipeInsertion6DParams', 'PipeInsertion6DTask', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'PipeStep6DofOutput', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'RigidBodyState', 'StartState', 'StartState6D', 'StepResult', 'StepResult6D', 'TASK_STATE_6D_SIZE', 'TASK_STATE_6D_VERSION', 'TASK_STATE_SIZE', 'TASK_STATE_VERSION', 'TaskState', 'TaskState6D', 'TickEvent', 'TickStats', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'observation_dim_6d', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward', 'task_state_6d_layout', 'task_state_layout', 'tube_mass_properties']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -1130,7 +1130,11 @@ class GripComplianceParams:
     """
     Remote-centre compliance between handle and pipe (grip_compliance.hpp): stiffness and damping diagonal in the handle's frame, centre on the pipe axis.
     """
+    def __getstate__(self) -> tuple[typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any]:
+        ...
     def __init__(self) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
         ...
     def validate(self) -> None:
         """
@@ -1197,7 +1201,11 @@ class ContactFeatureParams:
     Grouping of plank-pair contacts into one contact per touching feature (collision/contact_features.hpp).
     """
     check_pad: bool
+    def __getstate__(self) -> tuple[typing.Any, typing.Any, typing.Any, typing.Any, typing.Any]:
+        ...
     def __init__(self) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
         ...
     def validate(self) -> None:
         """
@@ -1237,7 +1245,11 @@ class ContactWrenchParams:
     """
     Eq. 1 per contact feature with Coulomb friction (contact_wrench.hpp).
     """
+    def __getstate__(self) -> tuple[typing.Any, typing.Any, typing.Any]:
+        ...
     def __init__(self) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
         ...
     def validate(self) -> None:
         """
@@ -1271,7 +1283,11 @@ class PipeBody6DofParams:
     """
     The 6-DOF inner pipe: tick, pipe mass, grip, contact, handle body, speed bounds.
     """
+    def __getstate__(self) -> tuple[typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any]:
+        ...
     def __init__(self) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
         ...
     def pipe_mass(self, scene: PipeScene) -> MassProperties:
         """
@@ -1856,65 +1872,6 @@ class StepResult:
         """
         max_episode_steps reached without success
         """
-class BatchStepResult:
-    """
-    BatchStepper.step's results: obs (N, obs_dim) and one read-only numpy array per StepResult field, one row per environment.
-    """
-    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'normal_force_n', 'friction_force_n', 'applied_force_n')
-    def __len__(self) -> int:
-        ...
-    def __repr__(self) -> str:
-        ...
-    @property
-    def applied_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        the clipped, scaled action (3,), N (one row per environment)
-        """
-    @property
-    def contact_ticks(self) -> numpy.typing.NDArray[numpy.int32]:
-        """
-        ticks of the step with δ_coll = 1 (one row per environment)
-        """
-    @property
-    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Eq. 9 friction force of the step (3,), N (one row per environment)
-        """
-    @property
-    def max_depth_m(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        deepest penetration during the step (m) (one row per environment)
-        """
-    @property
-    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Eq. 9 normal force of the step (3,), N (one row per environment)
-        """
-    @property
-    def obs(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        next observations (N, obs_dim) float64 (read-only)
-        """
-    @property
-    def reward(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        Eq. 11 plus the task term (one row per environment)
-        """
-    @property
-    def success(self) -> numpy.typing.NDArray[numpy.bool]:
-        """
-        the inner pipe touched the pad during the step (one row per environment)
-        """
-    @property
-    def terminated(self) -> numpy.typing.NDArray[numpy.bool]:
-        """
-        success (one row per environment)
-        """
-    @property
-    def truncated(self) -> numpy.typing.NDArray[numpy.bool]:
-        """
-        max_episode_steps reached without success (one row per environment)
-        """
 class ObsMode:
     """
     Observation mode of the pipe-insertion task (Sec. 4).
@@ -2163,7 +2120,7 @@ class TaskState:
     @staticmethod
     def from_array(state: numpy.typing.ArrayLike) -> TaskState:
         """
-        A TaskState from to_array()'s array; ValueError naming the field (size, version, non-finite values, flags not 0/1, a non-rigid T_world_outer).
+        A state from to_array()'s array; ValueError naming the field (size, version, non-finite values, flags not 0/1, a non-rigid T_world_outer, ...).
         """
     def __getstate__(self) -> tuple[numpy.typing.NDArray[numpy.float64]]:
         ...
@@ -2181,7 +2138,7 @@ class TaskState:
         """
     def to_array(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        The state as a (TASK_STATE_SIZE,) float64 array: version, length, then task_state_layout()'s fields.
+        The state as a (TASK_STATE_SIZE,) float64 array: version, length, then the layout's fields.
         """
     @property
     def T_world_inner(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -2271,6 +2228,65 @@ class PipeInsertionTask:
         """
         the PipeScene it was built from (a copy)
         """
+class BatchStepResult:
+    """
+    BatchStepper.step's results: obs (N, obs_dim) and one read-only numpy array per result field, one row per environment.
+    """
+    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'normal_force_n', 'friction_force_n', 'applied_force_n')
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def applied_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the clipped, scaled action (3,), N (one row per environment)
+        """
+    @property
+    def contact_ticks(self) -> numpy.typing.NDArray[numpy.int32]:
+        """
+        ticks of the step with δ_coll = 1 (one row per environment)
+        """
+    @property
+    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 friction force of the step (3,), N (one row per environment)
+        """
+    @property
+    def max_depth_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        deepest penetration during the step (m) (one row per environment)
+        """
+    @property
+    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 9 normal force of the step (3,), N (one row per environment)
+        """
+    @property
+    def obs(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        next observations (N, obs_dim) float64 (read-only)
+        """
+    @property
+    def reward(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 11 plus the task term (one row per environment)
+        """
+    @property
+    def success(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        the inner pipe touched the pad during the step (one row per environment)
+        """
+    @property
+    def terminated(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        success (one row per environment)
+        """
+    @property
+    def truncated(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        max_episode_steps reached without success (one row per environment)
+        """
 class BatchStepper:
     """
     N environments stepped in one call (GIL released, optional worker threads; results independent of the thread count). No auto-reset. One caller at a time: step() releases the GIL while the workers update the states.
@@ -2292,7 +2308,7 @@ class BatchStepper:
         """
     def get_states(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Every environment's state, (num_envs, TASK_STATE_SIZE) float64.
+        Every environment's state, (num_envs, state size) float64.
         """
     def reset(self, env: typing.SupportsInt | typing.SupportsIndex, start: StartState) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -2308,11 +2324,412 @@ class BatchStepper:
         """
     def state(self, env: typing.SupportsInt | typing.SupportsIndex) -> TaskState:
         """
-        A copy of environment `env`'s TaskState. IndexError out of range.
+        A copy of environment `env`'s state. IndexError out of range.
         """
     def step(self, actions: numpy.typing.ArrayLike) -> BatchStepResult:
         """
         Step every environment with actions (num_envs, 3); returns a BatchStepResult: obs (N, D) and every StepResult field stacked (reward (N,), terminated, truncated, success (N,) bool, contact_ticks (N,) int32, max_depth_m (N,), normal_force_n, friction_force_n, applied_force_n (N, 3)). ValueError on a wrong shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.
+        """
+    @property
+    def num_envs(self) -> int:
+        ...
+    @property
+    def num_threads(self) -> int:
+        ...
+    @property
+    def obs_dim(self) -> int:
+        ...
+class StepResult6D:
+    """
+    One policy step of PipeInsertion6DTask (read-only).
+    """
+    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'num_contacts', 'tilt_rad', 'normal_force_n', 'friction_force_n', 'contact_torque_n_m', 'applied_force_n', 'applied_torque_n_m')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def applied_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the clipped, scaled force of the action (3,), N
+        """
+    @property
+    def applied_torque_n_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the clipped, scaled torque of the action (3,), N·m
+        """
+    @property
+    def contact_ticks(self) -> int:
+        """
+        ticks of the step with a contact
+        """
+    @property
+    def contact_torque_n_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the step's mean contact torque about the centre of mass (3,), N·m
+        """
+    @property
+    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the step's mean Eq. 9 friction force (3,), N
+        """
+    @property
+    def max_depth_m(self) -> float:
+        """
+        deepest penetration during the step (m)
+        """
+    @property
+    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the step's mean Eq. 9 normal force (3,), N
+        """
+    @property
+    def num_contacts(self) -> int:
+        """
+        contact points at the step's last tick
+        """
+    @property
+    def reward(self) -> float:
+        """
+        Eq. 11 plus the task term
+        """
+    @property
+    def success(self) -> bool:
+        """
+        the pipe touched the pad during the step
+        """
+    @property
+    def terminated(self) -> bool:
+        """
+        success
+        """
+    @property
+    def tilt_rad(self) -> float:
+        """
+        the pipe's tilt from the bore axis after the step (rad)
+        """
+    @property
+    def truncated(self) -> bool:
+        """
+        max_episode_steps reached without success
+        """
+class PipeInsertion6DParams:
+    """
+    Parameters of the 6-DOF pipe-insertion task.
+    """
+    def __getstate__(self) -> tuple[typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any]:
+        ...
+    def __init__(self) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
+        ...
+    def validate(self, scene: PipeScene) -> None:
+        """
+        Raise ValueError naming the first bad field (body.* for the body's, against the scene's pipe).
+        """
+    @property
+    def body(self) -> PipeBody6DofParams:
+        """
+        PipeBody6DofParams: the pipe, its grip and its contact
+        """
+    @body.setter
+    def body(self, arg0: PipeBody6DofParams) -> None:
+        ...
+    @property
+    def decision_period_ticks(self) -> int:
+        """
+        haptic ticks per policy step, >= 1
+        """
+    @decision_period_ticks.setter
+    def decision_period_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_action_force_n(self) -> float:
+        """
+        force per axis for an action of 1 (N), > 0
+        """
+    @max_action_force_n.setter
+    def max_action_force_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_action_torque_n_m(self) -> float:
+        """
+        torque per axis for an action of 1 (N·m), > 0
+        """
+    @max_action_torque_n_m.setter
+    def max_action_torque_n_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_episode_steps(self) -> int:
+        """
+        episode limit (truncation) and the reward's MaxStep, >= 1
+        """
+    @max_episode_steps.setter
+    def max_episode_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def obs_mode(self) -> ObsMode:
+        """
+        ObsMode.FORCE (14) or POSITION (5)
+        """
+    @obs_mode.setter
+    def obs_mode(self, arg0: ObsMode) -> None:
+        ...
+    @property
+    def reward_equal_tolerance_n(self) -> float:
+        """
+        Eq. 11 'equal' tolerance (N), >= 0
+        """
+    @reward_equal_tolerance_n.setter
+    def reward_equal_tolerance_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class StartState6D:
+    """
+    6-DOF episode start: the outer pipe's pose and the inner pipe's frame I (world).
+    """
+    def __getstate__(self) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        ...
+    def __init__(self, *, T_world_outer: numpy.typing.ArrayLike | None = None, T_world_inner: numpy.typing.ArrayLike | None = None) -> None:
+        """
+        Defaults: identity outer pose, the pipe coaxial with its tip at (-0.2, 0.05, 0).
+        """
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
+        ...
+    @property
+    def T_world_inner(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4): frame I (tip centre, axis +x)
+        """
+    @T_world_inner.setter
+    def T_world_inner(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def T_world_outer(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4)
+        """
+    @T_world_outer.setter
+    def T_world_outer(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+class TaskState6D:
+    """
+    Per-episode state of one 6-DOF environment (read-only from Python). One caller at a time: step() releases the GIL while it updates the state.
+    """
+    @staticmethod
+    def from_array(state: numpy.typing.ArrayLike) -> TaskState6D:
+        """
+        A state from to_array()'s array; ValueError naming the field (size, version, non-finite values, flags not 0/1, a non-rigid T_world_outer, ...).
+        """
+    def __getstate__(self) -> tuple[numpy.typing.NDArray[numpy.float64]]:
+        ...
+    def __init__(self) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
+        ...
+    def copy(self) -> TaskState6D:
+        """
+        An independent copy.
+        """
+    def set_from_array(self, state: numpy.typing.ArrayLike) -> None:
+        """
+        Overwrite this state with to_array()'s array (unchanged on ValueError).
+        """
+    def to_array(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The state as a (TASK_STATE_6D_SIZE,) float64 array: version, length, then the layout's fields.
+        """
+    @property
+    def T_world_outer(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def body(self) -> PipeBody6DofState:
+        """
+        a copy of the PipeBody6DofState
+        """
+    @property
+    def contact_points_world_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the last tick's contact points (num_contacts, 3), world, m
+        """
+    @property
+    def done(self) -> bool:
+        ...
+    @property
+    def in_collision(self) -> bool:
+        """
+        a contact at the last tick
+        """
+    @property
+    def pad_contact(self) -> bool:
+        ...
+    @property
+    def previous_contact_torque_n_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def previous_friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def previous_normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def steps(self) -> int:
+        ...
+class PipeInsertion6DTask:
+    """
+    One 6-DOF pipe-insertion environment model (immutable; the episode lives in a TaskState6D).
+    """
+    def T_world_inner(self, state: TaskState6D) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4, 4) frame I (tip centre, axis +x) of the pipe in `state`, world.
+        """
+    def __getstate__(self) -> tuple[PipeScene, PipeInsertion6DParams]:
+        ...
+    def __init__(self, scene: PipeScene, params: PipeInsertion6DParams = ...) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
+        ...
+    def observe(self, state: TaskState6D) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The observation of `state` as it stands (no physics).
+        """
+    def reset(self, state: TaskState6D, start: StartState6D) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Start an episode in `state`; returns the first observation (obs_dim,) float64. ValueError if the start is in contact or not rigid.
+        """
+    def step(self, state: TaskState6D, action: numpy.typing.ArrayLike) -> tuple[numpy.typing.NDArray[numpy.float64], float, bool, bool, StepResult6D]:
+        """
+        One policy step with action (6,) (force then torque, clipped to [-1, 1]); returns (obs, reward, terminated, truncated, result), result a StepResult6D. ValueError on NaN/Inf or a wrong shape (and on the body's speed guard; the state is then unchanged), RuntimeError if the episode is done.
+        """
+    @property
+    def obs_dim(self) -> int:
+        ...
+    @property
+    def params(self) -> PipeInsertion6DParams:
+        ...
+    @property
+    def scene(self) -> PipeScene:
+        """
+        the PipeScene it was built from (a copy)
+        """
+class BatchStepResult6D:
+    """
+    BatchStepper6D.step's results: obs (N, obs_dim) and one read-only numpy array per result field, one row per environment.
+    """
+    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'num_contacts', 'tilt_rad', 'normal_force_n', 'friction_force_n', 'contact_torque_n_m', 'applied_force_n', 'applied_torque_n_m')
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def applied_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the clipped, scaled force of the action (3,), N (one row per environment)
+        """
+    @property
+    def applied_torque_n_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the clipped, scaled torque of the action (3,), N·m (one row per environment)
+        """
+    @property
+    def contact_ticks(self) -> numpy.typing.NDArray[numpy.int32]:
+        """
+        ticks of the step with a contact (one row per environment)
+        """
+    @property
+    def contact_torque_n_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the step's mean contact torque about the centre of mass (3,), N·m (one row per environment)
+        """
+    @property
+    def friction_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the step's mean Eq. 9 friction force (3,), N (one row per environment)
+        """
+    @property
+    def max_depth_m(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        deepest penetration during the step (m) (one row per environment)
+        """
+    @property
+    def normal_force_n(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the step's mean Eq. 9 normal force (3,), N (one row per environment)
+        """
+    @property
+    def num_contacts(self) -> numpy.typing.NDArray[numpy.int32]:
+        """
+        contact points at the step's last tick (one row per environment)
+        """
+    @property
+    def obs(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        next observations (N, obs_dim) float64 (read-only)
+        """
+    @property
+    def reward(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Eq. 11 plus the task term (one row per environment)
+        """
+    @property
+    def success(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        the pipe touched the pad during the step (one row per environment)
+        """
+    @property
+    def terminated(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        success (one row per environment)
+        """
+    @property
+    def tilt_rad(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the pipe's tilt from the bore axis after the step (rad) (one row per environment)
+        """
+    @property
+    def truncated(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        max_episode_steps reached without success (one row per environment)
+        """
+class BatchStepper6D:
+    """
+    N environments stepped in one call (GIL released, optional worker threads; results independent of the thread count). No auto-reset. One caller at a time: step() releases the GIL while the workers update the states.
+    """
+    @staticmethod
+    def max_threads() -> int:
+        """
+        The largest num_threads accepted: max(64, 4 x hardware concurrency).
+        """
+    def __getstate__(self) -> tuple[PipeScene, PipeInsertion6DParams, int, int, numpy.typing.NDArray[numpy.float64]]:
+        ...
+    def __init__(self, scene: PipeScene, params: PipeInsertion6DParams, num_envs: typing.SupportsInt | typing.SupportsIndex, num_threads: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
+        ...
+    def __setstate__(self, arg0: tuple[typing.Any, ...]) -> None:
+        ...
+    def get_state(self, env: typing.SupportsInt | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Environment `env`'s state as TaskState6D.to_array()'s (TASK_STATE_6D_SIZE,) array. IndexError out of range.
+        """
+    def get_states(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Every environment's state, (num_envs, state size) float64.
+        """
+    def reset(self, env: typing.SupportsInt | typing.SupportsIndex, start: StartState6D) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Start environment `env`'s episode; returns its observation row (obs_dim,). IndexError out of range.
+        """
+    def set_state(self, env: typing.SupportsInt | typing.SupportsIndex, state: numpy.typing.ArrayLike) -> None:
+        """
+        Set environment `env`'s state from a get_state() array; ValueError naming the field (nothing changed).
+        """
+    def set_states(self, states: numpy.typing.ArrayLike) -> None:
+        """
+        Set every environment's state from a get_states() array; every row is checked first (ValueError naming the env and the field; nothing changed).
+        """
+    def state(self, env: typing.SupportsInt | typing.SupportsIndex) -> TaskState6D:
+        """
+        A copy of environment `env`'s state. IndexError out of range.
+        """
+    def step(self, actions: numpy.typing.ArrayLike) -> BatchStepResult6D:
+        """
+        Step every environment with actions (num_envs, 6); returns a BatchStepResult6D: obs (N, D) and every StepResult6D field stacked, one row per environment. ValueError on a wrong shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.
         """
     @property
     def num_envs(self) -> int:
@@ -2976,6 +3393,10 @@ def observation_dim(mode: ObsMode, distance_obs: DistanceObs = ...) -> int:
     """
     Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).
     """
+def observation_dim_6d(mode: ObsMode) -> int:
+    """
+    Observation length of an ObsMode in the 6-DOF task (FORCE 14, POSITION 5; ValueError for VISUAL).
+    """
 def pre_collision_impulse(magnitude_n: typing.SupportsFloat | typing.SupportsIndex, direction: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
     Eq. 8: F_pre = F_pre * d, a (3,) array in N.
@@ -3016,6 +3437,10 @@ def task_progress_reward(params: RewardParams, success: bool) -> float:
     """
     +1 on the success step, -1/MaxStep on every step before it.
     """
+def task_state_6d_layout() -> list[tuple[str, int, int]]:
+    """
+    The TaskState6D array layout: (name, offset, size) per field, the header (version, length) first.
+    """
 def task_state_layout() -> list[tuple[str, int, int]]:
     """
     The TaskState array layout: (name, offset, size) per field, the header (version, length) first.
@@ -3024,9 +3449,14 @@ def tube_mass_properties(outer_radius_m: typing.SupportsFloat | typing.SupportsI
     """
     Mass properties of a thick-walled tube (axis x) of uniform density (closed form).
     """
+ACTION_DIM_6D: int = 6
 FORCE_OBS_DIM: int = 8
+FORCE_OBS_DIM_6D: int = 14
 MAX_NORMAL_RAYS: int = 64
 POSITION_OBS_DIM: int = 2
+POSITION_OBS_DIM_6D: int = 5
+TASK_STATE_6D_SIZE: int = 311
+TASK_STATE_6D_VERSION: int = 1
 TASK_STATE_SIZE: int = 58
 TASK_STATE_VERSION: int = 1
 UNIT_NORMAL_TOLERANCE: float = 1e-06

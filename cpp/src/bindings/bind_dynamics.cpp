@@ -97,7 +97,14 @@ void BindPipeBody6Dof(py::module_& m) {
       .def_readwrite("lateral_damping_n_s_per_m", &GripComplianceParams::lateral_damping_n_s_per_m)
       .def_readwrite("torsional_damping_n_m_s_per_rad", &GripComplianceParams::torsional_damping_n_m_s_per_rad)
       .def_readwrite("bending_damping_n_m_s_per_rad", &GripComplianceParams::bending_damping_n_m_s_per_rad)
-      .def("validate", &GripComplianceParams::Validate, "Raise ValueError naming the first bad field.");
+      .def("validate", &GripComplianceParams::Validate, "Raise ValueError naming the first bad field.")
+      .def(FieldPickle("GripComplianceParams", &GripComplianceParams::compliance_centre_x_m,
+                       &GripComplianceParams::axial_stiffness_n_per_m, &GripComplianceParams::lateral_stiffness_n_per_m,
+                       &GripComplianceParams::torsional_stiffness_n_m_per_rad,
+                       &GripComplianceParams::bending_stiffness_n_m_per_rad,
+                       &GripComplianceParams::axial_damping_n_s_per_m, &GripComplianceParams::lateral_damping_n_s_per_m,
+                       &GripComplianceParams::torsional_damping_n_m_s_per_rad,
+                       &GripComplianceParams::bending_damping_n_m_s_per_rad));
 
   py::class_<ContactFeatureParams>(m, "ContactFeatureParams",
                                    "Grouping of plank-pair contacts into one contact per touching feature "
@@ -108,7 +115,10 @@ void BindPipeBody6Dof(py::module_& m) {
       .def_readwrite("merge_angle_rad", &ContactFeatureParams::merge_angle_rad, "normals further apart: two features")
       .def_readwrite("check_pad", &ContactFeatureParams::check_pad)
       .def_readwrite("broad_phase_margin_m", &ContactFeatureParams::broad_phase_margin_m)
-      .def("validate", &ContactFeatureParams::Validate, "Raise ValueError naming the first bad field.");
+      .def("validate", &ContactFeatureParams::Validate, "Raise ValueError naming the first bad field.")
+      .def(FieldPickle("ContactFeatureParams", &ContactFeatureParams::max_features, &ContactFeatureParams::plank_window,
+                       &ContactFeatureParams::merge_angle_rad, &ContactFeatureParams::check_pad,
+                       &ContactFeatureParams::broad_phase_margin_m));
 
   py::class_<ContactWrenchParams>(m, "ContactWrenchParams",
                                   "Eq. 1 per contact feature with Coulomb friction (contact_wrench.hpp).")
@@ -117,7 +127,9 @@ void BindPipeBody6Dof(py::module_& m) {
       .def_readwrite("features", &ContactWrenchParams::features, "ContactFeatureParams (max_features <= 8)")
       .def_readwrite("match_radius_m", &ContactWrenchParams::match_radius_m,
                      "a feature continues a point of the previous tick within this distance (m)")
-      .def("validate", &ContactWrenchParams::Validate, "Raise ValueError naming the first bad field.");
+      .def("validate", &ContactWrenchParams::Validate, "Raise ValueError naming the first bad field.")
+      .def(FieldPickle("ContactWrenchParams", &ContactWrenchParams::impedance, &ContactWrenchParams::features,
+                       &ContactWrenchParams::match_radius_m));
 
   py::class_<PipeBody6DofParams>(m, "PipeBody6DofParams",
                                  "The 6-DOF inner pipe: tick, pipe mass, grip, contact, handle body, speed bounds.")
@@ -139,7 +151,13 @@ void BindPipeBody6Dof(py::module_& m) {
       .def_readwrite("max_rotation_per_step_rad", &PipeBody6DofParams::max_rotation_per_step_rad)
       .def("validate", &PipeBody6DofParams::Validate, py::arg("scene"),
            "Raise ValueError naming the bad field(s): ranges, stability and tunnelling bounds for the scene's pipe.")
-      .def("pipe_mass", &PipeBody6DofParams::PipeMass, py::arg("scene"), "The pipe's MassProperties.");
+      .def("pipe_mass", &PipeBody6DofParams::PipeMass, py::arg("scene"), "The pipe's MassProperties.")
+      .def(FieldPickle("PipeBody6DofParams", &PipeBody6DofParams::dt_s, &PipeBody6DofParams::pipe_density_kg_per_m3,
+                       &PipeBody6DofParams::pipe_mass_kg, &PipeBody6DofParams::gravity_m_per_s2,
+                       &PipeBody6DofParams::grip, &PipeBody6DofParams::contact, &PipeBody6DofParams::handle_mass_kg,
+                       &PipeBody6DofParams::handle_inertia_kg_m2, &PipeBody6DofParams::handle_damping_n_s_per_m,
+                       &PipeBody6DofParams::handle_angular_damping_n_m_s_per_rad,
+                       &PipeBody6DofParams::max_point_speed_m_per_s, &PipeBody6DofParams::max_rotation_per_step_rad));
 
   py::enum_<HandleCommandMode>(m, "HandleCommandMode", "How the handle of the 6-DOF pipe is commanded.")
       .value("POSE", HandleCommandMode::kPose, "The handle follows T_world_handle with the given twist.")

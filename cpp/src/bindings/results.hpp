@@ -22,6 +22,7 @@
 #include "hapticsim/dynamics/haptic_step.hpp"
 #include "hapticsim/dynamics/pipe_body_6dof.hpp"
 #include "hapticsim/env/pipe_insertion.hpp"
+#include "hapticsim/env/pipe_insertion_6d.hpp"
 
 namespace hapticsim::bindings {
 
@@ -85,6 +86,28 @@ struct Fields<StepResult> {
     v("normal_force_n", &T::normal_force_n, "Eq. 9 normal force of the step (3,), N");
     v("friction_force_n", &T::friction_force_n, "Eq. 9 friction force of the step (3,), N");
     v("applied_force_n", &T::applied_force_n, "the clipped, scaled action (3,), N");
+  }
+};
+
+template <>
+struct Fields<StepResult6D> {
+  template <typename V>
+  static void Visit(V&& v) {
+    using T = StepResult6D;
+    v("reward", &T::reward, "Eq. 11 plus the task term");
+    v("terminated", &T::terminated, "success");
+    v("truncated", &T::truncated, "max_episode_steps reached without success");
+    v("success", &T::success, "the pipe touched the pad during the step");
+    v("contact_ticks", &T::contact_ticks, "ticks of the step with a contact");
+    v("max_depth_m", &T::max_depth_m, "deepest penetration during the step (m)");
+    v("num_contacts", &T::num_contacts, "contact points at the step's last tick");
+    v("tilt_rad", &T::tilt_rad, "the pipe's tilt from the bore axis after the step (rad)");
+    v("normal_force_n", &T::normal_force_n, "the step's mean Eq. 9 normal force (3,), N");
+    v("friction_force_n", &T::friction_force_n, "the step's mean Eq. 9 friction force (3,), N");
+    v("contact_torque_n_m", &T::contact_torque_n_m,
+      "the step's mean contact torque about the centre of mass (3,), N·m");
+    v("applied_force_n", &T::applied_force_n, "the clipped, scaled force of the action (3,), N");
+    v("applied_torque_n_m", &T::applied_torque_n_m, "the clipped, scaled torque of the action (3,), N·m");
   }
 };
 

@@ -1,5 +1,7 @@
 """Gymnasium environments: ``gymnasium.make("hapticsim/PipeInsertion-v0", obs_mode=..., condition=...)``, and the
 6-DOF task ``gymnasium.make("hapticsim/PipeInsertion6D-v0", condition=...)`` (a tilting pipe, issue 13 §4).
+Their batched SB3 VecEnvs: :mod:`hapticsim.envs.vec_env` and :mod:`hapticsim.envs.vec_env_6d` (not imported
+here: they import SB3).
 
 ``import hapticsim`` (or ``import hapticsim.envs``) registers the id; without the import, Gymnasium's own
 form ``gymnasium.make("hapticsim.envs:hapticsim/PipeInsertion-v0")`` imports this module first.

@@ -10,14 +10,13 @@ with ``json.loads`` continues bit for bit.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
 from hapticsim import _core
-from hapticsim.envs.config import EnvConfig
-from hapticsim.envs.start_states import Start, check_start
+from hapticsim.envs.start_states import Start, Start6D, check_start, check_start_6d
 
 ENV_STATE_FORMAT = 1
 # numpy's bit generators a saved generator state may name.
@@ -45,14 +44,20 @@ def check_format(state: Any, kind: str, keys: tuple[str, ...]) -> Mapping[str, A
     return s
 
 
-def check_config(saved: Any, config: EnvConfig, name: str) -> None:
-    """ValueError naming the first field where the saved configuration differs from ``config``."""
+class _Config(Protocol):
+    def to_dict(self) -> dict[str, Any]: ...
+
+
+def check_config(saved: Any, config: _Config, name: str) -> None:
+    """ValueError naming the first field where the saved configuration differs from ``config`` (an
+    :class:`EnvConfig` or an ``Env6DConfig``)."""
     current = config.to_dict()
     s = require_mapping(saved, f"{name}.config", ())
     for key in sorted(set(current) | set(s)):
         if s.get(key) != current.get(key):
             raise ValueError(f"{name}: taken with {key}={s.get(key)!r}, this environment has "
-                             f"{key}={current.get(key)!r}; set it on an environment built with the same EnvConfig")
+                             f"{key}={current.get(key)!r}; set it on an environment built with the same "
+                             f"{type(config).__name__}")
 
 
 def rng_state(rng: np.random.Generator) -> dict[str, Any]:
@@ -74,16 +79,28 @@ def rng_from_state(state: Any, name: str) -> np.random.Generator:
     return gen
 
 
-def task_state_from_list(values: Any, name: str) -> _core.TaskState:
-    """A TaskState from its ``to_array()`` list; ValueError naming ``name`` and the field."""
+_S = TypeVar("_S")
+
+
+def _state_from_list(values: Any, name: str, from_array: Callable[[np.ndarray], _S], size: int) -> _S:
     try:
         a = np.asarray(values, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected {_core.TASK_STATE_SIZE} numbers") from None
+        raise ValueError(f"{name}: expected {size} numbers") from None
     try:
-        return _core.TaskState.from_array(a)
+        return from_array(a)
     except ValueError as exc:
         raise ValueError(f"{name}: {exc}") from None
+
+
+def task_state_from_list(values: Any, name: str) -> _core.TaskState:
+    """A TaskState from its ``to_array()`` list; ValueError naming ``name`` and the field."""
+    return _state_from_list(values, name, _core.TaskState.from_array, _core.TASK_STATE_SIZE)
+
+
+def task_state_6d_from_list(values: Any, name: str) -> _core.TaskState6D:
+    """A TaskState6D from its ``to_array()`` list; ValueError naming ``name`` and the field."""
+    return _state_from_list(values, name, _core.TaskState6D.from_array, _core.TASK_STATE_6D_SIZE)
 
 
 def start_to_json(start: Start | None) -> dict[str, Any] | None:
@@ -95,6 +112,17 @@ def start_to_json(start: Start | None) -> dict[str, Any] | None:
 
 def start_from_json(value: Any, name: str) -> Start | None:
     return None if value is None else check_start(value, name)
+
+
+def start_6d_to_json(start: Start6D | None) -> dict[str, Any] | None:
+    if start is None:
+        return None
+    return {"T_world_outer": np.asarray(start.T_world_outer, dtype=np.float64).tolist(),
+            "T_world_inner": np.asarray(start.T_world_inner, dtype=np.float64).tolist()}
+
+
+def start_6d_from_json(value: Any, name: str) -> Start6D | None:
+    return None if value is None else check_start_6d(value, name)
 
 
 def finite_array(values: Any, shape: tuple[int, ...], name: str, dtype: type[np.floating[Any]] = np.float64

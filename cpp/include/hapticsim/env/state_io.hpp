@@ -20,18 +20,13 @@
 #include <vector>
 
 #include "hapticsim/env/pipe_insertion.hpp"
+#include "hapticsim/env/state_codec.hpp"
 
 namespace hapticsim {
 
 inline constexpr int kTaskStateVersion = 1;
 inline constexpr int kTaskStateSize = 58;  // header (version, length) included
 
-// One named field of the layout: `size` doubles from `offset` (the header is offsets 0 and 1).
-struct StateField {
-  const char* name;
-  int offset;
-  int size;
-};
 std::vector<StateField> TaskStateLayout();
 
 // Writes kTaskStateSize doubles to `out`.
