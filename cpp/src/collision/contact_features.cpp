@@ -80,16 +80,36 @@ void GroupContactFeatures(const ContactResult& contacts, int outer_plank_count, 
     }
   }
   const double cos_merge = std::cos(params.merge_angle_rad);
+  // Pairs bucketed by outer plank: a pair can only join those in the buckets of the outer planks
+  // within plank_window of its own (a few of the n - 1 others). The groups do not depend on the
+  // order of the unions (a root is always the smallest index of its group), so neither do the features.
+  thread_local std::vector<int> bucket_head;  // outer plank -> its first pair, -1 if none
+  thread_local std::vector<int> bucket_next;  // pair -> the next pair on its outer plank, -1 at the end
+  bucket_head.assign(static_cast<size_t>(n_outer), -1);
+  bucket_next.resize(static_cast<size_t>(n));
+  for (int i = n - 1; i >= 0; --i) {
+    const int o = pts[static_cast<size_t>(i)].outer_plank;
+    bucket_next[static_cast<size_t>(i)] = bucket_head[static_cast<size_t>(o)];
+    bucket_head[static_cast<size_t>(o)] = i;
+  }
+  const int window = params.plank_window;
+  const bool every_plank = 2 * window + 1 >= n_outer;  // the window covers the circumference
   for (int i = 0; i < n; ++i) {
     const ContactPoint& a = pts[static_cast<size_t>(i)];
-    for (int j = i + 1; j < n; ++j) {
-      const ContactPoint& b = pts[static_cast<size_t>(j)];
-      if (CircularDistance(a.outer_plank, b.outer_plank, n_outer) > params.plank_window) continue;
-      if (CircularDistance(a.inner_plank, b.inner_plank, n_inner) > params.plank_window) continue;
-      if (a.normal_world.dot(b.normal_world) < cos_merge) continue;
-      const int ra = Find(parent, i);
-      const int rb = Find(parent, j);
-      if (ra != rb) parent[static_cast<size_t>(std::max(ra, rb))] = std::min(ra, rb);
+    const int o_lo = every_plank ? 0 : a.outer_plank - window;
+    const int o_hi = every_plank ? n_outer - 1 : a.outer_plank + window;
+    for (int oo = o_lo; oo <= o_hi; ++oo) {
+      const int o = oo < 0 ? oo + n_outer : (oo >= n_outer ? oo - n_outer : oo);
+      for (int j = bucket_head[static_cast<size_t>(o)]; j >= 0; j = bucket_next[static_cast<size_t>(j)]) {
+        if (j <= i) continue;
+        const ContactPoint& b = pts[static_cast<size_t>(j)];
+        if (CircularDistance(a.outer_plank, b.outer_plank, n_outer) > window) continue;
+        if (CircularDistance(a.inner_plank, b.inner_plank, n_inner) > window) continue;
+        if (a.normal_world.dot(b.normal_world) < cos_merge) continue;
+        const int ra = Find(parent, i);
+        const int rb = Find(parent, j);
+        if (ra != rb) parent[static_cast<size_t>(std::max(ra, rb))] = std::min(ra, rb);
+      }
     }
   }
   // The contacts come deepest first, so a group's root (its smallest index) is its deepest pair.

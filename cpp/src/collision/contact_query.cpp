@@ -68,7 +68,10 @@ double FaceAxesOverlap(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, con
   const double quick = ha[1] + hb[0] * std::abs(a1.dot(rb.col(0))) + hb[1] * std::abs(a1.dot(rb.col(1))) +
                        hb[2] * std::abs(a1.dot(rb.col(2))) - std::abs(a1.dot(centre_offset));
   if (quick < 0.0) return quick;
-  const Eigen::Matrix3d m = ra.transpose() * rb;  // m(i, j) = a_i · b_j
+  Eigen::Matrix3d m;  // m(i, j) = a_i · b_j
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) m(i, j) = ra.col(i).dot(rb.col(j));
+  }
   const Eigen::Vector3d da = ra.transpose() * centre_offset;
   const Eigen::Vector3d db = rb.transpose() * centre_offset;
   double best = std::numeric_limits<double>::infinity();
@@ -119,25 +122,39 @@ struct PairAxis {
 
 PairAxis TubePairAxis(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, const Eigen::Matrix3d& rb,
                       const Eigen::Vector3d& hb, const Eigen::Vector3d& d) {
+  // Every axis' overlap from m(i, j) = |a_i · b_j| and the centre offset in both frames (the classical
+  // separating-axis form for boxes, Gottschalk, Lin & Manocha 1996): for a face axis a_i the boxes'
+  // projections are ha_i and Σ_k hb_k·m(i, k); for an edge axis a_i × b_j, |(a_i × b_j)·a_k| is
+  // m(i'', j) for the axis k = i' (and so on), so only the cross product's length and its
+  // projection of d need the vectors. The same overlaps as projecting on the unit axes, to rounding.
+  Eigen::Matrix3d m;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) m(i, j) = std::abs(ra.col(i).dot(rb.col(j)));
+  }
+  const Eigen::Vector3d da = ra.transpose() * d;
+  const Eigen::Vector3d db = rb.transpose() * d;
   PairAxis best;
   best.depth_m = std::numeric_limits<double>::infinity();
-  auto overlap = [&](const Eigen::Vector3d& unit) {
-    double r = -std::abs(unit.dot(d));
-    for (int k = 0; k < 3; ++k) r += ha[k] * std::abs(unit.dot(ra.col(k))) + hb[k] * std::abs(unit.dot(rb.col(k)));
-    return r;
-  };
-  for (int box = 0; box < 2; ++box) {
-    const Eigen::Matrix3d& r = box == 0 ? ra : rb;
-    for (int i = 0; i < 3; ++i) {
-      const double o = overlap(r.col(i));
-      if (o < 0.0) return PairAxis();
-      if (i != kTangential && o < best.depth_m) {
-        best.depth_m = o;
-        best.normal = r.col(i);
-        best.face_of = box;
-        best.axis_a = box == 0 ? i : -1;
-        best.axis_b = box == 1 ? i : -1;
-      }
+  for (int i = 0; i < 3; ++i) {
+    const double o = ha[i] + hb[0] * m(i, 0) + hb[1] * m(i, 1) + hb[2] * m(i, 2) - std::abs(da[i]);
+    if (o < 0.0) return PairAxis();
+    if (i != kTangential && o < best.depth_m) {
+      best.depth_m = o;
+      best.normal = ra.col(i);
+      best.face_of = 0;
+      best.axis_a = i;
+      best.axis_b = -1;
+    }
+  }
+  for (int j = 0; j < 3; ++j) {
+    const double o = hb[j] + ha[0] * m(0, j) + ha[1] * m(1, j) + ha[2] * m(2, j) - std::abs(db[j]);
+    if (o < 0.0) return PairAxis();
+    if (j != kTangential && o < best.depth_m) {
+      best.depth_m = o;
+      best.normal = rb.col(j);
+      best.face_of = 1;
+      best.axis_a = -1;
+      best.axis_b = j;
     }
   }
   // An edge axis must beat the best face axis by more than this to count, so an edge axis that
@@ -145,19 +162,26 @@ PairAxis TubePairAxis(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, cons
   constexpr double kEdgeMargin_m = 1e-12;
   constexpr double kMinCrossNorm = 1e-6;  // near-parallel edges: the face axes decide
   // Parallel planks: every edge axis repeats a face axis (or vanishes), so the faces decide.
-  const bool parallel = std::abs(ra.col(kAxial).dot(rb.col(kAxial))) >= 1.0 - 1e-15;
+  const bool parallel = m(kAxial, kAxial) >= 1.0 - 1e-15;
   for (int i = 0; i < 3 && !parallel; ++i) {
+    const int i1 = (i + 1) % 3;
+    const int i2 = (i + 2) % 3;
     for (int j = 0; j < 3; ++j) {
       const Eigen::Vector3d c = ra.col(i).cross(rb.col(j));
       const double len = c.norm();
       if (len < kMinCrossNorm) continue;
-      const Eigen::Vector3d unit = c / len;
-      const double o = overlap(unit);
-      if (o < 0.0) return PairAxis();
+      const int j1 = (j + 1) % 3;
+      const int j2 = (j + 2) % 3;
+      // The overlap along c/len, times len.
+      const double scaled =
+          ha[i1] * m(i2, j) + ha[i2] * m(i1, j) + hb[j1] * m(i, j2) + hb[j2] * m(i, j1) - std::abs(c.dot(d));
+      if (scaled < 0.0) return PairAxis();
       const bool tube_edge = (i == kTangential && j != 1) || (j == kTangential && i == kAxial);
-      if (tube_edge && o < best.depth_m - kEdgeMargin_m) {
+      if (!tube_edge) continue;
+      const double o = scaled / len;
+      if (o < best.depth_m - kEdgeMargin_m) {
         best.depth_m = o;
-        best.normal = unit;
+        best.normal = c / len;
         best.face_of = 2;
         best.axis_a = i;
         best.axis_b = j;
@@ -318,6 +342,10 @@ struct ContactQuery::FclShapes {
   fcl::Transform3d T_O_pad = fcl::Transform3d::Identity();
   double outer_window_rad = 0.0;  // angular half width of an outer plank seen at the bore radius
   double plank_pitch_rad = 0.0;
+  // The outer planks' rotations and centres in frame O as plain matrices: the pair tests take
+  // Matrix3d, and an Isometry's linear() block would be copied into a temporary at every call.
+  std::vector<Eigen::Matrix3d> outer_rotations;
+  std::vector<Eigen::Vector3d> outer_centres;
 };
 
 ContactQuery::ContactQuery(const PipeScene& scene) : scene_(scene), shapes_(std::make_unique<FclShapes>()) {
@@ -331,6 +359,10 @@ ContactQuery::ContactQuery(const PipeScene& scene) : scene_(scene), shapes_(std:
   shapes_->T_O_pad.translation() = Eigen::Vector3d(p.pad_depth_m + 0.5 * p.pad_thickness_m, 0.0, 0.0);
   shapes_->plank_pitch_rad = 2.0 * kPi / outer.count();
   shapes_->outer_window_rad = std::atan2(outer.half_extents_m[2], outer.inner_apothem_m);
+  for (const Eigen::Isometry3d& T : outer.T_pipe_plank) {
+    shapes_->outer_rotations.push_back(T.linear());
+    shapes_->outer_centres.push_back(T.translation());
+  }
 }
 
 ContactQuery::~ContactQuery() = default;
@@ -424,10 +456,12 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
   };
   thread_local std::vector<PlankEntry> planks;
   thread_local std::vector<Candidate> pairs;
-  thread_local std::vector<fcl::Transform3d> T_O_inner_planks;
+  thread_local std::vector<Eigen::Matrix3d> inner_rotations;  // of the planks that reach the stage-2 tests
+  thread_local std::vector<Eigen::Vector3d> inner_centres;
   planks.clear();
   pairs.clear();
-  T_O_inner_planks.resize(static_cast<size_t>(inner.count()));
+  inner_rotations.resize(static_cast<size_t>(inner.count()));
+  inner_centres.resize(static_cast<size_t>(inner.count()));
 
   // Cheap per-plank bound first: whatever its angle, a plank's cross-section lies within
   // rho_any of its centre's (y, z); only planks that pass get their full pose and exact test.
@@ -446,15 +480,17 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     const bool near_wall = wall_possible && rc_any + rho_any >= rb && rc_any - rho_any <= ro;
     if (!near_pad && !near_wall) continue;
 
-    fcl::Transform3d& T_O_k = T_O_inner_planks[static_cast<size_t>(k)];
-    T_O_k.linear().noalias() = R * T_I_k.linear();
-    T_O_k.translation() = c;
-    const Eigen::Matrix3d& Rk = T_O_k.linear();
+    Eigen::Matrix3d& Rk = inner_rotations[static_cast<size_t>(k)];
+    Rk.noalias() = R * T_I_k.linear();
+    inner_centres[static_cast<size_t>(k)] = c;
     const double ex = AxialExtent(Rk, h_in);
     if (c.x() + ex < -margin || c.x() - ex > l_out + margin) continue;
 
     if (near_pad && c.x() + ex >= p.pad_depth_m - margin) {
       fcl_result.clear();
+      fcl::Transform3d T_O_k = fcl::Transform3d::Identity();
+      T_O_k.linear() = Rk;
+      T_O_k.translation() = c;
       fcl::collide(shapes_->pad.get(), shapes_->T_O_pad, shapes_->inner_box.get(), T_O_k, pad_request, fcl_result);
       result->pad_contact = fcl_result.isCollision();
     }
@@ -520,7 +556,8 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
       std::pop_heap(planks.begin(), planks.end(), plank_less);
       const PlankEntry e = planks.back();
       planks.pop_back();
-      const fcl::Transform3d& T_O_k = T_O_inner_planks[static_cast<size_t>(e.inner_plank)];
+      const Eigen::Matrix3d& Rk = inner_rotations[static_cast<size_t>(e.inner_plank)];
+      const Eigen::Vector3d& ck = inner_centres[static_cast<size_t>(e.inner_plank)];
       int j_lo = 0;
       int j_hi = n_outer - 1;
       if (e.rc > e.rho) {
@@ -534,10 +571,9 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
       }
       for (int jj = j_lo; jj <= j_hi; ++jj) {
         const int j = ((jj % n_outer) + n_outer) % n_outer;
-        const Eigen::Isometry3d& T_O_j = outer.T_pipe_plank[static_cast<size_t>(j)];
         int face_axis = -1;
-        const double bound = FaceAxesOverlap(T_O_j.linear(), h_out, T_O_k.linear(), h_in,
-                                             T_O_k.translation() - T_O_j.translation(), &face_axis);
+        const double bound = FaceAxesOverlap(shapes_->outer_rotations[static_cast<size_t>(j)], h_out, Rk, h_in,
+                                             ck - shapes_->outer_centres[static_cast<size_t>(j)], &face_axis);
         if (bound < -margin) continue;
         // Tilted planks: a face axis that separates the pair by more than rounding (FaceAxesOverlap
         // and TubePairAxis evaluate the same axis in different orders) makes TubePairAxis report it
@@ -553,24 +589,23 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     const Candidate cand = pairs.back();
     pairs.pop_back();
     ++result->narrow_phase_pairs;
-    const Eigen::Isometry3d& T_O_j = outer.T_pipe_plank[static_cast<size_t>(cand.outer_plank)];
-    const fcl::Transform3d& T_O_k = T_O_inner_planks[static_cast<size_t>(cand.inner_plank)];
+    const Eigen::Matrix3d& Rj = shapes_->outer_rotations[static_cast<size_t>(cand.outer_plank)];
+    const Eigen::Vector3d& cj = shapes_->outer_centres[static_cast<size_t>(cand.outer_plank)];
+    const Eigen::Matrix3d& Rk = inner_rotations[static_cast<size_t>(cand.inner_plank)];
+    const Eigen::Vector3d& ck = inner_centres[static_cast<size_t>(cand.inner_plank)];
     // Depth and normal: the tube-surface SAT (TubePairAxis); a = outer plank, b = inner plank, so
     // the normal points out of the outer pipe towards the inner pipe.
-    const Eigen::Vector3d d = T_O_k.translation() - T_O_j.translation();
-    const PairAxis axis = parallel
-                              ? ParallelPairAxis(T_O_j.linear(), T_O_k.linear(), d, cand.depth_bound_m, cand.face_axis)
-                              : TubePairAxis(T_O_j.linear(), h_out, T_O_k.linear(), h_in, d);
+    const Eigen::Vector3d d = ck - cj;
+    const PairAxis axis = parallel ? ParallelPairAxis(Rj, Rk, d, cand.depth_bound_m, cand.face_axis)
+                                   : TubePairAxis(Rj, h_out, Rk, h_in, d);
     if (axis.separated) continue;
     ContactPoint cp;
     cp.outer_plank = cand.outer_plank;
     cp.inner_plank = cand.inner_plank;
     Eigen::Vector3d point_O;
     if (axis.face_of == 2) {
-      point_O =
-          EdgeContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(), T_O_k.linear(), h_in, axis);
-    } else if (!FaceContactPoint(T_O_j.translation(), T_O_j.linear(), h_out, T_O_k.translation(), T_O_k.linear(), h_in,
-                                 axis, &point_O)) {
+      point_O = EdgeContactPoint(cj, Rj, h_out, ck, Rk, h_in, axis);
+    } else if (!FaceContactPoint(cj, Rj, h_out, ck, Rk, h_in, axis, &point_O)) {
       continue;
     }
     cp.position_world_m = T_world_outer * point_O;
