@@ -1262,7 +1262,7 @@ class ContactWrenchParams:
     @property
     def match_radius_m(self) -> float:
         """
-        a feature continues a point of the previous tick within this distance (m)
+        a feature continues a point of the previous tick within this distance across the pipe's axis (m)
         """
     @match_radius_m.setter
     def match_radius_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:

@@ -116,7 +116,7 @@ void BindPipeBody6Dof(py::module_& m) {
       .def_readwrite("impedance", &ContactWrenchParams::impedance, "Eq. 1 per point (ImpedanceParams)")
       .def_readwrite("features", &ContactWrenchParams::features, "ContactFeatureParams (max_features <= 8)")
       .def_readwrite("match_radius_m", &ContactWrenchParams::match_radius_m,
-                     "a feature continues a point of the previous tick within this distance (m)")
+                     "a feature continues a point of the previous tick within this distance across the pipe's axis (m)")
       .def("validate", &ContactWrenchParams::Validate, "Raise ValueError naming the first bad field.");
 
   py::class_<PipeBody6DofParams>(m, "PipeBody6DofParams",

@@ -40,6 +40,7 @@ void ContactWrench::Compute(ContactWrenchState& state, const Eigen::Isometry3d& 
 
   const Eigen::Isometry3d T_inner_world = pipe.T_world_inner.inverse(Eigen::Isometry);
   const double cos_match = std::cos(params_.features.merge_angle_rad);
+  const Eigen::Vector3d axis = pipe.T_world_inner.linear().col(0);
   const int n = static_cast<int>(features.features.size());
   // Match features (deepest first) to the previous tick's points.
   std::array<bool, kMaxContactPoints> used{};
@@ -62,7 +63,10 @@ void ContactWrench::Compute(ContactWrenchState& state, const Eigen::Isometry3d& 
       if (used[static_cast<size_t>(k)]) continue;
       const ContactPointState& p = state.points[static_cast<size_t>(k)];
       if (p.normal_world.dot(f.normal_world) < cos_match) continue;
-      const double d = (pipe.T_world_inner * p.point_inner_m - f.position_world_m).norm();
+      // Across the pipe's axis only (header: a line contact's point may jump along the line).
+      Eigen::Vector3d gap = pipe.T_world_inner * p.point_inner_m - f.position_world_m;
+      gap -= gap.dot(axis) * axis;
+      const double d = gap.norm();
       if (d <= best_d) {
         best_d = d;
         best = k;

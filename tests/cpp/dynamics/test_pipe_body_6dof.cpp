@@ -100,6 +100,46 @@ TEST_F(PipeBody6DofTest, TiltedAgainstTheWallsMakesTwoPointContactAndResists) {
   EXPECT_LT(o.max_depth_m, 0.002);
 }
 
+// A pipe lying flush on the wall (tip 0.2 m inside, pressed by the grip whose centre sits mid-way
+// along the 0.2 m contact line) holds an axial push below the friction cone, and slides under one
+// above it. The line contact's reported point jumps between the ends of the line as the pipe rocks
+// by rounding; before the point was matched across the pipe's axis only (contact_wrench.hpp), each
+// jump beyond the 10 mm match radius started a new point (its stick spring released): at 0.8·μN
+// the pipe crept 7 mm in this second (380 new points), and the chatter lowered the normal force.
+TEST_F(PipeBody6DofTest, FlushOnTheWallHoldsAnAxialPushInsideTheFrictionCone) {
+  PipeBody6DofParams p;
+  p.grip.compliance_centre_x_m = -0.1;
+  p.grip.axial_stiffness_n_per_m = 10.0;  // soft along the axis: friction alone holds the push
+  p.grip.axial_damping_n_s_per_m = 0.0;
+  const PipeBody6Dof body(scene_, p);
+  const double mu = p.contact.impedance.friction_coefficient;
+  for (const double ratio : {0.8, 1.3}) {
+    PipeBody6DofState s = body.MakeState(Translation(0.2, 0.0, 0.0));
+    HandleCommand cmd;
+    cmd.T_world_handle = Translation(0.2, scene_.radial_clearance_m() + 0.0015, 0.0);
+    PipeStep6DofOutput o;
+    for (int i = 0; i < 2000; ++i) body.Step(s, I_, cmd, &o);
+    ASSERT_EQ(o.num_contacts, 1);
+    const double normal = -o.contact_force_n.y();
+    EXPECT_GT(normal, 20.0);
+    const double x0 = o.tip_position_world_m.x();
+    cmd.external_force_n = Eigen::Vector3d(ratio * mu * normal, 0.0, 0.0);
+    int onsets = 0;
+    for (int i = 0; i < 1000; ++i) {
+      body.Step(s, I_, cmd, &o);
+      for (int k = 0; k < o.num_contacts; ++k) onsets += o.contacts[static_cast<size_t>(k)].onset ? 1 : 0;
+    }
+    const double moved = o.tip_position_world_m.x() - x0;
+    if (ratio < 1.0) {
+      EXPECT_EQ(onsets, 0);  // one point throughout: its stick spring is never released
+      // Stick: the elastic give of the stick spring, ratio·μ·N / K_c (0.03 mm), and no creep.
+      EXPECT_LT(std::abs(moved), 2e-4) << "crept " << moved * 1e3 << " mm";
+    } else {
+      EXPECT_GT(moved, 0.05) << "slid " << moved * 1e3 << " mm";  // above the cone it slides
+    }
+  }
+}
+
 TEST_F(PipeBody6DofTest, WrenchCommandReachesTheHandlesTerminalSpeeds) {
   const Eigen::Isometry3d far = Translation(5.0, 0.0, 0.0);  // the outer pipe out of reach
   PipeBody6DofState s = body_.MakeState(Translation(-0.5, 0.0, 0.0));

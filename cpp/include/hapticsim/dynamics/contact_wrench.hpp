@@ -22,10 +22,16 @@
 // on the grip alone would be released while 4 mm deep.
 //
 // Feature identity across ticks: a feature continues a point of the previous tick when that point's
-// material position, moved with the pipe, lies within match_radius_m of it and their normals are
-// within features.merge_angle_rad (deepest features first, each point used once); points without a
+// material position, moved with the pipe, lies within match_radius_m of it across the pipe's axis
+// (the distance along the axis does not count) and their normals are within
+// features.merge_angle_rad (deepest features first, each point used once); points without a
 // feature are released (Eq. 1's δ_coll = 0 at that point), features without a point start a new one
-// (its onset frame).
+// (its onset frame). Why not along the axis: a pipe lying flush on the wall is one line-contact
+// feature whose reported point (the centroid of its deepest pairs) jumps between the middle and the
+// ends of the line as the pipe rocks by a microradian; counted, each jump would release the point's
+// stick spring and the pipe would creep under a push inside the friction cone
+// (PipeBody6DofTest.FlushOnTheWallHoldsAnAxialPushInsideTheFrictionCone). Two features at one
+// azimuth but different stations share their plank pairs (full-length planks), so are one feature.
 #pragma once
 
 #include <Eigen/Core>
@@ -59,7 +65,7 @@ struct ContactWrenchParams {
     f.max_features = 3;  // tip, mouth edge and one more (a rim face): the stability bound counts them
     return f;
   }();
-  double match_radius_m = 0.01;  // > 0: far below the distance between two features of a pipe
+  double match_radius_m = 0.01;  // > 0, across the pipe's axis: far below the distance between two features
 
   // Throws std::invalid_argument naming the field and its value (features.max_features <= 8).
   void Validate() const;
