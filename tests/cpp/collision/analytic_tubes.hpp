@@ -10,6 +10,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <random>
 
 #include "hapticsim/geometry/pipe.hpp"
 
@@ -53,6 +54,52 @@ inline Eigen::Isometry3d TiltedPose(const Eigen::Vector3d& tip, double tilt_rad,
                 Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
                    .toRotationMatrix();
   T.translation() = tip;
+  return T;
+}
+
+// The angle between two vectors in degrees (atan2 of the cross and dot products: accurate near 0).
+inline double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / 3.141592653589793;
+}
+
+// A random rigid transform: a uniform rotation (a normalised Gaussian quaternion) and a translation
+// with standard normal components.
+inline Eigen::Isometry3d RandomRigid(std::mt19937_64& rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::Quaterniond q(g(rng), g(rng), g(rng), g(rng));
+  q.normalize();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() = Eigen::Vector3d(g(rng), g(rng), g(rng));
+  return T;
+}
+
+// The tilted oracle's random inner-pipe pose in frame O (the tests of ContactQuery and of the
+// contact features): a tilt up to max_tilt_rad towards an azimuth within ±29° of the pressed wall's
+// azimuth phi, a random roll, the tip 20-450 mm inside the bore.
+//   phase 0: the tip leads towards phi, its rim from 1 mm clear of the bore to 2.5 mm into it;
+//   phase 1: the axis crosses the mouth plane offset towards phi and leans away from it, the pipe's
+//            surface from 1 mm clear of the mouth rim to 2.5 mm into it.
+inline Eigen::Isometry3d RandomTiltedPose(const PipeScene& scene, int phase, double max_tilt_rad,
+                                          std::mt19937_64& rng) {
+  constexpr double kPi = 3.141592653589793;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double rb = scene.outer_bore_radius_m();
+  const double ao = scene.inner_outer_radius_m();
+  const double tilt = max_tilt_rad * u01(rng);
+  const double phi = 2.0 * kPi * u01(rng);         // azimuth of the pressed wall
+  const double tilt_dir = phi + (u01(rng) - 0.5);  // +-29 deg around it
+  const double roll = 2.0 * kPi * u01(rng);
+  const double tip_x = 0.02 + 0.43 * u01(rng);
+  const Eigen::Vector3d radial(0.0, std::cos(phi), std::sin(phi));
+  if (phase == 0) {
+    const double d = rb - ao * std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
+    return TiltedPose(Eigen::Vector3d(tip_x, 0.0, 0.0) + d * radial, tilt, tilt_dir, roll);
+  }
+  const double e = rb - ao / std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
+  Eigen::Isometry3d T = TiltedPose(Eigen::Vector3d::Zero(), tilt, tilt_dir + kPi, roll);
+  const Eigen::Vector3d axis = T.linear().col(0);
+  T.translation() = e * radial + (tip_x / axis.x()) * axis;
   return T;
 }
 

@@ -15,11 +15,7 @@
 namespace hapticsim {
 namespace {
 
-using testing::TiltedPose;
-
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
-}
+using testing::AngleDeg;
 
 class ContactFeaturesTest : public ::testing::Test {
  protected:
@@ -93,10 +89,6 @@ TEST_F(ContactFeaturesTest, OneFeaturePerAnalyticFeatureOverRandomTiltedPoses) {
   constexpr double kNormalTolDeg = 3.0;
   constexpr double kMaxTiltRad = 5.0 * M_PI / 180.0;
   std::mt19937_64 rng(20261216);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  std::normal_distribution<double> g(0.0, 1.0);
-  const double rb = scene_.outer_bore_radius_m();
-  const double ao = scene_.inner_outer_radius_m();
   int compared = 0;
   int two_point = 0;
   int one_point = 0;
@@ -105,23 +97,7 @@ TEST_F(ContactFeaturesTest, OneFeaturePerAnalyticFeatureOverRandomTiltedPoses) {
   ContactFeatureResult r;
   for (int i = 0; i < 3000; ++i) {
     const int phase = i % 2;
-    const double tilt = kMaxTiltRad * u01(rng);
-    const double phi = 2.0 * M_PI * u01(rng);
-    const double tilt_dir = phi + (u01(rng) - 0.5);
-    const double roll = 2.0 * M_PI * u01(rng);
-    const double tip_x = 0.02 + 0.43 * u01(rng);
-    const Eigen::Vector3d radial(0.0, std::cos(phi), std::sin(phi));
-    Eigen::Isometry3d T_O_I;
-    if (phase == 0) {
-      const double d = rb - ao * std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
-      T_O_I = TiltedPose(Eigen::Vector3d(tip_x, 0.0, 0.0) + d * radial, tilt, tilt_dir, roll);
-    } else {
-      const double e = rb - ao / std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
-      const Eigen::Isometry3d shape = TiltedPose(Eigen::Vector3d::Zero(), tilt, tilt_dir + M_PI, roll);
-      const Eigen::Vector3d axis = shape.linear().col(0);
-      T_O_I = shape;
-      T_O_I.translation() = e * radial + (tip_x / axis.x()) * axis;
-    }
+    const Eigen::Isometry3d T_O_I = testing::RandomTiltedPose(scene_, phase, kMaxTiltRad, rng);
     const testing::AnalyticFeature tip = testing::AnalyticTipRimOnBore(scene_, T_O_I);
     const testing::AnalyticFeature mouth = testing::AnalyticMouthRimOnInner(scene_, T_O_I);
     if (!tip.present || !mouth.present) continue;
@@ -129,11 +105,7 @@ TEST_F(ContactFeaturesTest, OneFeaturePerAnalyticFeatureOverRandomTiltedPoses) {
     // Both features on one wall (a small tilt) may be one feature; compare opposite walls only.
     if (tip.normal_O.dot(mouth.normal_O) > 0.0) continue;
     if (std::abs(tip.depth_m) <= kBand_m || std::abs(mouth.depth_m) <= kBand_m) continue;
-    Eigen::Quaterniond q(g(rng), g(rng), g(rng), g(rng));
-    q.normalize();
-    Eigen::Isometry3d T_W_O = Eigen::Isometry3d::Identity();
-    T_W_O.linear() = q.toRotationMatrix();
-    T_W_O.translation() = Eigen::Vector3d(g(rng), g(rng), g(rng));
+    const Eigen::Isometry3d T_W_O = testing::RandomRigid(rng);
     QueryContactFeatures(query_, T_W_O, T_W_O * T_O_I, ContactFeatureParams(), &r);
     const Eigen::Matrix3d R_O_W = T_W_O.linear().transpose();
     const std::string where = "pose " + std::to_string(i) + " tip depth " + std::to_string(tip.depth_m) +

@@ -17,23 +17,9 @@
 namespace hapticsim {
 namespace {
 
+using testing::AngleDeg;
+using testing::RandomRigid;
 using testing::Translation;
-
-Eigen::Isometry3d RandomRigid(std::mt19937_64& rng) {
-  std::normal_distribution<double> g(0.0, 1.0);
-  Eigen::Quaterniond q(g(rng), g(rng), g(rng), g(rng));
-  q.normalize();
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.toRotationMatrix();
-  T.translation() = Eigen::Vector3d(g(rng), g(rng), g(rng));
-  return T;
-}
-
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
-}
-
-using testing::TiltedPose;
 
 // Issue 13's reproduction: outer pipe at identity, inner pipe Rz(2 deg)·Rx(0.5 deg), tip at
 // (0.25, −0.007 + 0.25·tan 2 deg, 0): its surface crosses the mouth rim 2 mm deep on the −y side.
@@ -378,9 +364,6 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
   constexpr double kNormalTolDeg = 3.0;
   constexpr double kMaxTiltRad = 5.0 * M_PI / 180.0;
   std::mt19937_64 rng(20261215);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  const double rb = scene_.outer_bore_radius_m();
-  const double ao = scene_.inner_outer_radius_m();
   ContactRequest all;
   all.max_contacts = 1024;  // every touching plank pair
   int counts[2] = {0, 0};
@@ -392,24 +375,8 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
   ContactResult r;
   ContactResult full;
   for (int i = 0; i < 3000; ++i) {
-    const int phase = i % 2;
-    const double tilt = kMaxTiltRad * u01(rng);
-    const double phi = 2.0 * M_PI * u01(rng);        // azimuth of the pressed wall
-    const double tilt_dir = phi + (u01(rng) - 0.5);  // +-29 deg around it
-    const double roll = 2.0 * M_PI * u01(rng);
-    const double tip_x = 0.02 + 0.43 * u01(rng);
-    const Eigen::Vector3d radial(0.0, std::cos(phi), std::sin(phi));
-    Eigen::Isometry3d T_O_I;
-    if (phase == 0) {  // tip leads towards phi, its rim from 1 mm clear to 2.5 mm deep
-      const double d = rb - ao * std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
-      T_O_I = TiltedPose(Eigen::Vector3d(tip_x, 0.0, 0.0) + d * radial, tilt, tilt_dir, roll);
-    } else {  // the axis crosses the mouth plane offset towards phi, leaning away from it
-      const double e = rb - ao / std::cos(tilt) - 0.001 + 0.0035 * u01(rng);
-      const Eigen::Isometry3d shape = TiltedPose(Eigen::Vector3d::Zero(), tilt, tilt_dir + M_PI, roll);
-      const Eigen::Vector3d axis = shape.linear().col(0);
-      T_O_I = shape;
-      T_O_I.translation() = e * radial + (tip_x / axis.x()) * axis;
-    }
+    const int phase = i % 2;  // 0: tip-rim poses, 1: mouth-edge poses (RandomTiltedPose)
+    const Eigen::Isometry3d T_O_I = testing::RandomTiltedPose(scene_, phase, kMaxTiltRad, rng);
     const testing::AnalyticFeature tip = testing::AnalyticTipRimOnBore(scene_, T_O_I);
     const testing::AnalyticFeature mouth = testing::AnalyticMouthRimOnInner(scene_, T_O_I);
     if (!tip.present || !mouth.present) continue;

@@ -14,9 +14,7 @@
 namespace hapticsim {
 namespace {
 
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
-}
+using testing::AngleDeg;
 
 // Issue 13's reproduction: inner pipe Rz(2 deg)·Rx(0.5 deg), tip at (0.25, −0.007 + 0.25·tan 2 deg, 0)
 // plus `dy` along y; outer pipe at identity.
