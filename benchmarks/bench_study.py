@@ -19,6 +19,15 @@ per CPU second of the run's process (``per_run_steps_per_cpu_s``, ``paper_run_st
 less sensitive to other load), ``ray_start_s``, ``steps_per_run``, ``runs``, ``cpus`` (os.cpu_count) and
 ``load_1min_start`` / ``load_1min_end`` (the machine's load average: figures are only comparable on an
 otherwise idle machine).
+
+What explains the per-run rates of the three studies (issue 14's scaling anomaly): ``scaling_ceiling`` (R runs
+on 2 workers take ceil(R / 2) rounds: R / ceil(R / 2)), each run's CPU seconds (``per_run_cpu_s``,
+``per_run_cpu_s_1_worker``, ``per_run_cpu_s_local_pool``: the same work on every backend, so a difference is
+overhead inside the run's process) and steps per CPU second (``..._per_cpu_s_1_worker``, ``..._local_pool``),
+the CPU seconds of the driver, the worker processes and Ray's own processes while each study ran
+(``cpu_s_local_pool``, ``cpu_s_ray``, ``cpu_s_ray_1_worker``), the processes that ran the runs
+(``worker_processes``), their torch threads (``torch_threads_per_run``) and niceness (``worker_niceness``:
+the Ray instances here run their workers at 0 like the local pool, :data:`LOCAL_RAY_SYSTEM_CONFIG`).
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ import argparse
 import dataclasses
 import json
 import logging
+import math
 import os
 import shutil
 import tempfile
@@ -38,24 +48,76 @@ from typing import Any
 from hapticsim import configs
 from hapticsim.il.config import dump_config, load_config
 from hapticsim.study import PRESETS, _preset_config, reproduce
-from hapticsim.study.backends import RayBackend, train_all
+from hapticsim.study.backends import LOCAL_RAY_SYSTEM_CONFIG, RayBackend, train_all
 from hapticsim.study.runs import RunSpec
 
+_TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
-def _study(root: Path, demos: Path, preset: Any, backend: str, workers: int) -> tuple[float, list[float], list[float]]:
-    """Wall time of one study in a fresh storage folder, and its runs' steps per second of wall and of CPU time."""
+
+def _tree_cpu() -> dict[str, float]:
+    """CPU seconds so far of this process and its descendants (Linux /proc; {} elsewhere), by role: ``driver``
+    (this process), ``workers`` (the local pool's processes, Ray's worker processes) and ``ray`` (Ray's own
+    processes: raylet, GCS, agents, log monitor). A process's time includes its waited-for children's, so a
+    pool worker that exited counts in the driver's (it is the pool's parent)."""
+    stats: dict[int, tuple[int, float, str]] = {}
+    for entry in Path("/proc").iterdir() if Path("/proc/self/stat").exists() else ():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        stats[int(entry.name)] = (int(fields[1]), sum(int(f) for f in fields[11:15]) / _TICK, cmdline)
+    me = os.getpid()
+    roles: dict[str, float] = {"driver": 0.0, "workers": 0.0, "ray": 0.0}
+    for pid, (_, cpu, cmdline) in stats.items():
+        ancestor = pid
+        while ancestor in stats and ancestor != me:
+            ancestor = stats[ancestor][0]
+        if ancestor != me:
+            continue
+        if pid == me:
+            roles["driver"] += cpu
+        elif "default_worker.py" in cmdline or cmdline.startswith("ray::") or "/ray/" not in cmdline:
+            roles["workers"] += cpu  # Ray's workers name themselves ray::<task>; the pool's are forks of this one
+        else:
+            roles["ray"] += cpu  # raylet, gcs_server, agents, log monitor: programs inside the ray package
+    return roles
+
+
+def _study(root: Path, demos: Path, preset: Any, backend: str, workers: int) -> dict[str, Any]:
+    """One study in a fresh storage folder: wall time, its runs' steps per second of wall and of CPU time
+    (each run's own process), and the CPU seconds of the driver, of the worker processes (training and
+    evaluation) and of Ray's own processes while it ran."""
     shutil.copytree(demos, root / "demos")
+    cpu0 = _tree_cpu()
     t0 = time.perf_counter()
     out = reproduce(preset, out_root=root, name="study", backend=backend, workers=workers, storage=root,
                     log=lambda line: None, progress_s=5.0)
     wall = time.perf_counter() - t0
+    cpu1 = _tree_cpu()
     summary = json.loads((out / "summary.json").read_text())
-    rates, cpu_rates = [], []
+    rates, cpu_rates, run_cpu, run_wall, threads = [], [], [], [], []
+    pids: set[int] = set()
+    nice: set[int | None] = set()
     for fields in summary["runs"].values():
         done = json.loads((root / "runs" / fields["run_id"] / "done.json").read_text())
         rates.append(float(done["steps_per_s"]))
         cpu_rates.append(float(done["steps_per_cpu_s"]))
-    return wall, rates, cpu_rates
+        run_cpu.append(float(done["cpu_s"]))
+        run_wall.append(float(done["wall_s"]))
+        threads.append(int(done.get("torch_threads", 0)))
+        pids.add(int(done["pid"]))
+        nice.add(done.get("niceness"))
+    return {"wall": wall, "rates": rates, "cpu_rates": cpu_rates, "run_cpu_s": run_cpu, "run_wall_s": run_wall,
+            "torch_threads": sorted(set(threads)), "processes": len(pids), "niceness": sorted(nice, key=str),
+            "cpu_s": {role: round(cpu1.get(role, 0.0) - cpu0.get(role, 0.0), 2) for role in cpu1}}
+
+
+def _mean(values: list[float]) -> float:
+    return round(sum(values) / len(values), 1) if values else float("nan")
 
 
 def _paper_run(root: Path, demos: Path, steps: int) -> tuple[float, float]:
@@ -102,37 +164,55 @@ def main() -> None:
     import hapticsim.eval.evaluate  # noqa: F401
     import hapticsim.eval.report  # noqa: F401
 
-    wall_local, rates_local, _ = _study(work / "local-2", demos, preset, "local", 2)
-    print(f"local pool, 2 workers: {wall_local:.1f} s", flush=True)
+    local = _study(work / "local-2", demos, preset, "local", 2)
+    print(f"local pool, 2 workers: {local['wall']:.1f} s", flush=True)
 
     t0 = time.perf_counter()
-    ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level=logging.WARNING,
+             _system_config=LOCAL_RAY_SYSTEM_CONFIG)
     ray_start = time.perf_counter() - t0
     try:
-        wall_ray, rates2, cpu2 = _study(work / "ray-2", demos, preset, "ray", 2)
+        ray2 = _study(work / "ray-2", demos, preset, "ray", 2)
     finally:
         ray.shutdown()
-    print(f"Ray, 2 CPUs: {wall_ray:.1f} s (start-up {ray_start:.1f} s)", flush=True)
-    ray.init(address="local", num_cpus=1, include_dashboard=False, logging_level=logging.WARNING)
+    print(f"Ray, 2 CPUs: {ray2['wall']:.1f} s (start-up {ray_start:.1f} s)", flush=True)
+    ray.init(address="local", num_cpus=1, include_dashboard=False, logging_level=logging.WARNING,
+             _system_config=LOCAL_RAY_SYSTEM_CONFIG)
     try:
-        wall_ray1, rates1, _ = _study(work / "ray-1", demos, preset, "ray", 1)
-        print(f"Ray, 1 CPU: {wall_ray1:.1f} s", flush=True)
+        ray1 = _study(work / "ray-1", demos, preset, "ray", 1)
+        print(f"Ray, 1 CPU: {ray1['wall']:.1f} s", flush=True)
         paper = _paper_run(work / "paper", demos, args.paper_steps) if args.paper_steps > 0 else (None, None)
     finally:
         ray.shutdown()
     if args.out is None:
         shutil.rmtree(work, ignore_errors=True)
+    for label, study in (("local pool, 2 workers", local), ("Ray, 2 CPUs", ray2), ("Ray, 1 CPU", ray1)):
+        busy = sum(study["run_cpu_s"]) / max(1e-9, sum(study["run_wall_s"]))
+        print(f"{label}: per run {_mean(study['run_wall_s'])} s wall, {_mean(study['run_cpu_s'])} CPU s "
+              f"(CPU / wall {busy:.2f}); CPU s while it ran: {study['cpu_s']}; torch threads per run "
+              f"{study['torch_threads']}, niceness {study['niceness']}; {study['processes']} worker process(es) "
+              "ran the runs", flush=True)
     print(json.dumps({
-        "wall_s_local_pool": round(wall_local, 2), "wall_s_ray": round(wall_ray, 2),
-        "wall_s_ray_1_worker": round(wall_ray1, 2),
-        "ray_overhead_fraction": round(wall_ray / wall_local - 1.0, 3),
-        "scaling_2_vs_1_workers": round(wall_ray1 / wall_ray, 3),
-        "per_run_steps_per_s": round(sum(rates2) / len(rates2), 1),
-        "per_run_steps_per_s_1_worker": round(sum(rates1) / len(rates1), 1),
-        "per_run_steps_per_s_local_pool": round(sum(rates_local) / len(rates_local), 1),
-        "per_run_steps_per_cpu_s": round(sum(cpu2) / len(cpu2), 1),
+        "wall_s_local_pool": round(local["wall"], 2), "wall_s_ray": round(ray2["wall"], 2),
+        "wall_s_ray_1_worker": round(ray1["wall"], 2),
+        "ray_overhead_fraction": round(ray2["wall"] / local["wall"] - 1.0, 3),
+        "scaling_2_vs_1_workers": round(ray1["wall"] / ray2["wall"], 3),
+        "scaling_ceiling": round(len(ray2["rates"]) / math.ceil(len(ray2["rates"]) / 2), 3),
+        "per_run_steps_per_s": _mean(ray2["rates"]),
+        "per_run_steps_per_s_1_worker": _mean(ray1["rates"]),
+        "per_run_steps_per_s_local_pool": _mean(local["rates"]),
+        "per_run_steps_per_cpu_s": _mean(ray2["cpu_rates"]),
+        "per_run_steps_per_cpu_s_1_worker": _mean(ray1["cpu_rates"]),
+        "per_run_steps_per_cpu_s_local_pool": _mean(local["cpu_rates"]),
+        "per_run_cpu_s": _mean(ray2["run_cpu_s"]), "per_run_cpu_s_1_worker": _mean(ray1["run_cpu_s"]),
+        "per_run_cpu_s_local_pool": _mean(local["run_cpu_s"]),
+        "cpu_s_ray": ray2["cpu_s"], "cpu_s_ray_1_worker": ray1["cpu_s"], "cpu_s_local_pool": local["cpu_s"],
+        "worker_processes": {"local_pool": local["processes"], "ray": ray2["processes"],
+                             "ray_1_worker": ray1["processes"]},
+        "worker_niceness": {"local_pool": local["niceness"], "ray": ray2["niceness"], "ray_1_worker": ray1["niceness"]},
+        "torch_threads_per_run": sorted(set(local["torch_threads"] + ray2["torch_threads"] + ray1["torch_threads"])),
         "paper_run_steps_per_s": paper[0], "paper_run_steps_per_cpu_s": paper[1], "paper_run_steps": args.paper_steps,
-        "ray_start_s": round(ray_start, 2), "steps_per_run": args.steps, "runs": len(rates2),
+        "ray_start_s": round(ray_start, 2), "steps_per_run": args.steps, "runs": len(ray2["rates"]),
         "cpus": os.cpu_count(), "load_1min_start": round(load, 2),
         "load_1min_end": round(os.getloadavg()[0], 2),
     }))

@@ -71,6 +71,14 @@ def main() -> None:
             parser.error(f"--{name.replace('_', '-')} must be >= 1")
     if args.address is not None and args.backend != "ray":
         parser.error("--address needs --backend ray")
+    if args.address is not None:  # before any work: a wrong address fails in seconds
+        from hapticsim.errors import UsageError
+        from hapticsim.study.backends import check_ray_address
+
+        try:
+            check_ray_address(args.address, name="--address")
+        except UsageError as exc:
+            parser.error(str(exc))
 
     from hapticsim.dci.collect import collect
     from hapticsim.il.train import GROUPS as TRAIN_GROUPS

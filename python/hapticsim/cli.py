@@ -239,6 +239,10 @@ def _add_config_parser(sub: _Subcommands[_Parser]) -> None:
 def _reproduce(args: argparse.Namespace) -> int:
     from hapticsim.study import reproduce
 
+    if args.backend == "ray" and args.address is not None:  # before any work, in seconds, naming the flag
+        from hapticsim.study.backends import check_ray_address
+
+        check_ray_address(args.address, name="--address")
     reproduce(preset=args.preset, out_root=args.out, name=args.name, config_path=args.config, workers=args.workers,
               seed=args.seed, distance_obs=args.distance_obs, backend=args.backend, address=args.address,
               storage=args.storage, cpus_per_run=args.cpus_per_run, max_retries=args.max_retries)

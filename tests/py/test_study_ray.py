@@ -15,6 +15,9 @@ import json
 import os
 import shutil
 import signal
+import socket
+import subprocess
+import sys
 import threading
 import time
 import zipfile
@@ -28,12 +31,14 @@ ray = pytest.importorskip("ray")
 
 import torch  # noqa: E402
 
+from hapticsim.errors import UsageError  # noqa: E402
 from hapticsim.study import PRESETS, reproduce  # noqa: E402
 from hapticsim.study.backends import LocalPool, RayBackend, train_all  # noqa: E402
 from hapticsim.study.runs import RunInputError, RunSpec, read_attempts  # noqa: E402
 
 PRESET = dataclasses.replace(PRESETS["smoke"], total_steps=512)
 RUNS = ("force_1", "visual_1", "rl", "force_baseline", "visual_baseline")
+ROOT = Path(__file__).resolve().parents[2]
 PROVENANCE = ("node", "retries")  # where a run ran and how often: not part of its result
 
 
@@ -129,7 +134,15 @@ def test_ray_gives_the_local_pools_results_bit_for_bit(local_study: Path, ray_st
         assert any(n.startswith(node_id) for n in node_ids), (run, fields["node"])
         done = json.loads((_run_dirs(out)[run] / "done.json").read_text())
         assert done["node_id"] in node_ids and done["attempts"] == 1
-    # progress: one "finished" line per run with its steps, success rate and node, and the overall bar
+        assert done["torch_threads"] == 1, run  # the task's CPUs (cpus_per_run, 1 by default)
+    # progress: one "finished" line per run with its steps, success rate and node, and the overall bar; while
+    # runs train, "running" lines with their steps so far and node (at most every progress_s = 0.5 s here, so
+    # a run that starts and ends between two reports has none: at least one of the five has)
+    running = [ln.split() for ln in lines if ln.split()[1:2] == ["running"]]
+    assert running, "\n".join(lines)
+    for fields in running:
+        assert fields[0] in RUNS and fields[2].endswith("/512") and fields[-2] == "node", fields
+        assert 0 <= int(fields[2].split("/")[0]) <= 512 and fields[-1] == summary["runs"][fields[0]]["node"], fields
     text = "\n".join(lines)
     assert "training 5 runs of 512 steps on Ray at a local Ray instance (2 CPUs, 1 node(s), 1 per run)" in text
     for run in RUNS:
@@ -218,6 +231,44 @@ def test_a_study_stopped_and_restarted_skips_its_finished_runs(
     _assert_same_runs(ray_study[0], out)
 
 
+def test_a_run_trains_on_as_many_torch_threads_as_its_cpus(tmp_path: Path) -> None:
+    """--cpus-per-run 2: the Ray task asks for 2 CPUs and trains on 2 torch threads, the local pool's run too,
+    with the same bits."""
+    from hapticsim import configs
+    from hapticsim.il.config import dump_config, load_config
+    from hapticsim.study import _preset_config
+
+    text = dump_config(_preset_config(load_config(configs.resolve("paper")), PRESET))
+    specs = {where: RunSpec.make("rl", "rl", text, None, 0, 64, 2, tmp_path / where) for where in ("ray", "local")}
+    with RayBackend(cpus_per_run=2) as backend:
+        on_ray = train_all(backend, [specs["ray"]], "session", log=lambda _: None)["rl"]
+    with LocalPool(workers=1, cpus_per_run=2) as pool:
+        on_pool = train_all(pool, [specs["local"]], "session", log=lambda _: None)["rl"]
+    assert (on_ray["torch_threads"], on_pool["torch_threads"]) == (2, 2)
+    pa, pb = _policy(specs["ray"].run_dir), _policy(specs["local"].run_dir)
+    assert pa.keys() == pb.keys() and all(torch.equal(pa[k], pb[k]) for k in pa)
+
+
+def test_without_an_address_ray_starts_and_stops_a_local_instance(tmp_path: Path) -> None:
+    """What --backend ray does without --address, in a fresh interpreter: a new local Ray instance with
+    workers x cpus_per_run CPUs (not this module's), its jobs run there, and it is shut down at the end."""
+    (tmp_path / "f").write_bytes(b"x")
+    code = (
+        "import ray\n"
+        "from hapticsim.study.backends import make_backend, map_jobs\n"
+        "from hapticsim.study.runs import file_sha256\n"
+        "with make_backend('ray', workers=3) as backend:\n"
+        "    print(backend.describe())\n"
+        f"    print(map_jobs(backend, file_sha256, [({str(tmp_path / 'f')!r},)], ['job'])[0])\n"
+        "print(ray.is_initialized())\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180, check=False)
+    assert result.returncode == 0, result.stderr
+    from hapticsim.study.runs import file_sha256
+
+    assert result.stdout.strip().splitlines() == [
+        "Ray at a local Ray instance (3 CPUs, 1 node(s), 1 per run)", file_sha256(tmp_path / "f"), "False"]
+
+
 def test_bad_input_is_reported_with_the_runs_name_and_not_retried(tmp_path: Path) -> None:
     from hapticsim import configs
     from hapticsim.il.config import dump_config, load_config
@@ -241,9 +292,6 @@ def test_bad_input_is_reported_with_the_runs_name_and_not_retried(tmp_path: Path
 def test_a_driver_joins_a_running_cluster_by_its_address(tmp_path: Path) -> None:
     """What --address does: another process (a fresh interpreter) connects to this module's Ray instance and
     runs its jobs there."""
-    import subprocess
-    import sys
-
     address = ray.get_runtime_context().gcs_address
     (tmp_path / "f").write_bytes(b"x")
     code = (
@@ -260,3 +308,58 @@ def test_a_driver_joins_a_running_cluster_by_its_address(tmp_path: Path) -> None
     from hapticsim.study.runs import file_sha256
 
     assert lines[1] == file_sha256(tmp_path / "f")
+
+
+def test_a_wrong_address_fails_before_any_work_naming_the_flag(tmp_path: Path) -> None:
+    """issue 14: --address bogus:1 used to collect the demonstrations and then hang in ray.init for many
+    minutes. Now it is a one-line usage error (exit status 2) naming --address and the value, and nothing is
+    written; the subprocess timeout bounds it (a hang fails the test)."""
+    closed = socket.socket()
+    closed.bind(("0.0.0.0", 0))
+    port = closed.getsockname()[1]
+    closed.close()
+    for address, reason in {"bogus:1": "Name or service not known", f"127.0.0.1:{port}": "Connection refused",
+                            "bogus": "expected auto or HOST:PORT"}.items():
+        out = tmp_path / address.replace(":", "_")
+        result = subprocess.run(
+            [sys.executable, "-m", "hapticsim.cli", "reproduce", "--preset", "smoke", "--backend", "ray",
+             "--address", address, "--out", str(out)], capture_output=True, text=True, timeout=60, check=False)
+        assert result.returncode == 2, (address, result.stderr)
+        assert result.stderr.startswith("hapticsim-train: error: --address: "), (address, result.stderr)
+        assert result.stderr.count("\n") == 1, result.stderr  # one line, no Ray retry messages
+        assert repr(address) in result.stderr and reason in result.stderr, (address, result.stderr)
+        assert not out.exists(), address  # no demonstrations, no results folder
+
+
+def test_the_address_check_refuses_what_is_not_a_ray_cluster() -> None:
+    """In this process (Ray imported): a port that accepts connections but never answers is refused within
+    the probe's timeout, a port out of range and a closed port at once; this module's instance passes, as
+    its address and as "auto" (RAY_ADDRESS); the library names its own argument."""
+    from hapticsim.study.backends import check_ray_address
+
+    address = ray.get_runtime_context().gcs_address
+    assert check_ray_address(address) == address
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("RAY_ADDRESS", address)
+        assert check_ray_address("auto") == address
+    with socket.socket() as mute:
+        mute.bind(("0.0.0.0", 0))  # every address of this machine: Ray reads 127.0.0.1 as the node's
+        mute.listen(8)
+        with pytest.raises(UsageError, match=r"^--address: cannot connect to a Ray cluster at '127\.0\.0\.1:\d+' "
+                                             r"\(no Ray GCS there: no Ray GCS answered within 3 s\)$"):
+            check_ray_address(f"127.0.0.1:{mute.getsockname()[1]}", name="--address", probe_timeout_s=3)
+    with pytest.raises(UsageError, match=r"^address: expected auto or HOST:PORT .*got 'bogus:99999'$"):
+        check_ray_address("bogus:99999")
+    with pytest.raises(UsageError, match=r"^address: cannot connect to a Ray cluster at 'bogus:1' "):
+        RayBackend(address="bogus:1")
+
+
+def test_a_wrong_address_of_the_learning_benchmark_fails_before_any_work(tmp_path: Path) -> None:
+    out = tmp_path / "learning"
+    result = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "learning.py"), "--backend", "ray",
+                             "--address", "bogus:1", "--out", str(out)],
+                            capture_output=True, text=True, timeout=60, check=False)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.strip().splitlines()[-1].startswith(
+        "learning.py: error: --address: cannot connect to a Ray cluster at 'bogus:1' ("), result.stderr
+    assert not out.exists()

@@ -140,27 +140,29 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
     (out / "config.yaml").write_text(dump_config(config))
     t0 = time.perf_counter()
 
-    log(f"[1/4] collecting {p.demos_per_group} demonstrations per group")
-    demos: dict[str, list[Path]] = {}
-    for k, group in enumerate(DEMO_GROUPS):
-        demos[group] = collect(store / "demos" / group, demos=p.demos_per_group, condition=1,
-                               seed=seed + 1000 * k, poor=p.poor, progress=False)
-
-    specs: list[RunSpec] = []
-    group_of: dict[str, str] = {}
-    text = dump_config(config)
-    for group in DEMO_GROUPS:
-        for i, demo in enumerate(demos[group], start=1):
-            run = f"{group}_{i}"
-            group_of[run] = group
-            specs.append(RunSpec.make(run, group, text, demo, seed + i, steps[group], p.num_envs, store))
-    for run, group in BASELINES.items():
-        group_of[run] = group
-        specs.append(RunSpec.make(run, group, text, None, seed, steps[group], p.num_envs, store))
-    run_dir = {spec.name: spec.run_dir for spec in specs}
-    steps_per_run = steps["force"] if len(set(steps.values())) == 1 else steps
     session = uuid.uuid4().hex
+    # The backend starts (and a cluster's address is checked) before any work: a wrong --address fails in
+    # seconds, not after the demonstrations.
     with runner:
+        log(f"[1/4] collecting {p.demos_per_group} demonstrations per group")
+        demos: dict[str, list[Path]] = {}
+        for k, group in enumerate(DEMO_GROUPS):
+            demos[group] = collect(store / "demos" / group, demos=p.demos_per_group, condition=1,
+                                   seed=seed + 1000 * k, poor=p.poor, progress=False)
+
+        specs: list[RunSpec] = []
+        group_of: dict[str, str] = {}
+        text = dump_config(config)
+        for group in DEMO_GROUPS:
+            for i, demo in enumerate(demos[group], start=1):
+                run = f"{group}_{i}"
+                group_of[run] = group
+                specs.append(RunSpec.make(run, group, text, demo, seed + i, steps[group], p.num_envs, store))
+        for run, group in BASELINES.items():
+            group_of[run] = group
+            specs.append(RunSpec.make(run, group, text, None, seed, steps[group], p.num_envs, store))
+        run_dir = {spec.name: spec.run_dir for spec in specs}
+        steps_per_run = steps["force"] if len(set(steps.values())) == 1 else steps
         log(f"[2/4] training {len(specs)} runs of {steps_per_run} steps on {runner.describe()}")
         outcomes = train_all(runner, specs, session, log, progress_s)
         log(f"[3/4] evaluating every run over {p.trials} trials in conditions 1 and 2")

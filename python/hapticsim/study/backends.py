@@ -18,6 +18,8 @@ from __future__ import annotations
 import concurrent.futures as cf
 import logging
 import multiprocessing
+import socket
+import subprocess
 import sys
 import time
 from abc import ABC, abstractmethod
@@ -38,6 +40,11 @@ from hapticsim.study.runs import (
 
 BACKENDS = ("local", "ray")
 Log = Callable[[str], None]
+# The Ray instance a study starts on this machine runs its workers at the local pool's priority (nice 0):
+# Ray's default, 15, makes a run yield to every other process here, the driver's included, so that the two
+# backends' runs would not compare (benchmarks/bench_study.py). A cluster started with `ray start` keeps
+# its own setting.
+LOCAL_RAY_SYSTEM_CONFIG: dict[str, Any] = {"worker_niceness": 0}
 
 
 def _positive_int(name: str, value: object, minimum: int = 1) -> int:
@@ -142,9 +149,87 @@ def _import_ray() -> Any:
     return ray
 
 
+_GCS_PROBE = """\
+import sys
+try:
+    from ray._raylet import GcsClient
+except ImportError:  # another Ray version without it: ray.init will tell
+    sys.exit(0)
+try:
+    GcsClient(address=sys.argv[1])
+except Exception as exc:
+    print(f"{type(exc).__name__}: {exc}")
+    sys.exit(1)
+"""
+
+
+def _gcs_probe(target: str, timeout_s: float) -> str | None:
+    """None when a Ray GCS answers at ``target`` within ``timeout_s``; else why not. The probe is one try of
+    Ray's own GCS client (what ``ray health-check`` uses) in a child process, so that the wait is bounded and
+    Ray's retry messages stay out of the user's terminal: ``ray.init`` retries an unreachable GCS for many
+    minutes before it gives up."""
+    try:
+        result = subprocess.run([sys.executable, "-c", _GCS_PROBE, target], capture_output=True, text=True,
+                                timeout=timeout_s, check=False, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        return f"no Ray GCS answered within {timeout_s:g} s"
+    if result.returncode == 0:
+        return None
+    lines = result.stdout.strip().splitlines() or result.stderr.strip().splitlines()
+    return lines[-1] if lines else f"the probe exited with status {result.returncode}"
+
+
+def check_ray_address(address: str, name: str = "address", timeout_s: float = 5.0,
+                      probe_timeout_s: float = 30.0) -> str:
+    """The cluster address ``address`` ("auto": the cluster that ``ray start`` or RAY_ADDRESS names, or
+    "HOST:PORT": a head's GCS) as HOST:PORT, once a Ray GCS has answered there; else a one-line UsageError
+    naming ``name`` and the value: at once for a name that does not resolve or a closed port, within
+    ``timeout_s`` for a host that does not answer and ``probe_timeout_s`` for a port that is not a Ray GCS's.
+    Called before any work, so that a wrong address costs seconds, not a study's demonstrations followed by
+    ray.init's many minutes of retries."""
+    ray = _import_ray()
+
+    def refuse(reason: str) -> UsageError:
+        return UsageError(" ".join(f"{name}: cannot connect to a Ray cluster at {address!r} ({reason})".split()))
+
+    def malformed() -> UsageError:
+        return UsageError(f"{name}: expected auto or HOST:PORT (the head's address that `ray start --head` "
+                          f"prints), got {address!r}")
+
+    host, sep, port = address.rpartition(":")
+    if address != "auto" and (not sep or not host or not port.isdigit() or not 0 < int(port) < 65536):
+        raise malformed()
+    # The address as ray.init resolves it: "auto" from RAY_ADDRESS or the last `ray start`, localhost as this
+    # node's address (where a head started here listens).
+    canonicalize = getattr(getattr(getattr(ray, "_private", None), "services", None),
+                           "canonicalize_bootstrap_address", None)
+    if canonicalize is None:  # another Ray version: ray.init will tell
+        return address
+    try:
+        target = str(canonicalize(address))
+    except ConnectionError as exc:
+        raise refuse(str(exc)) from None
+    except ValueError:
+        raise malformed() from None
+    host, sep, port = target.rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit():
+        raise refuse(f"resolved to {target!r}, not HOST:PORT")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise refuse(exc.strerror or str(exc) or type(exc).__name__) from None
+    reason = _gcs_probe(f"{host}:{port}" if ":" not in host else f"[{host}]:{port}", probe_timeout_s)
+    if reason is not None:
+        raise refuse(f"no Ray GCS there: {reason}")
+    return target
+
+
 class RayBackend(Backend):
-    """Tasks on a Ray cluster (``address``: "auto", "HOST:PORT"; None starts a local Ray instance with
-    ``local_cpus`` CPUs, or uses the one this process already started). Each task asks for ``cpus_per_run``
+    """Tasks on a Ray cluster (``address``: "auto", "HOST:PORT", checked when constructed with
+    :func:`check_ray_address`; None starts a local Ray instance with ``local_cpus`` CPUs, or uses the one this
+    process already started). Each task asks for ``cpus_per_run``
     CPUs and runs that many torch threads; ``max_retries`` is how often Ray runs a task again after its
     worker or node died."""
 
@@ -156,7 +241,8 @@ class RayBackend(Backend):
         self.cpus_per_run = _positive_int("cpus_per_run", cpus_per_run)
         self.max_retries = _positive_int("max_retries", max_retries, minimum=0)
         self.local_cpus = None if local_cpus is None else _positive_int("local_cpus", local_cpus)
-        _import_ray()  # before any work: a missing extra is the user's to fix
+        _import_ray()  # before any work: a missing extra is the user's to fix, and so is a wrong address
+        self._target = None if address is None else check_ray_address(address)
         self._owned = False
         self._remote: dict[Callable[..., Any], Any] = {}
         self._submitted: list[Any] = []
@@ -167,8 +253,9 @@ class RayBackend(Backend):
             self._owned = False
             return
         # "local": a new instance even where a `ray start` cluster or RAY_ADDRESS would be found
-        kwargs: dict[str, Any] = ({"address": self.address} if self.address
-                                  else {"address": "local", "num_cpus": self.local_cpus})
+        kwargs: dict[str, Any] = ({"address": self._target} if self._target is not None
+                                  else {"address": "local", "num_cpus": self.local_cpus,
+                                        "_system_config": LOCAL_RAY_SYSTEM_CONFIG})
         try:
             ray.init(**kwargs, include_dashboard=False, logging_level=logging.WARNING)
         except ConnectionError as exc:

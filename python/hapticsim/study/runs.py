@@ -11,7 +11,8 @@ path on every node: an NFS mount or similar), holding what :func:`hapticsim.il.t
                      from checkpoint step-000000256"), and "finished" lines
     worker.pid       the pid of the process running the newest attempt
     done.json        written (atomically) once the run has finished: the run id, steps, where it ran, its
-                     attempts and retries, the last attempt's wall and CPU time, the final model's SHA-256
+                     attempts and retries, the last attempt's wall and CPU time, its process's torch and
+                     OS threads and niceness, the final model's SHA-256
 
 A study that finds ``done.json`` with the run's own id and ``final_model.zip`` skips the run; any other run
 is (re)started with ``resume=True``, which continues exactly from its newest checkpoint.
@@ -199,6 +200,14 @@ def _node_label(entry: dict[str, Any]) -> str:
     return f"{host}/{str(node_id)[:8]}" if node_id else host
 
 
+def _thread_count() -> int | None:
+    """This process's threads (all of them, not only Python's: torch's, Ray's, gRPC's); None without /proc."""
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        return None
+
+
 def train_job(spec: RunSpec, session: str, cpus: int) -> dict[str, Any]:
     """Run (or resume, or confirm finished) one training run in this process with ``cpus`` torch threads;
     returns its ``done.json`` record. Input errors are re-raised as RunInputError naming the run."""
@@ -245,6 +254,8 @@ def train_job(spec: RunSpec, session: str, cpus: int) -> dict[str, Any]:
             "resume_step": resume_step, "wall_s": round(wall, 3),
             "steps_per_s": round((spec.total_steps - resume_step) / wall, 1) if wall > 0 else None,
             "cpu_s": round(cpu, 3),  # this process's CPU time (all its threads): less sensitive to other load
+            "torch_threads": torch.get_num_threads(), "threads": _thread_count(),
+            "niceness": os.nice(0) if hasattr(os, "nice") else None,  # Ray's workers: 15 unless set
             "steps_per_cpu_s": round((spec.total_steps - resume_step) / cpu, 1) if cpu > 0 else None,
             "final_model_sha256": file_sha256(run_dir / "final_model.zip"), "finished_at": time.time()}
     tmp = run_dir / (DONE_FILE + ".tmp")
