@@ -86,10 +86,25 @@ if(HAPTICSIM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   file(GLOB_RECURSE HAPTICSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/*.cpp)
+  # Only the test sources whose paths match this regular expression (empty: all). scripts/test.sh builds
+  # the TSan binary from the threaded tests' sources only, instead of compiling every test under TSan.
+  set(HAPTICSIM_TEST_SOURCES_REGEX "" CACHE STRING "Test sources to build (regular expression; empty: all)")
+  if(HAPTICSIM_TEST_SOURCES_REGEX)
+    list(FILTER HAPTICSIM_TEST_SOURCES INCLUDE REGEX "${HAPTICSIM_TEST_SOURCES_REGEX}")
+    if(NOT HAPTICSIM_TEST_SOURCES)
+      message(FATAL_ERROR "HAPTICSIM_TEST_SOURCES_REGEX: no file under tests/cpp matches "
+                          "'${HAPTICSIM_TEST_SOURCES_REGEX}'")
+    endif()
+  endif()
   add_executable(hapticsim_tests ${HAPTICSIM_TEST_SOURCES})
   target_include_directories(hapticsim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp)
   target_link_libraries(hapticsim_tests PRIVATE hapticsim_core GTest::gtest GTest::gtest_main)
   target_compile_options(hapticsim_tests PRIVATE -Wall -Wextra)
+  if(HAPTICSIM_SANITIZE)
+    # Long loops (ticks, random poses) run fewer iterations under sanitizers (SoakCount in
+    # tests/cpp/test_util.hpp), where one costs 10-50x more; a build without sanitizers runs them all.
+    target_compile_definitions(hapticsim_tests PRIVATE HAPTICSIM_SANITIZER_BUILD=1)
+  endif()
   include(GoogleTest)
   # Tests whose suite name contains "WallClock" assert on wall-clock time: they get the label
   # `wallclock` and run serially, so `ctest -LE wallclock -j N` stays free of timing and

@@ -103,7 +103,9 @@ TEST_F(ContactFeaturesTest, OneFeaturePerAnalyticFeatureOverRandomTiltedPoses) {
   double worst_depth = 0.0;
   double worst_normal = 0.0;
   ContactFeatureResult r;
-  for (int i = 0; i < 3000; ++i) {
+  // 1000 poses under sanitizers (the same distribution, a third of the cost): test_util.hpp, SoakCount.
+  constexpr int kPoses = testing::SoakCount(3000, 1000);
+  for (int i = 0; i < kPoses; ++i) {
     const int phase = i % 2;
     const double tilt = kMaxTiltRad * u01(rng);
     const double phi = 2.0 * M_PI * u01(rng);
@@ -159,9 +161,9 @@ TEST_F(ContactFeaturesTest, OneFeaturePerAnalyticFeatureOverRandomTiltedPoses) {
     if (expected == 2) ++two_point;
     if (expected == 1) ++one_point;
   }
-  EXPECT_GE(compared, 400);
-  EXPECT_GE(two_point, 100);
-  EXPECT_GE(one_point, 100);
+  EXPECT_GE(compared, testing::ScaledMinimum(400, kPoses, 3000));
+  EXPECT_GE(two_point, testing::ScaledMinimum(100, kPoses, 3000));
+  EXPECT_GE(one_point, testing::ScaledMinimum(100, kPoses, 3000));
   std::printf("[features] %d poses (%d two-point, %d one-point); worst depth error %.1f um, worst normal %.2f deg\n",
               compared, two_point, one_point, worst_depth * 1e6, worst_normal);
 }

@@ -391,7 +391,9 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
   double worst_point_m = 0.0;
   ContactResult r;
   ContactResult full;
-  for (int i = 0; i < 3000; ++i) {
+  // 1000 poses under sanitizers (the same distribution, a third of the cost): test_util.hpp, SoakCount.
+  constexpr int kPoses = testing::SoakCount(3000, 1000);
+  for (int i = 0; i < kPoses; ++i) {
     const int phase = i % 2;
     const double tilt = kMaxTiltRad * u01(rng);
     const double phi = 2.0 * M_PI * u01(rng);        // azimuth of the pressed wall
@@ -460,10 +462,10 @@ TEST_F(ContactQueryTest, AgreesWithAnalyticTiltedTubesOverRandomPoses) {
     }
   }
   for (int p = 0; p < 2; ++p) {
-    EXPECT_GE(counts[p], 1000) << "phase " << p;
-    EXPECT_GE(colliding[p], 500) << "phase " << p;
+    EXPECT_GE(counts[p], testing::ScaledMinimum(1000, kPoses, 3000)) << "phase " << p;
+    EXPECT_GE(colliding[p], testing::ScaledMinimum(500, kPoses, 3000)) << "phase " << p;
   }
-  EXPECT_GE(two_point, 50);
+  EXPECT_GE(two_point, testing::ScaledMinimum(50, kPoses, 3000));
   std::printf(
       "[oracle, tilted] %d tip + %d mouth-edge poses, %d + %d colliding, %d two-point; worst depth error "
       "%.1f um, worst normal %.2f deg, worst contact point %.1f um beyond its depth\n",

@@ -290,8 +290,10 @@ TEST_F(HandleDynamicsTest, MovingAwayReleasesAtOnce) {
 }
 
 // 4. No tunnelling at the highest speed reachable under the maximum action force (F_max / b_h per
-// axis, up to |v| = 0.43 m/s), into the rim face and into the bore wall, over 2000 ticks.
+// axis, up to |v| = 0.43 m/s), into the rim face and into the bore wall, over 2000 ticks (500 under
+// sanitizers, test_util.hpp SoakCount: the impact comes within the first 100 ticks, the rest is pressing).
 TEST_F(HandleDynamicsTest, NoTunnellingAtMaximumReachableSpeed) {
+  const int kTicks = testing::SoakCount(2000, 500);
   const double b = dyn_.params().damping_n_s_per_m;
   const double rb = scene_.outer_bore_radius_m();
   const double ro = scene_.outer_surface_radius_m();
@@ -305,7 +307,7 @@ TEST_F(HandleDynamicsTest, NoTunnellingAtMaximumReachableSpeed) {
       HandleState s = At(-0.02, 0.03, 0.0);
       s.velocity_m_per_s = f / b;
       bool touched = false;
-      for (int t = 0; t < 2000; ++t) {
+      for (int t = 0; t < kTicks; ++t) {
         const HandleTickOutput o = Tick(s, f);
         touched |= o.in_collision;
         worst_depth = std::max(worst_depth, o.depth_m);
@@ -331,7 +333,7 @@ TEST_F(HandleDynamicsTest, NoTunnellingAtMaximumReachableSpeed) {
         HandleState s = At(0.2, 0.0, 0.0);
         s.velocity_m_per_s = f / b;
         bool touched = false;
-        for (int t = 0; t < 2000; ++t) {
+        for (int t = 0; t < kTicks; ++t) {
           const HandleTickOutput o = Tick(s, f);
           touched |= o.in_collision;
           worst_depth = std::max(worst_depth, o.depth_m);
@@ -346,7 +348,7 @@ TEST_F(HandleDynamicsTest, NoTunnellingAtMaximumReachableSpeed) {
       }
     }
   }
-  std::printf("no tunnelling: %d cases x 2000 ticks, worst penetration %.4f mm\n", cases, worst_depth * 1e3);
+  std::printf("no tunnelling: %d cases x %d ticks, worst penetration %.4f mm\n", cases, kTicks, worst_depth * 1e3);
 }
 
 // 5. The benchmark's sustained-wall-contact scene: inserted 0.2 m, 50 N sideways, 5 N axial, 1 kHz.
