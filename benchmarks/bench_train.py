@@ -66,11 +66,19 @@ def _since(start: Clock) -> Clock:
 
 
 def _marginal(times: dict[int, Clock], which: int = 0) -> tuple[float, float]:
-    """(marginal steps/s, fixed seconds) from the wall (``which=0``) or CPU (1) times of two budgets."""
+    """(marginal steps/s, fixed seconds) from the wall (``which=0``) or CPU (1) times of two budgets; NaN for
+    both when the larger budget did not take longer (the machine's load changed between the runs)."""
     (n1, c1), (n2, c2) = sorted(times.items())
     t1, t2 = c1[which], c2[which]
-    rate = (n2 - n1) / max(t2 - t1, 1e-9)
+    if t2 <= t1:
+        return float("nan"), float("nan")
+    rate = (n2 - n1) / (t2 - t1)
     return rate, t1 - n1 / rate
+
+
+def _round(x: float, digits: int | None = None) -> float | int | None:
+    """``round(x, digits)``, None (JSON null) for NaN."""
+    return None if x != x else round(x, digits)
 
 
 def _child_cpu_s() -> float:
@@ -206,20 +214,20 @@ def main() -> None:
             rate, fixed = _marginal(times)
             cpu_rate, cpu_fixed = _marginal(times, 1)
             pre = [r for _, r in runs.values() if "pretrain_s" in r]
-            result.update(guided_force_steps_per_s=round(rate), guided_force_fixed_s=round(fixed, 2),
+            result.update(guided_force_steps_per_s=_round(rate), guided_force_fixed_s=_round(fixed, 2),
                           guided_force_pretrain_s=round(min(r["pretrain_s"] for r in pre), 2) if pre else 0.0,
-                          guided_force_steps_per_cpu_s=round(cpu_rate), guided_force_fixed_cpu_s=round(cpu_fixed, 2),
+                          guided_force_steps_per_cpu_s=_round(cpu_rate), guided_force_fixed_cpu_s=_round(cpu_fixed, 2),
                           guided_force_pretrain_cpu_s=round(min(r["pretrain_cpu_s"] for r in pre), 2) if pre else 0.0)
         if "baseline" not in args.skip:
             times = {n: fresh("train", "force-baseline", n)[0] for n in steps}
             rows.append(("force baseline", times))
-            result["force_baseline_steps_per_s"] = round(_marginal(times)[0])
-            result["force_baseline_steps_per_cpu_s"] = round(_marginal(times, 1)[0])
+            result["force_baseline_steps_per_s"] = _round(_marginal(times)[0])
+            result["force_baseline_steps_per_cpu_s"] = _round(_marginal(times, 1)[0])
         if "sb3" not in args.skip:
             times = {n: fresh("sb3", None, n)[0] for n in steps}
             rows.append(("SB3 plain PPO", times))
-            result["sb3_plain_ppo_steps_per_s"] = round(_marginal(times)[0])
-            result["sb3_plain_ppo_steps_per_cpu_s"] = round(_marginal(times, 1)[0])
+            result["sb3_plain_ppo_steps_per_s"] = _round(_marginal(times)[0])
+            result["sb3_plain_ppo_steps_per_cpu_s"] = _round(_marginal(times, 1)[0])
     print(f"{'run (wall; CPU)':<20} {f'{steps[0]} steps':>16} {f'{steps[1]} steps':>16} {'marginal steps/s':>18} "
           f"{'fixed s':>12}")
     for name, times in rows:
@@ -228,21 +236,28 @@ def main() -> None:
         print(f"{name:<20} {cells[0]:>16} {cells[1]:>16} {f'{rate:.0f}; {cpu_rate:.0f}':>18} "
               f"{f'{fixed:.1f}; {cpu_fixed:.1f}':>12}")
     if "guided_force_steps_per_s" in result:
-        rate, fixed = result["guided_force_steps_per_s"], max(result["guided_force_fixed_s"], 1e-3)
         run = 500_000
-        result["speedup_vs_before"] = round(rate / BEFORE_GUIDED_STEPS_PER_S, 2)
-        result["speedup_fixed_vs_before"] = round(BEFORE_GUIDED_FIXED_S / fixed, 2)
-        result["speedup_run_500k_vs_before"] = round(
-            (BEFORE_GUIDED_FIXED_S + run / BEFORE_GUIDED_STEPS_PER_S) / (fixed + run / rate), 2)
-        cpu_rate, cpu_fixed = result["guided_force_steps_per_cpu_s"], max(result["guided_force_fixed_cpu_s"], 1e-3)
-        result["speedup_vs_before_cpu"] = round(cpu_rate / BEFORE_GUIDED_STEPS_PER_CPU_S, 2)
-        result["speedup_fixed_vs_before_cpu"] = round(BEFORE_GUIDED_FIXED_CPU_S / cpu_fixed, 2)
-        result["speedup_run_500k_vs_before_cpu"] = round(
-            (BEFORE_GUIDED_FIXED_CPU_S + run / BEFORE_GUIDED_STEPS_PER_CPU_S) / (cpu_fixed + run / cpu_rate), 2)
-        if "sb3_plain_ppo_steps_per_s" in result:
-            result["guided_vs_sb3_cost"] = round(result["sb3_plain_ppo_steps_per_s"] / rate, 2)
-            result["guided_vs_sb3_cost_cpu"] = round(
-                result["sb3_plain_ppo_steps_per_cpu_s"] / max(result["guided_force_steps_per_cpu_s"], 1), 2)
+
+        def ratio(num: float | None, den: float | None) -> float | None:
+            return None if num is None or den is None or den <= 0 else round(num / den, 2)
+
+        def run_cost(fixed: float | None, rate: float | None) -> float | None:
+            return None if fixed is None or rate is None or rate <= 0 else max(fixed, 1e-3) + run / rate
+
+        for suffix, key, before_rate, before_fixed in (
+                ("", "", BEFORE_GUIDED_STEPS_PER_S, BEFORE_GUIDED_FIXED_S),
+                ("_cpu", "_cpu", BEFORE_GUIDED_STEPS_PER_CPU_S, BEFORE_GUIDED_FIXED_CPU_S)):
+            rate, fixed = result[f"guided_force_steps_per{key}_s"], result[f"guided_force_fixed{key}_s"]
+            result[f"speedup_vs_before{suffix}"] = ratio(rate, before_rate)
+            result[f"speedup_fixed_vs_before{suffix}"] = ratio(before_fixed,
+                                                               None if fixed is None else max(fixed, 1e-3))
+            result[f"speedup_run_500k_vs_before{suffix}"] = ratio(before_fixed + run / before_rate,
+                                                                  run_cost(fixed, rate))
+            if "sb3_plain_ppo_steps_per_s" in result:
+                result[f"guided_vs_sb3_cost{suffix}"] = ratio(result[f"sb3_plain_ppo_steps_per{key}_s"], rate)
+        if any(result.get(k) is None for k in ("guided_force_steps_per_s", "guided_force_steps_per_cpu_s")):
+            print("note: a larger budget did not take longer than the smaller one (the load changed between the "
+                  "runs): its marginal figures are null; run the benchmark again")
         print(f"pretraining ({pretrain} BC updates): {result['guided_force_pretrain_s']:.1f} s wall, "
               f"{result['guided_force_pretrain_cpu_s']:.1f} s CPU")
     for key in ("guided_force_steps_per_s", "guided_force_fixed_s", "force_baseline_steps_per_s",

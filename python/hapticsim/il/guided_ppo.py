@@ -132,7 +132,9 @@ class GuidedPPO(PPO):
     Adam and eps otherwise; unless ``policy_kwargs`` names an optimiser), stepped by
     :func:`~hapticsim.il.optim.fused_adam_step`; collection runs the actor alone
     (:meth:`MultiHeadActorCriticPolicy.actions_only`: the values SB3 would store are recomputed in one
-    batch afterwards); the minibatch statistics are read back once per update.
+    batch afterwards); for plain MLP actor and critic (the trainer's policy) each minibatch's loss and
+    gradients are written out by hand (:func:`ppo_minibatch_gradients`, bit for bit autograd's) instead of
+    building and walking a graph; the minibatch statistics are read back once per update.
     """
 
     def __init__(self, policy: Any = MultiHeadActorCriticPolicy, env: Any = None, *,
