@@ -52,6 +52,7 @@ def mlp_actor_layers(policy: ActorCriticPolicy) -> tuple[list[nn.Linear], list[n
         return None
     return [*linears, policy.action_net], activations  # type: ignore[list-item]
 
+
 def mlp_critic_layers(policy: ActorCriticPolicy) -> tuple[list[nn.Linear], list[nn.Module]] | None:
     """The critic as (linear layers, activations) under the conditions of :func:`mlp_actor_layers` (a
     ``FlattenExtractor`` over a 1-D Box, shared or not: it has no parameters), ``mlp_extractor.value_net`` a
