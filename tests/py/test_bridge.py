@@ -29,6 +29,7 @@ from hapticsim.dci.bridge import (
     unpack_state,
 )
 from hapticsim.dci.teleop import TeleopSession
+from hapticsim.viewer.commands import TELEOP_REALTIME_PRIORITY
 
 
 def wait_for(predicate, timeout_s: float = 10.0, what: str = "condition"):  # type: ignore[no-untyped-def]
@@ -59,8 +60,10 @@ def test_layout_is_fixed_little_endian_and_versioned() -> None:
 
 @pytest.fixture()
 def bridge(tmp_path):  # type: ignore[no-untyped-def]
-    session = TeleopSession(condition="fixed", out_dir=tmp_path, realtime=True, input_kind="device-bridge")
-    server = BridgeServer(session, BridgeParams(port=0))
+    # As `hapticsim-train teleop --device-port` runs it: real-time scheduling where the OS allows it.
+    session = TeleopSession(condition="fixed", out_dir=tmp_path, realtime=True, input_kind="device-bridge",
+                            realtime_priority=TELEOP_REALTIME_PRIORITY)
+    server = BridgeServer(session, BridgeParams(port=0, realtime_priority=TELEOP_REALTIME_PRIORITY))
     session.start()
     server.start()
     try:
@@ -108,7 +111,9 @@ def test_a_spring_mass_hand_in_another_process_inserts_the_pipe_through_the_brid
     session, server = bridge
     start = session.frame().tip_position_m
     session.record()
-    proc = _hand(server.port, "--start", *map(str, start), "--duration", "6")
+    # A device driver's loop runs real-time too (where allowed; the hand falls back to normal priority).
+    proc = _hand(server.port, "--start", *map(str, start), "--duration", "6", "--realtime-priority",
+                 str(TELEOP_REALTIME_PRIORITY))
     try:
         wait_for(lambda: session.frame().success, timeout_s=20.0, what="success through the bridge")
     finally:

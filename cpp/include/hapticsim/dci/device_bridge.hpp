@@ -33,7 +33,8 @@
 //     delay history forgotten: a restarted driver counts from 1 again) once the watchdog has tripped.
 //   - watchdog: no accepted datagram for watchdog_s trips it (counted once per silence); whoever
 //     drives the handle from Input() must then render zero operator force. It is re-evaluated by
-//     every ServiceUntil and every Input() call, so it is exact whenever it is read.
+//     every ServiceUntil, every wake-up of the receive thread and every Input() call, so it is exact
+//     whenever it is read.
 #pragma once
 
 #include <Eigen/Core>
