@@ -100,18 +100,17 @@ void BindDci(py::module_& m) {
 
   py::class_<HapticLoopParams>(m, "HapticLoopParams",
                                "Haptic loop options: real-time pacing and the feedback safety limits.")
-      .def(py::init(
-               [](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick, double tick_budget_s,
-                  int realtime_priority) {
-                 HapticLoopParams p;
-                 p.realtime = realtime;
-                 p.feedback_limit_n = feedback_limit_n;
-                 p.feedback_rate_limit_n_per_tick = feedback_rate_limit_n_per_tick;
-                 p.tick_budget_s = tick_budget_s;
-                 p.realtime_priority = realtime_priority;
-                 p.Validate();
-                 return p;
-               }),
+      .def(py::init([](bool realtime, double feedback_limit_n, double feedback_rate_limit_n_per_tick,
+                       double tick_budget_s, int realtime_priority) {
+             HapticLoopParams p;
+             p.realtime = realtime;
+             p.feedback_limit_n = feedback_limit_n;
+             p.feedback_rate_limit_n_per_tick = feedback_rate_limit_n_per_tick;
+             p.tick_budget_s = tick_budget_s;
+             p.realtime_priority = realtime_priority;
+             p.Validate();
+             return p;
+           }),
            py::kw_only(), py::arg("realtime") = HapticLoopParams().realtime,
            py::arg("feedback_limit_n") = HapticLoopParams().feedback_limit_n,
            py::arg("feedback_rate_limit_n_per_tick") = HapticLoopParams().feedback_rate_limit_n_per_tick,

@@ -137,7 +137,7 @@ class DeviceBridge {
               std::int64_t arrived_ns);
   void CheckWatchdog(Clock::time_point now) const;
   void ServiceLocked(Clock::time_point deadline);  // with service_mutex_ held
-  void Drain(int fd);                                // answers what is waiting, with service_mutex_ held
+  void Drain(int fd);                              // answers what is waiting, with service_mutex_ held
   void ReceiveLoop();
 
   DeviceBridgeParams params_;
