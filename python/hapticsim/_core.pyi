@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ACTION_DIM_6D', 'AnchorMode', 'BatchStepResult', 'BatchStepResult6D', 'BatchStepper', 'BatchStepper6D', 'BridgeCounters', 'ContactFeatureParams', 'ContactForceParams', 'ContactPoint', 'ContactPointForce', 'ContactQuery', 'ContactRequest', 'ContactResult', 'ContactWrenchParams', 'DeviceBridge', 'DeviceBridgeParams', 'DeviceInput', 'DistanceObs', 'FORCE_OBS_DIM', 'FORCE_OBS_DIM_6D', 'FeedbackFlags', 'GripComplianceParams', 'HandleCommand', 'HandleCommandMode', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HandleTickOutput', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepOutput', 'HapticStepParams', 'HapticStepState', 'HapticStepTrace', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'MassProperties', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'POSITION_OBS_DIM_6D', 'PandaModel', 'PandaParams', 'PipeBody6Dof', 'PipeBody6DofParams', 'PipeBody6DofState', 'PipeBody6DofTrace', 'PipeInsertion6DParams', 'PipeInsertion6DTask', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'PipeStep6DofOutput', 'RayCaster', 'RayHit', 'RayHitType', 'RewardParams', 'RigidBodyState', 'StartState', 'StartState6D', 'StepResult', 'StepResult6D', 'TASK_STATE_6D_SIZE', 'TASK_STATE_6D_VERSION', 'TASK_STATE_SIZE', 'TASK_STATE_VERSION', 'TaskState', 'TaskState6D', 'TickEvent', 'TickStats', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'observation_dim_6d', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward', 'task_state_6d_layout', 'task_state_layout', 'tube_mass_properties']
+__all__: list[str] = ['ACTION_DIM_6D', 'AnchorMode', 'BatchStepResult', 'BatchStepResult6D', 'BatchStepper', 'BatchStepper6D', 'BridgeCounters', 'ContactFeatureParams', 'ContactForceParams', 'ContactPoint', 'ContactPointForce', 'ContactQuery', 'ContactRequest', 'ContactResult', 'ContactWrenchParams', 'DeviceBridge', 'DeviceBridgeParams', 'DeviceInput', 'DistanceObs', 'FORCE_OBS_DIM', 'FORCE_OBS_DIM_6D', 'FeedbackFlags', 'GripComplianceParams', 'HandleCommand', 'HandleCommandMode', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HandleTickOutput', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepOutput', 'HapticStepParams', 'HapticStepState', 'HapticStepTrace', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'MassProperties', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'POSITION_OBS_DIM_6D', 'PandaModel', 'PandaParams', 'PipeBody6Dof', 'PipeBody6DofParams', 'PipeBody6DofState', 'PipeBody6DofTrace', 'PipeInsertion6DParams', 'PipeInsertion6DTask', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'PipeStep6DofOutput', 'RayCaster', 'RayHit', 'RayHitType', 'RealtimeScheduling', 'RewardParams', 'RigidBodyState', 'StartState', 'StartState6D', 'StepResult', 'StepResult6D', 'TASK_STATE_6D_SIZE', 'TASK_STATE_6D_VERSION', 'TASK_STATE_SIZE', 'TASK_STATE_VERSION', 'TaskState', 'TaskState6D', 'TickEvent', 'TickStats', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'observation_dim_6d', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward', 'task_state_6d_layout', 'task_state_layout', 'tube_mass_properties']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -2974,7 +2974,7 @@ class TickStats:
     """
     Haptic loop statistics since the last reset_stats (read-only).
     """
-    _fields: typing.ClassVar[tuple[str, ...]] = ('ticks', 'periods', 'median_period_us', 'p99_period_us', 'max_period_us', 'overruns', 'non_finite_events', 'clamped_ticks', 'rate_limited_ticks', 'max_compute_us', 'compute_samples', 'median_compute_us', 'p99_compute_us')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('ticks', 'periods', 'median_period_us', 'p99_period_us', 'max_period_us', 'overruns', 'non_finite_events', 'clamped_ticks', 'rate_limited_ticks', 'max_compute_us', 'compute_samples', 'median_compute_us', 'p99_compute_us', 'realtime_priority_applied', 'realtime_priority_refusal')
     def __repr__(self) -> str:
         ...
     @property
@@ -3036,6 +3036,16 @@ class TickStats:
     def rate_limited_ticks(self) -> int:
         """
         ticks whose feedback change was rate-limited
+        """
+    @property
+    def realtime_priority_applied(self) -> bool:
+        """
+        a real-time step ran at SCHED_FIFO realtime_priority and none was refused
+        """
+    @property
+    def realtime_priority_refusal(self) -> str:
+        """
+        the OS's first refusal ('' when none)
         """
     @property
     def ticks(self) -> int:
@@ -3195,11 +3205,33 @@ class DeviceInput:
         """
         no accepted datagram for watchdog_s (True before the first)
         """
+class RealtimeScheduling:
+    """
+    What became of a thread's request for SCHED_FIFO scheduling (read-only).
+    """
+    _fields: typing.ClassVar[tuple[str, ...]] = ('requested_priority', 'applied', 'refusal')
+    def __repr__(self) -> str:
+        ...
+    @property
+    def applied(self) -> bool:
+        """
+        the thread runs at it
+        """
+    @property
+    def refusal(self) -> str:
+        """
+        the OS's message when it refused ('' otherwise)
+        """
+    @property
+    def requested_priority(self) -> int:
+        """
+        SCHED_FIFO priority asked for (0 = normal scheduling)
+        """
 class DeviceBridgeParams:
     """
     Device bridge options: address and the safety bounds.
     """
-    def __init__(self, *, host: str = '127.0.0.1', port: typing.SupportsInt | typing.SupportsIndex = 47810, max_age_s: typing.SupportsFloat | typing.SupportsIndex = 0.005, watchdog_s: typing.SupportsFloat | typing.SupportsIndex = 0.01, max_position_m: typing.SupportsFloat | typing.SupportsIndex = 10.0, max_speed_m_per_s: typing.SupportsFloat | typing.SupportsIndex = 10.0) -> None:
+    def __init__(self, *, host: str = '127.0.0.1', port: typing.SupportsInt | typing.SupportsIndex = 47810, max_age_s: typing.SupportsFloat | typing.SupportsIndex = 0.005, watchdog_s: typing.SupportsFloat | typing.SupportsIndex = 0.01, max_position_m: typing.SupportsFloat | typing.SupportsIndex = 10.0, max_speed_m_per_s: typing.SupportsFloat | typing.SupportsIndex = 10.0, realtime_priority: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
         ...
     @property
     def host(self) -> str:
@@ -3227,13 +3259,18 @@ class DeviceBridgeParams:
         UDP port asked for (0 = any free port)
         """
     @property
+    def realtime_priority(self) -> int:
+        """
+        the receive thread's SCHED_FIFO priority (1..99; 0 = normal scheduling)
+        """
+    @property
     def watchdog_s(self) -> float:
         """
         silence that releases the input (s)
         """
 class DeviceBridge:
     """
-    The simulation side of the UDP device bridge; answered by the thread running the HapticLoop it is attached to (HapticLoop.attach_bridge).
+    The simulation side of the UDP device bridge: its receive thread (start_receiver) answers each datagram at once with the reply the attached HapticLoop sets every tick; without one, the loop's thread answers (HapticLoop.attach_bridge).
     """
     FLAG_NOT_STEPPING: typing.ClassVar[int] = 2
     FLAG_WATCHDOG: typing.ClassVar[int] = 1
@@ -3253,15 +3290,15 @@ class DeviceBridge:
         """
     def service_for(self, seconds: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
-        Answer datagrams for `seconds` (>= 0) with the current reply, releasing the GIL. For a bridge not attached to a running loop; an attached one is answered by the loop's thread.
+        Answer datagrams for `seconds` (>= 0) with the current reply, releasing the GIL (only waits while the receive thread runs). For a bridge with no receive thread and no running loop.
         """
     def set_reply(self, force_n: numpy.typing.ArrayLike, flags: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
         """
         What the following replies carry: force (3,) N and flags.
         """
-    def start_standby(self) -> None:
+    def start_receiver(self) -> None:
         """
-        Start the standby thread (idempotent): it answers whenever the attached loop is not stepping or idling (between two steps, or with no loop at all).
+        Start the receive thread (idempotent): it answers every datagram at once, at SCHED_FIFO params.realtime_priority when > 0 and the OS allows it (see receiver_scheduling).
         """
     @property
     def counters(self) -> BridgeCounters:
@@ -3277,13 +3314,18 @@ class DeviceBridge:
         the bound UDP port
         """
     @property
-    def standby_running(self) -> bool:
+    def receiver_running(self) -> bool:
         ...
+    @property
+    def receiver_scheduling(self) -> RealtimeScheduling:
+        """
+        RealtimeScheduling of the receive thread (final once start_receiver returned)
+        """
 class HapticLoopParams:
     """
     Haptic loop options: real-time pacing and the feedback safety limits.
     """
-    def __init__(self, *, realtime: bool = False, feedback_limit_n: typing.SupportsFloat | typing.SupportsIndex = 100.0, feedback_rate_limit_n_per_tick: typing.SupportsFloat | typing.SupportsIndex = 20.0, tick_budget_s: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> None:
+    def __init__(self, *, realtime: bool = False, feedback_limit_n: typing.SupportsFloat | typing.SupportsIndex = 100.0, feedback_rate_limit_n_per_tick: typing.SupportsFloat | typing.SupportsIndex = 20.0, tick_budget_s: typing.SupportsFloat | typing.SupportsIndex = 0.001, realtime_priority: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
         ...
     def validate(self) -> None:
         """
@@ -3314,6 +3356,14 @@ class HapticLoopParams:
     def realtime(self, arg0: bool) -> None:
         ...
     @property
+    def realtime_priority(self) -> int:
+        """
+        SCHED_FIFO priority of the stepping thread inside step/idle in real time (1..99; 0 = normal scheduling); a refusal is reported in stats, never raised
+        """
+    @realtime_priority.setter
+    def realtime_priority(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def tick_budget_s(self) -> float:
         """
         compute budget of one tick (s), > 0; a real-time tick over it renders zero
@@ -3329,7 +3379,7 @@ class HapticLoop:
         ...
     def attach_bridge(self, bridge: DeviceBridge) -> None:
         """
-        Answer `bridge` (a DeviceBridge) from the thread that steps this loop: while waiting for each tick and in idle(). Call between steps only.
+        Set `bridge`'s reply (a DeviceBridge) to every tick's rendered force; unless its receive thread runs, also answer it from the thread that steps this loop (while waiting for each tick and in idle()). Call between steps only.
         """
     def detach_bridge(self) -> None:
         """
@@ -3337,7 +3387,7 @@ class HapticLoop:
         """
     def idle(self, seconds: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
-        Wait `seconds` of wall-clock time without stepping (GIL released), answering the attached bridge with zero force and DeviceBridge.FLAG_NOT_STEPPING.
+        Wait `seconds` of wall-clock time without stepping (GIL released); the attached bridge answers zero force and DeviceBridge.FLAG_NOT_STEPPING meanwhile.
         """
     def observe(self, state: TaskState, obs_mode: ObsMode, distance_obs: DistanceObs | None = None) -> numpy.typing.NDArray[numpy.float64]:
         """
