@@ -100,6 +100,7 @@ step "fuzzing: atheris (bounded, seeded from tests/fuzz/corpus; the targets side
 # One libFuzzer process per target, JOBS at a time: each gets the same 60 s of one core as one after the
 # other, in half the wall time on two cores. Their lines carry the target's name.
 mapfile -t FUZZ_TARGETS < <(.venv/bin/python -c 'import sys; sys.path.insert(0, "tests/fuzz"); import run_atheris; print("\n".join(sorted(run_atheris.TARGETS)))')
+[ "${#FUZZ_TARGETS[@]}" -gt 0 ] || { echo "[test] fuzzing: no atheris target found in tests/fuzz/run_atheris.py"; exit 1; }
 fuzz_pids=()
 fuzz_failed=0
 for target in "${FUZZ_TARGETS[@]}"; do
