@@ -173,7 +173,8 @@ def test_a_refused_tick_ends_the_training_episode() -> None:
     the bare environment raises, the training environment truncates the episode and says why."""
     from hapticsim.envs.pipe_insertion_6d import PipeInsertion6DEnv
 
-    action = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 1.0])
+    # The torque about all three axes: on the C++ 6-DOF task (seed 0) the tick is refused at step 117.
+    action = np.array([1.0, 0.0, 0.0, 1.0, 1.0, 1.0])
     bare = PipeInsertion6DEnv(condition=1)
     bare.reset(seed=0)
     with pytest.raises(ValueError, match="tunnelling bound"):
