@@ -127,6 +127,16 @@ class Page:
         from selenium.webdriver.common.actions.action_builder import ActionBuilder
         from selenium.webdriver.common.actions.pointer_input import PointerInput
 
+        # A drag whose end would leave the viewport is shortened along its own direction (WebDriver refuses
+        # moves outside it); the callers correct what remains in their next drag.
+        width, height = self.driver.execute_script("return [window.innerWidth, window.innerHeight]")
+        scale = 1.0
+        for start, delta, size in ((start_xy[0], delta_xy[0], width), (start_xy[1], delta_xy[1], height)):
+            end = start + delta
+            if delta != 0.0 and (end < 2.0 or end > size - 3.0):
+                limit = 2.0 if end < 2.0 else size - 3.0
+                scale = min(scale, max(0.0, (limit - start) / delta))
+        delta_xy = (delta_xy[0] * scale, delta_xy[1] * scale)
         mouse = PointerInput("mouse", "mouse")
         builder = ActionBuilder(self.driver, mouse=mouse, duration=30)
         builder.pointer_action.move_to_location(int(round(start_xy[0])), int(round(start_xy[1])))
@@ -289,7 +299,7 @@ def test_insertion_driven_through_the_page_succeeds_saves_and_replays(driver, te
     # axis from behind the gizmo (y and z are then the screen's axes; drags corrected until within 1 mm),
     # then looks from the side and pushes the target past the pad along x.
     standoff = mouth + np.array([-0.03, 0.0, 0.0])
-    for _ in range(4):
+    for _ in range(8):  # drags cut short at the viewport's edge need more rounds
         gizmo = np.asarray(app.gizmo.position, dtype=np.float64)
         look_from(page, gizmo + np.array([-0.3, 0.0, 0.01]), gizmo + np.array([0.3, 0.0, 0.0]))
         error = standoff - gizmo
