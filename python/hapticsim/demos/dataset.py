@@ -200,12 +200,10 @@ class Demonstration:
     def start_state(self) -> Any:
         """The episode's start as an :class:`hapticsim.envs.Start` (a 6-DOF one: a
         :class:`hapticsim.envs.pipe_insertion_6d.Start6D`)."""
-        from hapticsim.envs.start_states import Start
+        from hapticsim.envs.start_states import Start, Start6D
 
         start = self.meta["start"]
         if self.task == TASK_6D:
-            from hapticsim.envs.pipe_insertion_6d import Start6D
-
             return Start6D(np.asarray(start["T_world_outer"], dtype=np.float64),
                            np.asarray(start["T_world_inner"], dtype=np.float64))
         return Start(np.asarray(start["T_world_outer"], dtype=np.float64),
