@@ -324,7 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_eval_export_parsers(sub)
     _add_config_parser(sub)
     rep = sub.add_parser("reproduce", help="the whole study: demonstrations, all runs, evaluation, tables, figures")
-    rep.add_argument("--preset", choices=["smoke", "quick", "paper"], default="quick")
+    rep.add_argument("--preset", choices=["smoke", "quick", "budget", "paper"], default="quick")  # study.PRESETS
     rep.add_argument("--config", default="paper", help=f"{_CONFIG_HELP} (default paper)")
     rep.add_argument("--out", type=Path, default=Path("results"), help="parent folder of results/<name>/")
     rep.add_argument("--name", default=None, help="results folder name (default: the preset's)")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import csv
+import dataclasses
 import json
 import socket
 import subprocess
@@ -229,3 +231,14 @@ def test_a_study_interrupted_on_the_local_pool_resumes(tmp_path: Path) -> None:
     summary = json.loads((tmp_path / "smoke" / "summary.json").read_text())
     assert set(summary["runs"]) == set(RUNS)
     assert all((f["success_c1"], f["retries"]) == (0.0, 0) for f in summary["runs"].values())
+
+
+def test_cli_offers_every_preset_and_budget_is_the_paper_with_one_demo() -> None:
+    # The CLI lists the presets literally (its imports are lazy); it must offer exactly study.PRESETS.
+    from hapticsim.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    preset = next(a for a in sub.choices["reproduce"]._actions if a.dest == "preset")
+    assert sorted(preset.choices) == sorted(PRESETS)
+    budget, paper = PRESETS["budget"], PRESETS["paper"]
+    assert budget == dataclasses.replace(paper, demos_per_group=1, poor=())

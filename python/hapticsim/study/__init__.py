@@ -61,6 +61,10 @@ PRESETS: dict[str, Preset] = {
                     batch_size=32, num_epoch=1, num_envs=2),
     "quick": Preset(demos_per_group=2, total_steps=250_000, trials=100, max_episode_steps=1000),
     "paper": Preset(demos_per_group=20, total_steps=None, trials=100, max_episode_steps=None, poor=(8, 20)),
+    # budget: the paper's budget (its max_steps, 5M in the paper configuration) with one demonstration per
+    # group: the five runs of the paper-budget table beside Tables 2-5 (README) in about a tenth of the
+    # paper preset's 43 runs. Its first demonstration is the paper preset's first, so the runs coincide.
+    "budget": Preset(demos_per_group=1, total_steps=None, trials=100, max_episode_steps=None),
 }
 
 
