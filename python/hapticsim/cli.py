@@ -398,10 +398,20 @@ def _one_line(err: BaseException) -> str:
     return text if len(text) <= _MAX_MESSAGE else text[: _MAX_MESSAGE - 5] + " ..."
 
 
+# What a Ctrl-C leaves, by subcommand: said in the one line that ends an interrupted command.
+_INTERRUPTED = {
+    "reproduce": "run the same command again: finished runs are skipped, the others resume from their last "
+                 "checkpoints",
+    "train": "add --resume to the same command to continue from the newest checkpoint in --out",
+}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand. A user's error (the project's own error types, a ValueError from the input, an
     OSError from the file system) prints one line, ``hapticsim-train: error: <file or key>: <reason>``, and
-    returns 2 (1 for a file-system error); ``--debug`` shows the traceback instead."""
+    returns 2 (1 for a file-system error); a Ctrl-C prints ``hapticsim-train: interrupted`` (with how to go
+    on, for the subcommands that resume) and returns 130, the shell's code for SIGINT; ``--debug`` shows the
+    traceback instead."""
     from hapticsim.errors import HapticsimError
 
     parser = build_parser()
@@ -411,6 +421,11 @@ def main(argv: list[str] | None = None) -> int:
         for path, is_dir in outputs:
             _refuse_unwritable(path, is_dir)
         return int(args.func(args))
+    except BrokenPipeError:
+        # The reader of stdout went away (`... | head`): nothing to report; the interpreter must not
+        # print the error again when it flushes stdout at exit (the Python documentation's recipe).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except (HapticsimError, ValueError, OSError) as err:
         if getattr(args, "debug", False):
             raise
@@ -418,6 +433,12 @@ def main(argv: list[str] | None = None) -> int:
             err = OSError(err.errno, err.strerror or str(err), str(outputs[0][0]))
         print(f"hapticsim-train: error: {_one_line(err)}", file=sys.stderr)
         return 1 if isinstance(err, OSError) and not isinstance(err, HapticsimError) else 2
+    except KeyboardInterrupt:
+        if getattr(args, "debug", False):
+            raise
+        hint = _INTERRUPTED.get(args.command)
+        print("hapticsim-train: interrupted" + (f": {hint}" if hint else ""), file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

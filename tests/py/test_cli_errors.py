@@ -4,7 +4,9 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -172,3 +174,33 @@ def test_debug_shows_the_traceback(tmp_path: Path) -> None:
             main(argv)
     with pytest.raises(ValueError, match="workers"):
         main(["reproduce", "--debug", "--workers", "0", "--out", str(tmp_path)])
+
+
+def _start_study(out: Path) -> subprocess.Popen[str]:
+    """`reproduce --preset smoke` in its own session, returned once it prints that training started."""
+    proc = subprocess.Popen([sys.executable, "-m", "hapticsim.cli", "reproduce", "--preset", "smoke", "--out",
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if line.startswith("[2/4] training"):
+            return proc
+    raise AssertionError(f"the study ended before training: {proc.wait()} {proc.stderr.read() if proc.stderr else ''}")
+
+
+def test_ctrl_c_ends_in_one_line_saying_how_to_go_on(tmp_path: Path) -> None:
+    proc = _start_study(tmp_path)
+    os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the driver and its workers
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err, err
+    assert err.splitlines()[-1] == ("hapticsim-train: interrupted: run the same command again: finished runs are "
+                                    "skipped, the others resume from their last checkpoints")
+
+
+def test_a_closed_stdout_is_not_an_error(tmp_path: Path) -> None:
+    proc = _start_study(tmp_path)
+    assert proc.stdout is not None
+    proc.stdout.close()  # `| head`: the reader goes away while the study prints progress
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 1 and err == "", err
