@@ -362,7 +362,8 @@ def _force_arrow_m(force_o: np.ndarray) -> np.ndarray:
     magnitude = float(np.linalg.norm(force_o))
     if magnitude == 0.0:
         return np.zeros(3)
-    return force_o / magnitude * min(magnitude * ARROW_M_PER_N, ARROW_MAX_M)
+    arrow_m: np.ndarray = force_o / magnitude * min(magnitude * ARROW_M_PER_N, ARROW_MAX_M)
+    return arrow_m
 
 
 def _nice_bar_m(max_m: float) -> float:

@@ -105,7 +105,8 @@ def sample_observations(obs_dim: int, n: int, seed: int, obs_rms: ObsRMS | None)
     z = rng.standard_normal((n, obs_dim)) * 3.0
     if obs_rms is None:
         return z.astype(np.float32)
-    return (obs_rms.mean + z * np.sqrt(obs_rms.var + obs_rms.epsilon)).astype(np.float32)
+    sampled: np.ndarray = (obs_rms.mean + z * np.sqrt(obs_rms.var + obs_rms.epsilon)).astype(np.float32)
+    return sampled
 
 
 def check_onnx(model: Any, onnx_path: str | os.PathLike[str], n: int = 1000, seed: int = 0,
