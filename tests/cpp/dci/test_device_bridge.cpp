@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <thread>
 #include <vector>
@@ -359,8 +360,55 @@ TEST(DeviceBridge, ClosedBridgeOnlyWaits) {
 
 class HapticLoopBridgeTest : public ::testing::Test {
  protected:
+  // A bridge on any port that a device thread preempted on a loaded machine does not make stale or trip.
+  static DeviceBridgeParams LenientParams() {
+    DeviceBridgeParams bp = AnyPort();
+    bp.max_age_s = 1.0;
+    bp.watchdog_s = 1.0;
+    return bp;
+  }
+
+  // The task reset with the tip in front of the rim, where a push along +x reaches it within 15 steps.
+  void ResetInFrontOfTheRim(TaskState& s, std::vector<double>& obs) {
+    obs.assign(task_.obs_dim(), 0.0);
+    StartState start;
+    start.inner_tip_position_m = Eigen::Vector3d(-0.01, 0.08, 0.0);
+    task_.Reset(s, start, obs.data());
+  }
+
   PipeScene scene_;
   PipeInsertionTask task_{scene_};
+};
+
+// A device on its own thread sending the same state every `period` and keeping every reply, until Stop();
+// `each` runs after every exchange (on the device's thread).
+class PushingDevice {
+ public:
+  PushingDevice(int port, std::chrono::microseconds period, std::function<void()> each = {})
+      : thread_([this, port, period, each = std::move(each)] {
+          Device device(port);
+          device.SetTimeout(100);
+          std::uint32_t seq = 0;
+          while (!done_.load()) {
+            device.Send(State(++seq, NowNs(), Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d::Zero()));
+            Reply r;
+            if (device.Receive(&r)) replies_.push_back(r);
+            if (each) each();
+            std::this_thread::sleep_for(period);
+          }
+        }) {}
+  ~PushingDevice() { Stop(); }
+
+  const std::vector<Reply>& Stop() {
+    done_ = true;
+    if (thread_.joinable()) thread_.join();
+    return replies_;
+  }
+
+ private:
+  std::atomic<bool> done_{false};
+  std::vector<Reply> replies_;
+  std::thread thread_;
 };
 
 // The loop's thread answers each datagram while it waits for the tick slots, with the force of the
@@ -369,31 +417,14 @@ TEST_F(HapticLoopBridgeTest, TheLoopThreadAnswersTheDeviceWithEachTicksRenderedF
   HapticLoopParams lp;
   lp.realtime = true;
   HapticLoop loop(task_, lp);
-  DeviceBridgeParams bp = AnyPort();
-  bp.max_age_s = 1.0;  // a device thread preempted on a loaded machine sends late: not stale here
-  bp.watchdog_s = 1.0;
-  DeviceBridge bridge(bp);
+  DeviceBridge bridge(LenientParams());
   loop.AttachBridge(&bridge);
   EXPECT_EQ(loop.bridge(), &bridge);
   TaskState s;
-  std::vector<double> obs(task_.obs_dim());
-  StartState start;
-  start.inner_tip_position_m = Eigen::Vector3d(-0.01, 0.08, 0.0);  // in front of the rim
-  task_.Reset(s, start, obs.data());
+  std::vector<double> obs;
+  ResetInFrontOfTheRim(s, obs);
 
-  std::atomic<bool> done{false};
-  std::vector<Reply> replies;
-  std::thread device_thread([&] {
-    Device device(bridge.port());
-    device.SetTimeout(100);
-    std::uint32_t seq = 0;
-    while (!done.load()) {
-      device.Send(State(++seq, NowNs(), Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d::Zero()));
-      Reply r;
-      if (device.Receive(&r)) replies.push_back(r);
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
-    }
-  });
+  PushingDevice device(bridge.port(), std::chrono::microseconds(500));
   const double push[3] = {1.0, 0.0, 0.0};
   Eigen::Matrix<double, Eigen::Dynamic, 3> feedback;
   double peak = 0.0;
@@ -403,8 +434,7 @@ TEST_F(HapticLoopBridgeTest, TheLoopThreadAnswersTheDeviceWithEachTicksRenderedF
     for (Eigen::Index k = 0; k < feedback.rows(); ++k) peak = std::max(peak, feedback.row(k).norm());
   }
   loop.Idle(0.2);  // still answered between steps, with zero force
-  done = true;
-  device_thread.join();
+  const std::vector<Reply>& replies = device.Stop();
   ASSERT_GT(peak, 1.0) << "the push should reach the rim";
   ASSERT_GE(replies.size(), 20u);
   double peak_replied = 0.0;
@@ -443,41 +473,26 @@ TEST_F(HapticLoopBridgeTest, TheReceiveThreadAnswersWithTheNewestRenderedForceAn
   lp.realtime = true;
   lp.realtime_priority = 12;
   HapticLoop loop(task_, lp);
-  DeviceBridgeParams bp = AnyPort();
-  bp.max_age_s = 1.0;  // a device thread preempted on a loaded machine sends late: not stale here
-  bp.watchdog_s = 1.0;
+  DeviceBridgeParams bp = LenientParams();
   bp.realtime_priority = 13;
   DeviceBridge bridge(bp);
   bridge.StartReceiver();
   EXPECT_EQ(bridge.receiver_scheduling().applied, allowed);
   loop.AttachBridge(&bridge);
   TaskState s;
-  std::vector<double> obs(task_.obs_dim());
-  StartState start;
-  start.inner_tip_position_m = Eigen::Vector3d(-0.01, 0.08, 0.0);  // in front of the rim
-  task_.Reset(s, start, obs.data());
+  std::vector<double> obs;
+  ResetInFrontOfTheRim(s, obs);
 
+  const int policy_before = testing::CurrentPolicy();
+  std::atomic<bool> saw_fifo{false};
 #ifdef __linux__
   const auto loop_tid = static_cast<pid_t>(syscall(SYS_gettid));
+  // The loop's thread, seen from the device's thread: SCHED_FIFO while it is mid-step.
+  PushingDevice device(bridge.port(), std::chrono::microseconds(300),
+                       [&] { saw_fifo = saw_fifo || sched_getscheduler(loop_tid) == SCHED_FIFO; });
+#else
+  PushingDevice device(bridge.port(), std::chrono::microseconds(300));
 #endif
-  const int policy_before = testing::CurrentPolicy();
-  std::atomic<bool> done{false};
-  std::atomic<bool> saw_fifo{false};
-  std::vector<Reply> replies;
-  std::thread device_thread([&] {
-    Device device(bridge.port());
-    device.SetTimeout(100);
-    std::uint32_t seq = 0;
-    while (!done.load()) {
-      device.Send(State(++seq, NowNs(), Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d::Zero()));
-      Reply r;
-      if (device.Receive(&r)) replies.push_back(r);
-#ifdef __linux__
-      if (sched_getscheduler(loop_tid) == SCHED_FIFO) saw_fifo = true;  // the loop's thread, mid-step
-#endif
-      std::this_thread::sleep_for(std::chrono::microseconds(300));
-    }
-  });
   const double push[3] = {1.0, 0.0, 0.0};
   Eigen::Matrix<double, Eigen::Dynamic, 3> feedback;
   std::vector<Eigen::Vector3d> rendered = {Eigen::Vector3d::Zero()};  // before the first tick
@@ -488,8 +503,7 @@ TEST_F(HapticLoopBridgeTest, TheReceiveThreadAnswersWithTheNewestRenderedForceAn
     EXPECT_EQ(testing::CurrentPolicy(), policy_before);  // restored after every step
   }
   loop.Idle(0.05);  // the receive thread answers zero force meanwhile
-  done = true;
-  device_thread.join();
+  const std::vector<Reply>& replies = device.Stop();
   EXPECT_EQ(loop.stats().realtime_priority_applied, allowed) << loop.stats().realtime_priority_refusal;
   EXPECT_EQ(loop.stats().realtime_priority_refusal.empty(), allowed);
 #ifdef __linux__
