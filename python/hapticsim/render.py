@@ -155,7 +155,7 @@ class FrameState:
         T_world_outer: (4, 4) rigid transform of the outer pipe's frame O in the world (m for the
             translation); its last row must be (0, 0, 0, 1) and its rotation orthonormal.
         inner_tip_position_m: (3,) world position of the centre of the inner pipe's tip (the origin
-            of frame I); the inner pipe's axis is world +x, its body extending towards -x (m).
+            of frame I); the inner pipe's axis is I's +x, its body extending towards -x (m).
         contact_points_world_m: (K, 3) world contact points, K >= 0 (m); (0, 3) or an empty list for none.
         normal_force_n: (3,) world normal contact force on the inner pipe (N).
         friction_force_n: (3,) world friction force on the inner pipe (N).
@@ -164,6 +164,8 @@ class FrameState:
         reward: the step's reward.
         success: the inner pipe touched the pad.
         in_collision: the pipes are in contact.
+        R_world_inner: (3, 3) rotation of frame I in the world (the 6-DOF task's tilting pipe), orthonormal
+            with determinant +1; None (the default) for the 3-DOF task, whose I is axis-aligned with the world.
     """
 
     T_world_outer: np.ndarray
@@ -176,14 +178,18 @@ class FrameState:
     reward: float = 0.0
     success: bool = False
     in_collision: bool = False
+    R_world_inner: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         T = _as_finite_array("T_world_outer", self.T_world_outer, (4, 4))
         if not np.allclose(T[3], (0.0, 0.0, 0.0, 1.0), atol=1e-9):
             raise ValueError(f"T_world_outer: last row must be (0, 0, 0, 1), got {T[3]}")
-        if not np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-6) or np.linalg.det(T[:3, :3]) <= 0.0:
-            raise ValueError("T_world_outer: rotation part must be orthonormal with determinant +1")
+        _check_rotation("T_world_outer: rotation part", T[:3, :3])
         object.__setattr__(self, "T_world_outer", T)
+        if self.R_world_inner is not None:
+            R = _as_finite_array("R_world_inner", self.R_world_inner, (3, 3))
+            _check_rotation("R_world_inner", R)
+            object.__setattr__(self, "R_world_inner", R)
         object.__setattr__(self, "inner_tip_position_m",
                            _as_finite_array("inner_tip_position_m", self.inner_tip_position_m, (3,)))
         contacts = self.contact_points_world_m
@@ -252,10 +258,16 @@ def _to_outer(state: FrameState) -> tuple[np.ndarray, np.ndarray]:
     return T[:3, :3].T, T[:3, 3]
 
 
+def _check_rotation(name: str, R: np.ndarray) -> None:
+    if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) <= 0.0:
+        raise ValueError(f"{name} must be orthonormal with determinant +1")
+
+
 def _inner_axis_in_outer(state: FrameState) -> np.ndarray:
-    """Unit direction of the inner pipe's axis (world +x) in frame O."""
+    """Unit direction of the inner pipe's axis (I's +x: world +x unless R_world_inner says otherwise) in O."""
     R, _ = _to_outer(state)
-    axis: np.ndarray = R @ np.array([1.0, 0.0, 0.0])
+    axis_world = np.array([1.0, 0.0, 0.0]) if state.R_world_inner is None else state.R_world_inner[:, 0]
+    axis: np.ndarray = R @ axis_world
     return axis
 
 

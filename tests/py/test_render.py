@@ -135,6 +135,25 @@ def test_inner_pipe_pixels_and_motion() -> None:
     assert not np.array_equal(frame[:, end_left:], lifted_frame[:, end_left:])
 
 
+def test_a_tilted_inner_pipe_is_drawn_along_its_axis() -> None:
+    # The 6-DOF task's pipe, tilted 3 deg about z: its wall 0.12 m behind the tip lies 0.12 sin 3 deg = 6.3 mm
+    # off the untilted wall in the side view (x, y of O).
+    wall = render.COLORS["inner_wall"]
+    mid = 0.5 * (GEOM.inner_hollow_radius_m + GEOM.inner_outer_radius_m)
+    a = np.radians(3.0)
+    Rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    straight = _state(tip=(-0.02, 0.0, 0.0))
+    tilted = _state(tip=(-0.02, 0.0, 0.0), R_world_inner=Rz)
+    np.testing.assert_allclose(render._inner_axis_in_outer(tilted), Rz[:, 0])
+    np.testing.assert_array_equal(render._inner_axis_in_outer(_state(R_world_inner=np.eye(3))),
+                                  render._inner_axis_in_outer(straight))
+    frame, tilted_frame = render.render_frame(GEOM, straight), render.render_frame(GEOM, tilted)
+    behind = np.array([-0.02, 0.0, 0.0]) - 0.12 * Rz[:, 0]
+    on_tilted_wall = behind + mid * Rz[:, 1]
+    assert _pixel(tilted_frame, GEOM, tilted, on_tilted_wall) == wall
+    assert _pixel(frame, GEOM, straight, on_tilted_wall) != wall
+
+
 def test_drawn_in_the_outer_frame() -> None:
     # Moving both pipes together by a world translation leaves the picture unchanged ...
     base = _state(tip=(0.2, 0.003, -0.001), contacts=[[0.18, 0.06, 0.0]], normal=(0.0, -5.0, 0.0))
@@ -252,6 +271,8 @@ def test_write_episode_rejects_bad_input(tmp_path: Path) -> None:
         ("applied_force_n", "push"),
         ("reward", float("nan")),
         ("step", 1.5),
+        ("R_world_inner", np.diag([1.0, 1.0, -1.0])),
+        ("R_world_inner", np.eye(4)),
     ],
 )
 def test_frame_state_rejects_bad_fields(field: str, value: object) -> None:

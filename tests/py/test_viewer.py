@@ -187,7 +187,7 @@ def test_scene_drawer_and_playback_on_a_real_server(demo_file) -> None:
         contact = next(i for i, f in enumerate(src.frames) if f.in_collision)
         app.slider.value = contact  # as the page's slider does
         app._on_slider(None)
-        assert app.frame is src.frames[contact] and app.drawer.contact.visible
+        assert app.frame is src.frames[contact] and app.drawer.contacts[0].visible
         assert {k for k, h in app.drawer.arrows.items() if h.visible} >= {"normal", "feedback"}
         np.testing.assert_allclose(app.drawer.inner.position, src.frames[contact].tip_position_m, atol=1e-6)
         assert [a.kind for a in force_arrows(src.frames[0])] == []
@@ -243,3 +243,84 @@ def test_cli_view_plays_a_saved_policy(tmp_path, capsys) -> None:
     assert main(["view", "--run", str(tmp_path / "model.zip"), "--port", str(port), "--duration", "0.5",
                  "--deterministic", "--condition", "2"]) == 0
     assert f"http://127.0.0.1:{port}" in capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def demo_file_6d(tmp_path_factory: pytest.TempPathFactory):
+    from hapticsim.dci.collect import collect
+
+    return collect(tmp_path_factory.mktemp("demos6d"), demos=1, condition=1, seed=0, progress=False, task="6d")[0]
+
+
+def test_a_6dof_demonstration_replays_exactly_with_the_pipe_tilted(demo_file_6d) -> None:
+    from hapticsim.demos import read_demonstration
+
+    demo = read_demonstration(demo_file_6d)
+    assert demo.task == "6d"
+    src = DemoSource(demo)
+    assert src.replay_max_error == 0.0 and src.length == demo.length + 1
+    start = demo.start_state()
+    first = src.seek(0)
+    # The drawn pipe is the recorded start pose: tip and rotation of T_world_inner, tilted off the world axes.
+    np.testing.assert_array_equal(first.tip_position_m, start.T_world_inner[:3, 3])
+    np.testing.assert_allclose(first.R_world_inner, start.T_world_inner[:3, :3], atol=1e-12)
+    assert first.tilt_rad is not None and 0.0 < first.tilt_rad <= np.radians(3.0) + 1e-9
+    for f in src.frames:
+        assert f.R_world_inner is not None and f.contact_torque_n_m is not None
+        np.testing.assert_allclose(f.R_world_inner.T @ f.R_world_inner, np.eye(3), atol=1e-9)
+    last = src.seek(src.length - 1)
+    assert last.done and last.success == demo.success
+    text = status_markdown(last)
+    assert "tilt from the bore axis" in text and "contact torque" in text
+    with pytest.raises(ValueError, match="--rays: the 6-DOF task has no visual sensor"):
+        DemoSource(demo, with_rays=True)
+
+
+def test_the_6dof_scripted_source_inserts_and_resets_its_controller() -> None:
+    from hapticsim.envs.pipe_insertion_6d import Env6DConfig
+
+    src = scripted_source(Env6DConfig(condition=1), seed=0)
+    frame = src.reset()
+    assert frame.R_world_inner is not None
+    for _ in range(2000):
+        frame = src.next()
+        if frame.done:
+            break
+    assert frame.done and frame.success, "the 6-DOF scripted controller inserts from seed 0"
+
+
+def test_a_6dof_frame_draws_the_tilt_and_every_contact_point(demo_file_6d) -> None:
+    from hapticsim.demos import read_demonstration
+    from hapticsim.viewer.app import PlaybackApp, start_server
+
+    server, _ = start_server("127.0.0.1", free_port(), log=lambda _: None)
+    try:
+        src = DemoSource(read_demonstration(demo_file_6d))
+        app = PlaybackApp(server, src, playing=False)
+        frame = app.advance(0)
+        expected = np.asarray(viser_wxyz(frame.R_world_inner))
+        assert np.allclose(app.drawer.inner.wxyz, expected, atol=1e-9) or np.allclose(app.drawer.inner.wxyz,
+                                                                                       -expected, atol=1e-9)
+        two = dataclasses.replace(frame, contact_points_world_m=np.array([[0.0, 0.06, 0.0], [0.1, -0.06, 0.0]]))
+        app.drawer.draw(two)
+        assert [c.visible for c in app.drawer.contacts] == [True, True, False, False]
+        np.testing.assert_allclose(app.drawer.contacts[1].position, [0.1, -0.06, 0.0])
+    finally:
+        server.stop()
+
+
+def viser_wxyz(R: np.ndarray) -> tuple[float, ...]:
+    import viser.transforms as vtf
+
+    return tuple(float(v) for v in vtf.SO3.from_matrix(R).wxyz)
+
+
+def test_cli_view_serves_a_6dof_demo_and_the_6dof_scripted_controller(demo_file_6d, capsys) -> None:
+    from hapticsim.cli import main
+
+    assert main(["view", "--demo", str(demo_file_6d), "--port", str(free_port()), "--duration", "0.3"]) == 0
+    assert main(["view", "--scripted", "--task", "6d", "--port", str(free_port()), "--duration", "0.3"]) == 0
+    out = capsys.readouterr()
+    assert out.out.count("open http://127.0.0.1:") == 2 and "note:" not in out.err  # replayed exactly
+    assert main(["view", "--scripted", "--task", "6d", "--rays", "--port", str(free_port())]) == 2
+    assert "--rays: the 6-DOF task has no visual sensor" in capsys.readouterr().err

@@ -181,13 +181,14 @@ INFO_FIELDS_6D = (("is_success", "bool"), ("contact_ticks", "int"), ("max_depth_
 
 def frame_state_6d(task: _core.PipeInsertion6DTask, state: _core.TaskState6D, applied_force_n: np.ndarray,
                    reward: float = 0.0, success: bool = False) -> Any:
-    """The renderer's FrameState of a 6-DOF task state (the pipe drawn at its tip)."""
+    """The renderer's FrameState of a 6-DOF task state (the pipe drawn at its tip, along its tilted axis)."""
     from hapticsim import render
 
     points = np.asarray(state.contact_points_world_m, dtype=np.float64).reshape(-1, 3)
-    tip = np.asarray(task.T_world_inner(state))[:3, 3]
+    T_inner = np.asarray(task.T_world_inner(state), dtype=np.float64)
     return render.FrameState(
-        T_world_outer=np.asarray(state.T_world_outer), inner_tip_position_m=tip,
+        T_world_outer=np.asarray(state.T_world_outer), inner_tip_position_m=T_inner[:3, 3],
+        R_world_inner=T_inner[:3, :3],
         contact_points_world_m=points, normal_force_n=np.asarray(state.previous_normal_force_n),
         friction_force_n=np.asarray(state.previous_friction_force_n), applied_force_n=applied_force_n,
         step=int(state.steps), reward=reward, success=success, in_collision=len(points) > 0)

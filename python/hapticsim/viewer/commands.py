@@ -45,6 +45,9 @@ def add_view_parser(sub: argparse._SubParsersAction[Any]) -> argparse.ArgumentPa
     what.add_argument("--run", type=Path, default=None, help="play a trained policy (run folder or model .zip)")
     what.add_argument("--scripted", action="store_true", help="play the scripted controller")
     view.add_argument("--condition", default="1", help="fixed, 1 or 2 for --run/--scripted (default 1)")
+    view.add_argument("--task", choices=["3d", "6d"], default="3d",
+                      help="--scripted: the paper's 3-DOF task or the tilting 6-DOF one (default 3d; a "
+                           "demonstration's and a policy's task come from the file)")
     view.add_argument("--seed", type=int, default=0, help="first episode's seed (default 0)")
     view.add_argument("--speed", type=float, default=1.0, help="playback speed, 0.25 to 8 (default 1)")
     view.add_argument("--deterministic", action="store_true", help="--run: take the policy's mean action")
@@ -94,10 +97,18 @@ def _serve(url: str, duration: float | None, closers: list[Any]) -> int:
     return 0
 
 
-def _env_config(condition: str) -> Any:
+def _env_config(condition: str, task: str = "3d") -> Any:
+    if task == "6d":
+        from hapticsim.envs.pipe_insertion_6d import Env6DConfig
+
+        return Env6DConfig(condition=condition)
     from hapticsim.envs import EnvConfig
 
     return EnvConfig(condition=condition)
+
+
+# The 6-DOF task's observation lengths (envs.pipe_insertion_6d; lateral: one more) -> (obs_mode, distance_obs).
+_LAYOUTS_6D = {14: ("force", "scalar"), 15: ("force", "lateral"), 5: ("position", "scalar"), 6: ("position", "lateral")}
 
 
 def run_view(args: argparse.Namespace) -> int:
@@ -116,7 +127,7 @@ def run_view(args: argparse.Namespace) -> int:
     elif args.run is not None:
         source = _policy_source(args)
     else:
-        source = scripted_source(_env_config(args.condition), seed=args.seed, with_rays=args.rays)
+        source = scripted_source(_env_config(args.condition, args.task), seed=args.seed, with_rays=args.rays)
     server, url = start_server(args.host, args.port)
     app = PlaybackApp(server, source, show_rays=args.rays, speed=args.speed)
     app.start()
@@ -126,12 +137,19 @@ def run_view(args: argparse.Namespace) -> int:
 def _policy_source(args: argparse.Namespace) -> Any:
     import dataclasses
 
-    # NOTE for the lead: this goes through hapticsim.eval's loader; switch to the il branch's pickle-free
-    # loader once it is merged (the il helper is replacing the evaluation policy loading).
+    # hapticsim.eval's loader: the model through il.artifacts' pickle-free reading (no code runs from the file).
     from hapticsim.eval import load_policy
     from hapticsim.viewer.sources import PolicySource
 
     policy = load_policy(args.run, deterministic=True if args.deterministic else None)
+    if tuple(policy.model.action_space.shape) == (6,):  # a 6-DOF policy: force and torque
+        layout = _LAYOUTS_6D.get(policy.obs_dim)
+        if layout is None:
+            raise ValueError(f"--run: {args.run}: a 6-DOF policy with {policy.obs_dim} observations, not one of the "
+                             f"6-DOF task's layouts {sorted(_LAYOUTS_6D)}")
+        config_6d = dataclasses.replace(_env_config(args.condition, "6d"), obs_mode=layout[0])
+        return PolicySource(policy, config_6d, seed=args.seed, with_rays=args.rays, label=f"policy {args.run}",
+                            distance_obs_6d=layout[1])
     base = _env_config(args.condition)
     config = dataclasses.replace(base, obs_mode=policy.obs_mode or base.obs_mode,
                                  distance_obs=policy.distance_obs or base.distance_obs)

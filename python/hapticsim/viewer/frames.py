@@ -1,9 +1,11 @@
 """What the viewer draws: one :class:`ViewFrame` per instant, whatever produced it.
 
 A frame is built from the C++ task state after a decision step (:func:`frame_from_state`), so a demo
-replay, a policy, the scripted controller and teleoperation all give the same fields. Units SI, world
-frame. The inner pipe only translates (its frame I is axis-aligned with the world, origin at the tip
-centre); the outer pipe's frame O sits at ``T_world_outer``.
+replay, a policy, the scripted controller and teleoperation all give the same fields; a 6-DOF episode's frame
+comes from the 6-DOF environment (:func:`frame_from_env_6d`). Units SI, world frame. The inner pipe's frame I
+has its origin at the tip centre; in the 3-DOF task it only translates (I axis-aligned with the world,
+``R_world_inner`` None), in the 6-DOF task it tilts (``R_world_inner`` its rotation). The outer pipe's frame O
+sits at ``T_world_outer``.
 
 Core results are read in two places here, by field name through :func:`field` (works for the dicts the
 bindings return today and for attribute classes with the same names): the HapticLoop step ``info``
@@ -55,7 +57,9 @@ class ViewFrame:
 
     feedback_force_n is the force rendered to the operator on the step's last tick (the loop's safe
     feedback; zero where no loop ran). visual_rays is (64, 4) [hit outer, hit pad, hit nothing, distance m]
-    or None. target_position_m is the teleoperation target (the gizmo), None for other sources.
+    or None. target_position_m is the teleoperation target (the gizmo), None for other sources. The 6-DOF
+    task's frames also carry the inner pipe's rotation R_world_inner (3, 3), its tilt from the bore axis
+    (rad) and the contact torque about its centre of mass (N m); None for the 3-DOF task.
     """
 
     time_s: float
@@ -79,6 +83,9 @@ class ViewFrame:
     target_position_m: np.ndarray | None = None
     tick_stats: dict[str, Any] = dc_field(default_factory=dict)
     label: str = ""
+    R_world_inner: np.ndarray | None = None
+    tilt_rad: float | None = None
+    contact_torque_n_m: np.ndarray | None = None
 
     @property
     def normal_force_magnitude_n(self) -> float:
@@ -127,3 +134,32 @@ def frame_from_state(state: _core.TaskState, loop: _core.HapticLoop, *, time_s: 
         target_position_m=None if target_position_m is None else np.asarray(target_position_m, dtype=np.float64),
         tick_stats=tick_stats_dict(tick_stats) if tick_stats is not None else {},
         label=label)
+
+
+def frame_from_env_6d(env: Any, *, time_s: float, info: Mapping[str, Any] | None = None,
+                      label: str = "") -> ViewFrame:
+    """The frame of a :class:`hapticsim.envs.PipeInsertion6DEnv` after a step whose `info` is given (None
+    before the first step). Every contact point is drawn; depth and distance are the tip centre's in O (the
+    3-DOF definitions); the 6-DOF task has no δ_mov gate (0) and renders no feedback through a loop (zero)."""
+    state = env._state  # the environment's own state (same package, read-only here)
+    T_inner = np.asarray(env.T_world_inner(), dtype=np.float64)
+    tip_o = np.asarray(env.tip_in_outer_frame(), dtype=np.float64)
+    axis_o = np.asarray(env.axis_in_outer_frame(), dtype=np.float64)
+    points = np.asarray(state.contact_points_world_m, dtype=np.float64).reshape(-1, 3).copy()
+    zeros = np.zeros(3)
+    applied = np.asarray(info["applied_force_n"], dtype=np.float64) if info is not None else zeros
+    return ViewFrame(
+        time_s=float(time_s), step=int(state.steps),
+        T_world_outer=np.asarray(state.T_world_outer, dtype=np.float64).copy(),
+        tip_position_m=T_inner[:3, 3].copy(),
+        velocity_m_per_s=np.asarray(state.body.pipe.velocity_m_per_s, dtype=np.float64).copy(),
+        contact_points_world_m=points,
+        normal_force_n=np.asarray(state.previous_normal_force_n, dtype=np.float64).copy(),
+        friction_force_n=np.asarray(state.previous_friction_force_n, dtype=np.float64).copy(),
+        feedback_force_n=zeros, applied_force_n=applied.copy(),
+        depth_m=float(tip_o[0]), distance_m=float(np.hypot(tip_o[1], tip_o[2])),
+        in_collision=bool(state.in_collision), delta_coll=info is not None and bool(state.in_collision), delta_mov=0,
+        success=bool(info is not None and info["is_success"]), done=bool(state.done),
+        label=label, R_world_inner=T_inner[:3, :3].copy(),
+        tilt_rad=float(np.arccos(np.clip(axis_o[0], -1.0, 1.0))),
+        contact_torque_n_m=np.asarray(state.previous_contact_torque_n_m, dtype=np.float64).copy())

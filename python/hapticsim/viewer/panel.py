@@ -30,6 +30,10 @@ def status_markdown(frame: ViewFrame, extra: dict[str, str] | None = None) -> st
         ("‖F_normal‖", f"{frame.normal_force_magnitude_n:.2f} N"),
         ("‖F_friction‖", f"{frame.friction_force_magnitude_n:.2f} N"),
         ("‖feedback‖", f"{float(np.linalg.norm(frame.feedback_force_n)):.2f} N"),
+        *([("tilt from the bore axis", f"{np.degrees(frame.tilt_rad):.2f}°")] if frame.tilt_rad is not None else []),
+        *([("‖contact torque‖", f"{float(np.linalg.norm(frame.contact_torque_n_m)):.3f} N m")]
+          if frame.contact_torque_n_m is not None else []),
+        *([("contact points", f"{len(frame.contact_points_world_m)}")] if frame.R_world_inner is not None else []),
         ("success", "**SUCCESS**" if frame.success else "no"),
     ]
     stats = frame.tick_stats

@@ -4,8 +4,10 @@ What is drawn (world frame, metres, viser's +z up):
 
 - the outer pipe (grey, half-transparent tube, frame O at ``T_world_outer``, mouth at x = 0 of O, bore R_b,
   surface R_o) and its success pad (green disc across the bore at x = pad depth);
-- the inner pipe (blue tube, frame I, tip centre at the handle position, body towards -x);
-- the contact point (red sphere) while the pipes touch;
+- the inner pipe (blue tube, frame I, tip centre at the handle position, body towards -x of I; I is
+  axis-aligned with the world in the 3-DOF task and tilts with the pipe in the 6-DOF task);
+- the contact points (red spheres, up to ``MAX_CONTACT_SPHERES``: the 6-DOF task's two-point contact) while
+  the pipes touch;
 - three arrows from the tip centre: F_normal (purple), F_friction (teal) and the feedback force rendered
   to the operator (orange). Length: ``ARROW_M_PER_N`` per newton, capped at ``ARROW_MAX_M`` (those of
   :mod:`hapticsim.render`); colour: from pale (0 N) to the full hue at ``full_colour_n`` and above
@@ -39,6 +41,7 @@ FORCE_COLOURS: dict[str, tuple[int, int, int]] = {
     "normal": COLORS["normal_force"], "friction": COLORS["friction_force"], "feedback": COLORS["applied_force"]}
 RAY_COLOURS = {"outer": (40, 170, 60), "pad": (230, 200, 0), "none": (170, 170, 170)}
 BACKGROUND = (255, 255, 255)
+MAX_CONTACT_SPHERES = 4  # contact points drawn at once (the 6-DOF task's wrench has a few; the 3-DOF one)
 
 
 def tube_mesh(inner_radius_m: float, outer_radius_m: float, x0_m: float, x1_m: float, segments: int = 48
@@ -164,7 +167,8 @@ class SceneDrawer:
         self.pad = scene.add_mesh_simple("/outer/pad", v, f, color=PAD_COLOUR, side="double", **flat)
         v, f = tube_mesh(g.inner_hollow_radius_m, g.inner_outer_radius_m, -g.inner_length_m, 0.0)
         self.inner = scene.add_mesh_simple("/inner", v, f, color=INNER_COLOUR, side="double", **flat)
-        self.contact = scene.add_icosphere("/contact", radius=0.008, color=CONTACT_COLOUR, visible=False, **flat)
+        self.contacts = [scene.add_icosphere(f"/contact/{k}", radius=0.008, color=CONTACT_COLOUR, visible=False,
+                                             **flat) for k in range(MAX_CONTACT_SPHERES)]
         self.target = scene.add_icosphere("/target_marker", radius=0.01, color=TARGET_COLOUR, visible=False,
                                           **flat)
         self.arrows = {kind: scene.add_arrows(f"/forces/{kind}", np.zeros((1, 2, 3)), FORCE_COLOURS[kind],
@@ -174,6 +178,7 @@ class SceneDrawer:
         self.rays = scene.add_line_segments("/rays", np.zeros((1, 2, 3)), np.zeros((1, 2, 3), dtype=np.uint8),
                                             thickness=0.002, visible=False)
         self._outer_pose: np.ndarray | None = None
+        self._inner_rotation: np.ndarray | None = None
         self.frames_drawn = 0
 
     def set_camera(self, T_world_outer: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -192,11 +197,15 @@ class SceneDrawer:
                 self.outer.wxyz = _wxyz(T[:3, :3])
                 self._outer_pose = T.copy()
             self.inner.position = tuple(float(x) for x in frame.tip_position_m)
-            if len(frame.contact_points_world_m):
-                self.contact.position = tuple(float(x) for x in frame.contact_points_world_m[0])
-                self.contact.visible = True
-            else:
-                self.contact.visible = False
+            R_inner = np.eye(3) if frame.R_world_inner is None else np.asarray(frame.R_world_inner)
+            if self._inner_rotation is None or not np.array_equal(R_inner, self._inner_rotation):
+                self.inner.wxyz = _wxyz(R_inner)
+                self._inner_rotation = R_inner.copy()
+            points = frame.contact_points_world_m
+            for k, sphere in enumerate(self.contacts):
+                if k < len(points):
+                    sphere.position = tuple(float(x) for x in points[k])
+                sphere.visible = k < len(points)
             if frame.target_position_m is not None:
                 self.target.position = tuple(float(x) for x in frame.target_position_m)
                 self.target.visible = True
