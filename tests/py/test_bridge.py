@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 import pytest
+from live_fixtures import wait_for
 
 from hapticsim.dci.bridge import (
     FORCE,
@@ -30,16 +31,6 @@ from hapticsim.dci.bridge import (
 )
 from hapticsim.dci.teleop import TeleopSession
 from hapticsim.viewer.commands import TELEOP_REALTIME_PRIORITY
-
-
-def wait_for(predicate, timeout_s: float = 10.0, what: str = "condition"):  # type: ignore[no-untyped-def]
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.002)
-    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
 
 
 def test_layout_is_fixed_little_endian_and_versioned() -> None:

@@ -16,13 +16,15 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pytest
+from live_fixtures import free_port
+from live_fixtures import wait_for as live_wait_for
 
 CHROMIUM = shutil.which("chromium")
 CHROMEDRIVER = shutil.which("chromedriver")
@@ -42,20 +44,12 @@ def _require_browser() -> None:
         pytest.skip(message)
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+T = TypeVar("T")
 
 
-def wait_for(predicate: Callable[[], object], timeout_s: float = 20.0, what: str = "condition") -> object:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+def wait_for(predicate: Callable[[], T], timeout_s: float = 20.0, what: str = "condition") -> T:
+    """live_fixtures.wait_for with the page's longer timeout and a 50 ms poll (each poll asks the browser)."""
+    return live_wait_for(predicate, timeout_s=timeout_s, what=what, poll_s=0.05)
 
 
 @pytest.fixture(scope="module")

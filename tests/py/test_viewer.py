@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import socket
 
 import numpy as np
 import pytest
+from live_fixtures import free_port
 
 from hapticsim import _core
 from hapticsim.envs import EnvConfig
@@ -15,12 +15,6 @@ from hapticsim.viewer.frames import TICK_STAT_FIELDS, field, tick_stats_dict
 from hapticsim.viewer.panel import ForceTrace, status_markdown
 from hapticsim.viewer.scene import arrow_vector_m, force_arrows, magnitude_colour, ray_segments, tube_mesh
 from hapticsim.viewer.sources import DemoSource, scripted_source
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @pytest.fixture(scope="module")
