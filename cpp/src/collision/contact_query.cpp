@@ -10,6 +10,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "hapticsim/common/checks.hpp"
 #include "hapticsim/common/math.hpp"
@@ -61,8 +62,9 @@ constexpr int kTangential = 2;
 // radial of either plank), which bounds TubePairAxis's depth from above, and in *best_axis the face
 // that gave it (0-2: a's axis, 3-5: b's axis 0-2). The side faces only cull: their overlap bounds the
 // boxes' own least penetration, not the depth reported here.
-double FaceAxesOverlap(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, const Eigen::Matrix3d& rb,
-                       const Eigen::Vector3d& hb, const Eigen::Vector3d& centre_offset, int* best_axis) {
+__attribute__((always_inline)) inline double FaceAxesOverlap(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha,
+                                                             const Eigen::Matrix3d& rb, const Eigen::Vector3d& hb,
+                                                             const Eigen::Vector3d& centre_offset, int* best_axis) {
   // Box a's radial axis (column 1 for a plank) separates most non-touching pairs: test it first.
   const Eigen::Vector3d a1 = ra.col(1);
   const double quick = ha[1] + hb[0] * std::abs(a1.dot(rb.col(0))) + hb[1] * std::abs(a1.dot(rb.col(1))) +
@@ -261,51 +263,64 @@ bool FaceContactPoint(const Eigen::Vector3d& ca, const Eigen::Matrix3d& ra, cons
   const int k2 = (k + 2) % 3;
   const Eigen::Vector3d fc = ci - (ri.col(k).dot(m) > 0.0 ? hi[k] : -hi[k]) * ri.col(k);
   constexpr int kMaxPoints = 8;
-  Eigen::Vector3d poly[kMaxPoints];
-  Eigen::Vector3d next[kMaxPoints];
+  Eigen::Vector3d buffers[2][kMaxPoints];
+  Eigen::Vector3d* poly = buffers[0];
+  Eigen::Vector3d* next = buffers[1];
+  double g[kMaxPoints];  // the current plane's g(poly[v]), each vertex evaluated once
   int n = 4;
   poly[0] = fc + hi[k1] * ri.col(k1) + hi[k2] * ri.col(k2);
   poly[1] = fc - hi[k1] * ri.col(k1) + hi[k2] * ri.col(k2);
   poly[2] = fc - hi[k1] * ri.col(k1) - hi[k2] * ri.col(k2);
   poly[3] = fc + hi[k1] * ri.col(k1) - hi[k2] * ri.col(k2);
-  // Sutherland-Hodgman against the four side planes of the reference face: |u·(p − cr)| <= hr.
+  // Sutherland-Hodgman against the four side planes of the reference face: |u·(p − cr)| <= hr,
+  // g(p) = u·(p − cr) − hr <= 0 inside. A plane with every vertex strictly inside keeps the
+  // polygon as it is (no vertex dropped, no edge crossing), so it is skipped.
   for (int e = 0; e < 3 && n > 0; ++e) {
     if (e == f) continue;
     for (int side = -1; side <= 1; side += 2) {
       const Eigen::Vector3d u = side * rr.col(e);
-      auto g = [&](const Eigen::Vector3d& p) { return u.dot(p - cr) - hr[e]; };  // <= 0 inside
+      bool inside = true;
+      for (int v = 0; v < n; ++v) {
+        g[v] = u.dot(poly[v] - cr) - hr[e];
+        inside = inside && g[v] < 0.0;
+      }
+      if (inside) continue;
       int out = 0;
       for (int v = 0; v < n; ++v) {
-        const Eigen::Vector3d& p = poly[v];
-        const Eigen::Vector3d& q = poly[(v + 1) % n];
-        const double gp = g(p);
-        const double gq = g(q);
-        if (gp <= 0.0 && out < kMaxPoints) next[out++] = p;
-        if ((gp < 0.0) != (gq < 0.0) && gp != gq && out < kMaxPoints) next[out++] = p + (gp / (gp - gq)) * (q - p);
+        const int w = v + 1 == n ? 0 : v + 1;
+        const double gp = g[v];
+        const double gq = g[w];
+        if (gp <= 0.0 && out < kMaxPoints) next[out++] = poly[v];
+        if ((gp < 0.0) != (gq < 0.0) && gp != gq && out < kMaxPoints) {
+          next[out++] = poly[v] + (gp / (gp - gq)) * (poly[w] - poly[v]);
+        }
       }
       n = out;
-      std::copy(next, next + n, poly);
+      std::swap(poly, next);
     }
   }
   const double s_ref = m.dot(cr) + hr[f];
+  double dep[kMaxPoints];  // each clipped vertex' penetration below the reference face
   double deepest = -std::numeric_limits<double>::infinity();
-  for (int v = 0; v < n; ++v) deepest = std::max(deepest, s_ref - m.dot(poly[v]));
+  for (int v = 0; v < n; ++v) {
+    dep[v] = s_ref - m.dot(poly[v]);
+    deepest = std::max(deepest, dep[v]);
+  }
   if (!(deepest >= 0.0)) {
     // Nothing of the incident face lies over the reference face (a corner of the other plank pokes
     // in beside it): that plank's deepest corner, moved halfway towards the reference face.
     Eigen::Vector3d corner = ci;
     for (int j = 0; j < 3; ++j) corner -= (ri.col(j).dot(m) > 0.0 ? hi[j] : -hi[j]) * ri.col(j);
-    const double dep = s_ref - m.dot(corner);
-    if (!(dep >= 0.0)) return false;
-    *point = corner + 0.5 * dep * m;
+    const double corner_dep = s_ref - m.dot(corner);
+    if (!(corner_dep >= 0.0)) return false;
+    *point = corner + 0.5 * corner_dep * m;
     return true;
   }
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int tied = 0;
   for (int v = 0; v < n; ++v) {
-    const double dep = s_ref - m.dot(poly[v]);
-    if (dep >= deepest - kTieTolerance_m) {
-      sum += poly[v] + 0.5 * dep * m;
+    if (dep[v] >= deepest - kTieTolerance_m) {
+      sum += poly[v] + 0.5 * dep[v] * m;
       ++tied;
     }
   }
@@ -460,6 +475,8 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
   thread_local std::vector<Eigen::Vector3d> inner_centres;
   planks.clear();
   pairs.clear();
+  const size_t cap = static_cast<size_t>(request.max_contacts);
+  double window_pairs = 0.0;  // bounds Σ window widths, so the number of candidate pairs
   inner_rotations.resize(static_cast<size_t>(inner.count()));
   inner_centres.resize(static_cast<size_t>(inner.count()));
 
@@ -522,6 +539,15 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     // Every outer plank spans the slab x in [0, L] along O's x axis, so a pair's overlap along that
     // axis, which bounds its depth, is the overlap of the plank's x interval with [0, L].
     const double axial_overlap = std::min(c.x() + ex, l_out) - std::max(c.x() - ex, 0.0);
+    // An upper bound on its candidate pairs (the window below with asin x <= x·π/2 on [0, 1]),
+    // summed only while it stays below the cap (a small cap takes the branch and bound anyway).
+    if (window_pairs < static_cast<double>(cap)) {
+      const double width =
+          rc > rho
+              ? 2.0 * (0.5 * kPi * std::min(1.0, rho / rc) + shapes_->outer_window_rad) / shapes_->plank_pitch_rad + 3.0
+              : n_outer;
+      window_pairs += std::min(width, static_cast<double>(n_outer));
+    }
     planks.push_back(PlankEntry{axial_overlap, k, rc, std::atan2(c_clip.z(), c_clip.y()), rho});
   }
   if (planks.empty()) return;
@@ -541,19 +567,26 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     if (a.outer_plank != b.outer_plank) return a.outer_plank > b.outer_plank;
     return a.inner_plank > b.inner_plank;
   };
-  std::make_heap(planks.begin(), planks.end(), plank_less);
-  const size_t cap = static_cast<size_t>(request.max_contacts);
+  // Fewer candidates than the cap (every pair requested, as contact_features.hpp does): the branch
+  // and bound would resolve every candidate, so planks and pairs are taken from the vectors' backs
+  // without its heaps; the contacts are sorted below, so the result is the same.
+  const bool every = window_pairs < static_cast<double>(cap);
+  if (!every) std::make_heap(planks.begin(), planks.end(), plank_less);
   std::vector<ContactPoint>& out = result->contacts;
   thread_local std::vector<double> depths;  // min-heap of the `cap` deepest depths found so far
   depths.clear();
   const double no_bound = -std::numeric_limits<double>::infinity();
   while (!planks.empty() || !pairs.empty()) {
-    const double plank_top = planks.empty() ? no_bound : planks.front().depth_bound_m;
-    const double pair_top = pairs.empty() ? no_bound : pairs.front().depth_bound_m;
-    const double kth = depths.size() >= cap ? depths.front() : no_bound;
-    if (std::max(plank_top, pair_top) <= kth) break;
-    if (plank_top > pair_top) {
-      std::pop_heap(planks.begin(), planks.end(), plank_less);
+    bool take_plank = pairs.empty();
+    if (!every) {
+      const double plank_top = planks.empty() ? no_bound : planks.front().depth_bound_m;
+      const double pair_top = pairs.empty() ? no_bound : pairs.front().depth_bound_m;
+      const double kth = depths.size() >= cap ? depths.front() : no_bound;
+      if (std::max(plank_top, pair_top) <= kth) break;
+      take_plank = plank_top > pair_top;
+    }
+    if (take_plank) {
+      if (!every) std::pop_heap(planks.begin(), planks.end(), plank_less);
       const PlankEntry e = planks.back();
       planks.pop_back();
       const Eigen::Matrix3d& Rk = inner_rotations[static_cast<size_t>(e.inner_plank)];
@@ -581,11 +614,11 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
         // these were a sixth of the resolved pairs. The parallel (3-DOF) path is left as it was.
         if (!parallel && bound < -kProvenSeparation_m) continue;
         pairs.push_back(Candidate{bound, j, e.inner_plank, face_axis});
-        std::push_heap(pairs.begin(), pairs.end(), pair_less);
+        if (!every) std::push_heap(pairs.begin(), pairs.end(), pair_less);
       }
       continue;
     }
-    std::pop_heap(pairs.begin(), pairs.end(), pair_less);
+    if (!every) std::pop_heap(pairs.begin(), pairs.end(), pair_less);
     const Candidate cand = pairs.back();
     pairs.pop_back();
     ++result->narrow_phase_pairs;
@@ -612,6 +645,7 @@ void ContactQuery::Query(const Eigen::Isometry3d& T_world_outer, const Eigen::Is
     cp.normal_world = T_world_outer.linear() * axis.normal;
     cp.depth_m = axis.depth_m;
     out.push_back(cp);
+    if (every) continue;
     depths.push_back(cp.depth_m);
     std::push_heap(depths.begin(), depths.end(), std::greater<double>());
     if (depths.size() > cap) {
