@@ -170,16 +170,17 @@ PairAxis TubePairAxis(const Eigen::Matrix3d& ra, const Eigen::Vector3d& ha, cons
     const int i2 = (i + 2) % 3;
     for (int j = 0; j < 3; ++j) {
       const Eigen::Vector3d c = ra.col(i).cross(rb.col(j));
-      const double len = c.norm();
-      if (len < kMinCrossNorm) continue;
       const int j1 = (j + 1) % 3;
       const int j2 = (j + 2) % 3;
       // The overlap along c/len, times len.
       const double scaled =
           ha[i1] * m(i2, j) + ha[i2] * m(i1, j) + hb[j1] * m(i, j2) + hb[j2] * m(i, j1) - std::abs(c.dot(d));
-      if (scaled < 0.0) return PairAxis();
       const bool tube_edge = (i == kTangential && j != 1) || (j == kTangential && i == kAxial);
-      if (!tube_edge) continue;
+      // An overlapping non-tube edge axis proves nothing and gives no depth: its length is not needed.
+      if (!tube_edge && !(scaled < 0.0)) continue;
+      const double len = c.norm();
+      if (len < kMinCrossNorm) continue;
+      if (scaled < 0.0) return PairAxis();
       const double o = scaled / len;
       if (o < best.depth_m - kEdgeMargin_m) {
         best.depth_m = o;
