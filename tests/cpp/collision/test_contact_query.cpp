@@ -182,6 +182,62 @@ TEST_F(ContactQueryTest, ContactCapKeepsTheDeepest) {
   }
 }
 
+// A request whose cap exceeds every candidate pair (ContactQueryFeatures asks for 1024) resolves the
+// candidates without the branch and bound's heaps; the same contacts must come out as from the
+// branch and bound asked for exactly that many, bit for bit, over random tilted and parallel poses
+// of every phase (both paths see the same candidates, so a culling or ordering slip shows here).
+TEST_F(ContactQueryTest, EveryPairPathEqualsTheBranchAndBound) {
+  std::mt19937_64 rng(20261222);
+  ContactRequest all;
+  all.max_contacts = 1024;
+  ContactResult every;
+  ContactResult bounded;
+  int compared = 0;
+  int multi = 0;
+  constexpr int kPoses = testing::SoakCount(4000, 1000);
+  for (int i = 0; i < kPoses; ++i) {
+    const int phase = i % 3;  // 0, 1: RandomTiltedPose's tip-rim and mouth-edge poses; 2: parallel, pressed
+    Eigen::Isometry3d T_O_I;
+    if (phase < 2) {
+      T_O_I = testing::RandomTiltedPose(scene_, phase, 5.0 * M_PI / 180.0, rng);
+    } else {
+      std::uniform_real_distribution<double> x(-0.01, 0.4);
+      std::uniform_real_distribution<double> angle(-M_PI, M_PI);
+      std::uniform_real_distribution<double> press(-1e-4, 2e-3);
+      const double r = scene_.outer_bore_radius_m() - scene_.inner_outer_radius_m() + press(rng);
+      const double a = angle(rng);
+      T_O_I = Translation(x(rng), r * std::cos(a), r * std::sin(a));
+    }
+    const Eigen::Isometry3d T_W_O = RandomRigid(rng);
+    query_.Query(T_W_O, T_W_O * T_O_I, all, &every);
+    if (!every.in_collision) continue;
+    ContactRequest capped;
+    capped.max_contacts = static_cast<int>(every.contacts.size());
+    query_.Query(T_W_O, T_W_O * T_O_I, capped, &bounded);
+    ++compared;
+    multi += every.contacts.size() > 1;
+    const std::string where = "pose " + std::to_string(i) + " phase " + std::to_string(phase);
+    ASSERT_EQ(bounded.contacts.size(), every.contacts.size()) << where;
+    for (size_t k = 0; k < every.contacts.size(); ++k) {
+      const ContactPoint& a = every.contacts[k];
+      const ContactPoint& b = bounded.contacts[k];
+      ASSERT_EQ(a.outer_plank, b.outer_plank) << where << " contact " << k;
+      ASSERT_EQ(a.inner_plank, b.inner_plank) << where << " contact " << k;
+      ASSERT_EQ(a.depth_m, b.depth_m) << where << " contact " << k;
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(a.position_world_m[c], b.position_world_m[c]) << where << " contact " << k;
+        ASSERT_EQ(a.normal_world[c], b.normal_world[c]) << where << " contact " << k;
+      }
+    }
+    EXPECT_EQ(bounded.closest_point_world_m, every.closest_point_world_m) << where;
+    EXPECT_EQ(bounded.pad_contact, every.pad_contact) << where;
+  }
+  EXPECT_GE(compared, kPoses / 3);
+  EXPECT_GE(multi, compared / 4);  // most poses touch along several plank pairs
+  std::printf("every-pair path vs branch and bound: %d poses in contact compared, %d with several contacts\n", compared,
+              multi);
+}
+
 TEST_F(ContactQueryTest, RejectsBadInput) {
   Eigen::Isometry3d bad = Translation(0.1, std::nan(""), 0.0);
   try {
