@@ -777,6 +777,55 @@ def test_bc_update_equals_the_reference_implementation(clip_actions: bool, sampl
     torch.testing.assert_close(fast.loss(obs[:40], act[:40]), reference.loss(obs[:40], act[:40]), rtol=0, atol=1e-6)
 
 
+@pytest.mark.parametrize(("activation", "clip_actions", "net_arch"),
+                         [("SiLU", False, [32, 32]), ("Tanh", True, [32, 32]), ("ReLU", False, [16]),
+                          ("SiLU", True, [24, 16, 8])])
+def test_bc_scripted_update_is_the_step_by_step_update_bit_for_bit(activation: str, clip_actions: bool,
+                                                                   net_arch: list[int],
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 15: a whole update's minibatch steps in one TorchScript call (from the second update on, once the
+    fused Adam state exists) give the step-by-step path's parameters, optimiser state, gradients, losses and
+    generator states exactly."""
+    from stable_baselines3 import PPO
+
+    obs, act = _demonstration(245, seed=5)
+    act = (1.2 * act).astype(np.float32)
+
+    def policy() -> object:
+        kwargs = dict(net_arch=net_arch, activation_fn=getattr(torch.nn, activation))
+        return PPO("MlpPolicy", _TinyBoxEnv(), policy_kwargs=kwargs, device="cpu", seed=4, n_steps=64,
+                   batch_size=64).policy
+
+    def normalize(o: np.ndarray) -> np.ndarray:
+        return np.clip((o - 0.1) / 1.3, -5.0, 5.0).astype(np.float32)
+
+    kernel = bc._scripted_update_steps()
+    assert isinstance(kernel, torch.jit.ScriptFunction)  # compiled, not the plain-Python fallback
+    calls: list[int] = []
+
+    def counted(*args: object) -> object:
+        calls.append(1)
+        return kernel(*args)
+
+    monkeypatch.setattr(bc, "_scripted_update_steps", lambda: counted)
+    made = []
+    for scripted in (True, False):
+        cloning = bc.BehavioralCloning(policy(), obs, act, ppo_learning_rate=1e-3, steps=0, num_epoch=3,
+                                       batch_size=32, seed=9, clip_actions=clip_actions, obs_transform=normalize)
+        cloning.use_scripted = scripted
+        made.append((cloning, [cloning.update(0) for _ in range(5)]))
+    (fast, fast_stats), (slow, slow_stats) = made
+    assert len(calls) == 4  # the first update creates Adam's state step by step, the other four are scripted
+    assert fast_stats == slow_stats
+    for p_fast, p_slow in zip(fast.parameters, slow.parameters, strict=True):
+        assert torch.equal(p_fast, p_slow)
+        assert torch.equal(p_fast.grad, p_slow.grad)
+        for key, value in slow.optimizer.state[p_slow].items():
+            assert torch.equal(fast.optimizer.state[p_fast][key], value), key
+    assert torch.equal(fast._torch_gen.get_state(), slow._torch_gen.get_state())
+    assert fast._rng.bit_generator.state == slow._rng.bit_generator.state
+
+
 def test_checkpoints_from_the_single_tensor_optimizer_load_into_the_fused_one() -> None:
     """A bc.pt / gail.pt written before issue 15 (Adam's single-tensor default) still loads, keeps its moments
     and continues on the fused implementation."""

@@ -65,12 +65,20 @@ single-tensor loop, by about 1e-7 after a few updates, while ``foreach`` would b
 (:func:`mlp_actor_layers`: SB3's ``MlpPolicy`` with SiLU, Tanh or ReLU, the trainer's policy) the
 minibatch's gradients are written out by hand (:meth:`BehavioralCloning._mlp_gradients`: the forward pass,
 then the chain rule with autograd's own activation kernels) instead of building and walking an autograd
-graph, which on 32-sample minibatches costs more than the arithmetic. ``tests/py/test_il_gail_bc.py``
-checks the parameters against the straightforward implementation (both paths).
+graph, which on 32-sample minibatches costs more than the arithmetic. For such an actor on the CPU, with one
+activation type and the fused Adam's state in place (from the second update on), a whole update's
+minibatch steps run as one TorchScript call (:func:`_mlp_update_steps`: the same operations, Adam kernels
+included, so the same bits as the step-by-step path, which ``use_scripted = False`` selects): the epochs'
+permutations and the minibatches' noise are drawn first, in the same order from the same streams, and the
+minibatches gathered in one indexing operation. ``tests/py/test_il_gail_bc.py`` checks the parameters against
+the straightforward implementation (both paths) and the scripted update against the step-by-step one (bit for
+bit).
 """
 
 from __future__ import annotations
 
+import functools
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -79,9 +87,106 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
+from torch import nn
 
-from hapticsim.il.optim import fused_adam_step
+from hapticsim.il.optim import fused_adam_state, fused_adam_step
 from hapticsim.il.policy import ACTIVATION_BACKWARD, mlp_actor_layers
+
+# the activations the scripted update knows, by the code it takes (SiLU, Tanh, ReLU: ACTIVATION_BACKWARD's)
+_ACTIVATION_CODE: dict[type[nn.Module], int] = {nn.SiLU: 0, nn.Tanh: 1, nn.ReLU: 2}
+
+
+def _mlp_update_steps(obs: torch.Tensor, target: torch.Tensor, xi: torch.Tensor, weights: list[torch.Tensor],
+                      biases: list[torch.Tensor], log_std: torch.Tensor, activation: int, clip: bool,
+                      low: torch.Tensor, high: torch.Tensor, exp_avgs: list[torch.Tensor],
+                      exp_avg_sqs: list[torch.Tensor], steps: list[torch.Tensor], lr: float, beta1: float,
+                      beta2: float, weight_decay: float, eps: float) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """A whole BC update's minibatch steps for a plain MLP actor, run as one TorchScript function
+    (:func:`_scripted_update_steps`): for each k, the minibatch ``obs[k]`` (already in the policy's space) with
+    targets ``target[k]`` and noise ``xi[k]``, :meth:`BehavioralCloning._mlp_gradients`' forward pass, loss and
+    chain rule (the same aten operations in the same order, so the same bits), then Adam's fused step with the
+    kernels and arguments :func:`~hapticsim.il.optim.fused_adam_step` uses. ``weights``/``biases`` are the
+    linear layers (the last is ``action_net``), the optimiser's parameters are ``[w0, b0, ..., w_last, b_last,
+    log_std]`` in this order, ``activation`` a ``_ACTIVATION_CODE``. Returns (the minibatch losses, the last
+    minibatch's gradients in the parameters' order). Call under ``torch.no_grad()``.
+
+    Why: each step is ~30 small tensor operations on 32-row tensors, whose Python dispatch cost more than
+    their arithmetic; TorchScript runs the same operations from C++."""
+    n_layers = len(weights)
+    params: list[torch.Tensor] = []
+    for i in range(n_layers):
+        params.append(weights[i])
+        params.append(biases[i])
+    params.append(log_std)
+    losses: list[torch.Tensor] = []
+    grads: list[torch.Tensor] = []
+    for k in range(obs.shape[0]):
+        h = obs[k]
+        inputs: list[torch.Tensor] = []
+        pre: list[torch.Tensor] = []
+        outs: list[torch.Tensor] = []
+        for i in range(n_layers - 1):  # the hidden layers
+            inputs.append(h)
+            z = torch.nn.functional.linear(h, weights[i], biases[i])
+            if activation == 0:
+                h = torch.nn.functional.silu(z)
+            elif activation == 1:
+                h = torch.tanh(z)
+            else:
+                h = torch.relu(z)
+            pre.append(z)
+            outs.append(h)
+        mean = torch.nn.functional.linear(h, weights[n_layers - 1], biases[n_layers - 1])
+        std = log_std.exp()
+        noise = xi[k]
+        sampled = mean + std * noise
+        inside = sampled
+        if clip:
+            inside = (sampled >= low) & (sampled <= high)  # clamp's gradient mask (bounds included)
+            sampled = torch.clamp(sampled, low, high)
+        t = target[k]
+        diff = sampled - t
+        losses.append(torch.nn.functional.mse_loss(sampled, t))
+        grad = diff * (2.0 / diff.numel())  # d mean((s - a)^2) / d s
+        if clip:
+            grad = grad * inside
+        grad_log_std = (grad * noise).sum(0) * std  # s = mean + exp(log_std) * xi
+        reverse: list[torch.Tensor] = [grad.sum(0), grad.t().mm(h)]  # (bias, weight) gradients, head first
+        upstream = grad.mm(weights[n_layers - 1])
+        for i in range(n_layers - 2, -1, -1):
+            if activation == 0:
+                dz = torch.ops.aten.silu_backward(upstream, pre[i])
+            elif activation == 1:
+                dz = torch.ops.aten.tanh_backward(upstream, outs[i])
+            else:
+                dz = torch.ops.aten.threshold_backward(upstream, outs[i], 0)
+            reverse.append(dz.sum(0))
+            reverse.append(dz.t().mm(inputs[i]))
+            if i > 0:
+                upstream = dz.mm(weights[i])
+        grads = [reverse[len(reverse) - 1 - j] for j in range(len(reverse))]
+        grads.append(grad_log_std)
+        torch._foreach_add_(steps, 1)
+        torch._fused_adam_(params, grads, exp_avgs, exp_avg_sqs, [], steps, amsgrad=False, lr=lr, beta1=beta1,
+                           beta2=beta2, weight_decay=weight_decay, eps=eps, maximize=False, grad_scale=None,
+                           found_inf=None)
+    return torch.stack(losses), grads
+
+
+@functools.cache
+def _scripted_update_steps() -> Callable[..., tuple[torch.Tensor, list[torch.Tensor]]]:
+    """:func:`_mlp_update_steps` compiled by TorchScript, once per process, at the first use (about 25 ms).
+
+    ``torch.jit.script`` warns that it is deprecated (torch 2.13) in favour of ``torch.compile``, which would need
+    a C++ compiler at run time and seconds of compilation per process; the warning is silenced here. Should a
+    later torch refuse to script it, the same function runs as plain Python (the same operations and bits,
+    without the speed)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        try:
+            return torch.jit.script(_mlp_update_steps)
+        except Exception:  # noqa: BLE001 - any scripting failure: the Python function computes the same
+            return _mlp_update_steps
 
 
 def actor_parameters(policy: ActorCriticPolicy) -> list[torch.nn.Parameter]:
@@ -171,6 +276,7 @@ class BehavioralCloning:
         self._direct_mean = type(policy).get_distribution is ActorCriticPolicy.get_distribution
         # a plain MLP actor: the minibatch step's gradients written out (no autograd graph)
         self._mlp = mlp_actor_layers(policy)
+        self.use_scripted = True  # the whole update in one scripted call (_scripted_update) where it applies
         self.current_learning_rate = self.initial_learning_rate
         self.has_updated = False
         self._rng = np.random.default_rng(int(seed))
@@ -225,6 +331,37 @@ class BehavioralCloning:
         if self.clip_actions:
             sampled = torch.clamp(sampled, self._low, self._high)
         return torch.as_tensor(sampled)
+
+    @torch.no_grad()
+    def _scripted_update(self, obs: torch.Tensor) -> tuple[torch.Tensor, int] | None:
+        """The update's minibatch steps in one call of the scripted kernel (:func:`_mlp_update_steps`), when the
+        actor is a plain MLP on the CPU, ``use_scripted`` is on and the optimiser is a plain fused Adam over
+        exactly the kernel's parameters whose state exists (from the first step on): (the minibatch losses, the
+        samples used). The same minibatches (the epochs' permutations drawn first, from the same stream) and
+        noise (drawn per minibatch, as the step-by-step path does) as that path, and its bits. None otherwise."""
+        if self._mlp is None or not self.use_scripted or obs.device.type != "cpu":
+            return None
+        linears, activations = self._mlp
+        kinds = {type(a) for a in activations}
+        if len(kinds) > 1:  # the kernel takes one activation for all hidden layers
+            return None
+        adam = fused_adam_state(self.optimizer)
+        log_std = self.policy.log_std
+        order = [t for linear in linears for t in (linear.weight, linear.bias)] + [log_std]
+        if adam is None or len(adam.params) != len(order) or \
+                any(p is not q for p, q in zip(adam.params, order, strict=True)):
+            return None
+        idx = torch.cat([self._epoch_batches() for _ in range(self.num_epoch)])  # (minibatches, batch size)
+        shape = (idx.shape[1], self.action_dim)
+        xi = torch.stack([torch.randn(shape, generator=self._torch_gen) for _ in range(idx.shape[0])])
+        losses, grads = _scripted_update_steps()(
+            obs[idx], self._demo_actions_t[idx], xi, [linear.weight for linear in linears],
+            [linear.bias for linear in linears], log_std, _ACTIVATION_CODE[kinds.pop()] if kinds else 0,
+            self.clip_actions, self._low, self._high, adam.exp_avgs, adam.exp_avg_sqs, adam.steps, adam.lr,
+            adam.beta1, adam.beta2, adam.weight_decay, adam.eps)
+        for p, grad in zip(order, grads, strict=True):  # as the step-by-step path leaves them
+            p.grad = grad
+        return losses, int(idx.numel())
 
     def _gradients(self, obs: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """One minibatch (observations in the policy's space): its loss, detached, and its gradients in the
@@ -309,21 +446,30 @@ class BehavioralCloning:
         for group in self.optimizer.param_groups:
             group["lr"] = lr
         was_training = self.policy.training
-        self.policy.set_training_mode(True)
+        # set_training_mode walks every module (about 1 ms); when all are in training mode already it changes nothing
+        switch = not all(m.training for m in self.policy.modules())
+        if switch:
+            self.policy.set_training_mode(True)
         losses: list[torch.Tensor] = []
         samples = 0
         try:
             obs = self._transformed_obs()
-            for _ in range(self.num_epoch):
-                for idx in self._epoch_batches():
-                    losses.append(self._gradients(obs[idx], self._demo_actions_t[idx]))
-                    fused_adam_step(self.optimizer)
-                    samples += idx.shape[0]
+            scripted = self._scripted_update(obs)
+            if scripted is not None:
+                losses, samples = [scripted[0]], scripted[1]
+            else:
+                for _ in range(self.num_epoch):
+                    for idx in self._epoch_batches():
+                        losses.append(self._gradients(obs[idx], self._demo_actions_t[idx]))
+                        fused_adam_step(self.optimizer)
+                        samples += idx.shape[0]
         finally:
-            self.policy.set_training_mode(was_training)
+            if switch:
+                self.policy.set_training_mode(was_training)
         self.has_updated = True
-        mean_loss = float(torch.stack(losses).double().mean().item()) if losses else 0.0
-        return {"loss": mean_loss, "learning_rate": lr, "num_batches": float(len(losses)),
+        count = sum(int(loss.numel()) for loss in losses)
+        mean_loss = float(torch.cat([loss.reshape(-1) for loss in losses]).double().mean().item()) if count else 0.0
+        return {"loss": mean_loss, "learning_rate": lr, "num_batches": float(count),
                 "num_samples": float(samples)}
 
     def state_dict(self) -> dict[str, Any]:
