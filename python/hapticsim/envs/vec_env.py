@@ -72,11 +72,18 @@ class BatchVecEnv(VecEnv):
         raise NotImplementedError
 
     def _check_action(self, action: np.ndarray, name: str) -> None:
+        """Raise ValueError naming ``name`` for a bad action row. Called for each row only when the batch holds a
+        non-finite value (step_async checks the shape of all rows and the finiteness of the batch first)."""
         raise NotImplementedError
 
     def _info(self, out: Any, i: int) -> dict[str, Any]:
         """Environment i's step info from the batch's step result (no terminal keys)."""
         raise NotImplementedError
+
+    def _infos(self, out: Any) -> list[dict[str, Any]]:
+        """Every environment's step info (no terminal keys): :meth:`_info` for each unless a subclass builds them
+        from the result's columns at once."""
+        return [self._info(out, i) for i in range(self.num_envs)]
 
     def _check_start(self, value: Any, name: str) -> Any:
         raise NotImplementedError
@@ -112,8 +119,9 @@ class BatchVecEnv(VecEnv):
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, self.action_dim):
             raise ValueError(f"actions: expected shape ({self.num_envs}, {self.action_dim}), got {a.shape}")
-        for i in range(self.num_envs):
-            self._check_action(a[i], f"actions[{i}]")
+        if not np.isfinite(a).all():  # the rows' own checks name the first bad one
+            for i in range(self.num_envs):
+                self._check_action(a[i], f"actions[{i}]")
         self._actions = a
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -123,15 +131,13 @@ class BatchVecEnv(VecEnv):
         terminated = out.terminated
         truncated = out.truncated
         dones = np.logical_or(terminated, truncated)
-        infos: list[dict[str, Any]] = []
-        for i in range(self.num_envs):
-            info = self._info(out, i)
-            if dones[i]:
-                info["terminal_observation"] = obs[i].copy()
-                if truncated[i] and not terminated[i]:
-                    info["TimeLimit.truncated"] = True
-                obs[i] = self._reset_env(i)
-            infos.append(info)
+        infos = self._infos(out)
+        for i in np.flatnonzero(dones).tolist():  # only the finished episodes need more than the step info
+            info = infos[i]
+            info["terminal_observation"] = obs[i].copy()
+            if truncated[i] and not terminated[i]:
+                info["TimeLimit.truncated"] = True
+            obs[i] = self._reset_env(i)
         self._obs = obs
         return obs.copy(), rewards, dones, infos
 
@@ -256,6 +262,11 @@ class PipeInsertionVecEnv(BatchVecEnv):
     def _info(self, out: Any, i: int) -> dict[str, Any]:
         return {"is_success": bool(out.success[i]), "contact_ticks": int(out.contact_ticks[i]),
                 "max_depth_m": float(out.max_depth_m[i])}
+
+    def _infos(self, out: Any) -> list[dict[str, Any]]:
+        # the columns as Python values at once (tolist gives what bool(), int() and float() of the items give)
+        return [{"is_success": s, "contact_ticks": c, "max_depth_m": d} for s, c, d in
+                zip(out.success.tolist(), out.contact_ticks.tolist(), out.max_depth_m.tolist(), strict=True)]
 
     def _check_start(self, value: Any, name: str) -> Start:
         return check_start(value, name)
