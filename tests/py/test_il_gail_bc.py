@@ -799,7 +799,7 @@ def test_bc_scripted_update_is_the_step_by_step_update_bit_for_bit(activation: s
     def normalize(o: np.ndarray) -> np.ndarray:
         return np.clip((o - 0.1) / 1.3, -5.0, 5.0).astype(np.float32)
 
-    kernel = bc._scripted_update_steps()
+    kernel = bc.torchscript(bc._mlp_update_steps)
     assert isinstance(kernel, torch.jit.ScriptFunction)  # compiled, not the plain-Python fallback
     calls: list[int] = []
 
@@ -807,7 +807,7 @@ def test_bc_scripted_update_is_the_step_by_step_update_bit_for_bit(activation: s
         calls.append(1)
         return kernel(*args)
 
-    monkeypatch.setattr(bc, "_scripted_update_steps", lambda: counted)
+    monkeypatch.setattr(bc, "torchscript", lambda fn: counted)
     made = []
     for scripted in (True, False):
         cloning = bc.BehavioralCloning(policy(), obs, act, ppo_learning_rate=1e-3, steps=0, num_epoch=3,

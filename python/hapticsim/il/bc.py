@@ -77,8 +77,6 @@ bit).
 
 from __future__ import annotations
 
-import functools
-import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -87,13 +85,16 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
-from torch import nn
 
 from hapticsim.il.optim import fused_adam_state, fused_adam_step
-from hapticsim.il.policy import ACTIVATION_BACKWARD, mlp_actor_layers
-
-# the activations the scripted update knows, by the code it takes (SiLU, Tanh, ReLU: ACTIVATION_BACKWARD's)
-_ACTIVATION_CODE: dict[type[nn.Module], int] = {nn.SiLU: 0, nn.Tanh: 1, nn.ReLU: 2}
+from hapticsim.il.policy import (
+    ACTIVATION_BACKWARD,
+    activate,
+    activate_backward,
+    mlp_activation_code,
+    mlp_actor_layers,
+    torchscript,
+)
 
 
 def _mlp_update_steps(obs: torch.Tensor, target: torch.Tensor, xi: torch.Tensor, weights: list[torch.Tensor],
@@ -102,13 +103,14 @@ def _mlp_update_steps(obs: torch.Tensor, target: torch.Tensor, xi: torch.Tensor,
                       exp_avg_sqs: list[torch.Tensor], steps: list[torch.Tensor], lr: float, beta1: float,
                       beta2: float, weight_decay: float, eps: float) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """A whole BC update's minibatch steps for a plain MLP actor, run as one TorchScript function
-    (:func:`_scripted_update_steps`): for each k, the minibatch ``obs[k]`` (already in the policy's space) with
-    targets ``target[k]`` and noise ``xi[k]``, :meth:`BehavioralCloning._mlp_gradients`' forward pass, loss and
-    chain rule (the same aten operations in the same order, so the same bits), then Adam's fused step with the
-    kernels and arguments :func:`~hapticsim.il.optim.fused_adam_step` uses. ``weights``/``biases`` are the
-    linear layers (the last is ``action_net``), the optimiser's parameters are ``[w0, b0, ..., w_last, b_last,
-    log_std]`` in this order, ``activation`` a ``_ACTIVATION_CODE``. Returns (the minibatch losses, the last
-    minibatch's gradients in the parameters' order). Call under ``torch.no_grad()``.
+    (:func:`~hapticsim.il.policy.torchscript`): for each k, the minibatch ``obs[k]`` (already in the policy's
+    space) with targets ``target[k]`` and noise ``xi[k]``, :meth:`BehavioralCloning._mlp_gradients`' forward
+    pass, loss and chain rule (the same aten operations in the same order, so the same bits), then Adam's
+    fused step with the kernels and arguments :func:`~hapticsim.il.optim.fused_adam_step` uses.
+    ``weights``/``biases`` are the linear layers (the last is ``action_net``), the optimiser's parameters are
+    ``[w0, b0, ..., w_last, b_last, log_std]`` in this order, ``activation`` an ``ACTIVATION_CODE``. Returns
+    (the minibatch losses, the last minibatch's gradients in the parameters' order). Call under
+    ``torch.no_grad()``.
 
     Why: each step is ~30 small tensor operations on 32-row tensors, whose Python dispatch cost more than
     their arithmetic; TorchScript runs the same operations from C++."""
@@ -128,12 +130,7 @@ def _mlp_update_steps(obs: torch.Tensor, target: torch.Tensor, xi: torch.Tensor,
         for i in range(n_layers - 1):  # the hidden layers
             inputs.append(h)
             z = torch.nn.functional.linear(h, weights[i], biases[i])
-            if activation == 0:
-                h = torch.nn.functional.silu(z)
-            elif activation == 1:
-                h = torch.tanh(z)
-            else:
-                h = torch.relu(z)
+            h = activate(z, activation)
             pre.append(z)
             outs.append(h)
         mean = torch.nn.functional.linear(h, weights[n_layers - 1], biases[n_layers - 1])
@@ -154,12 +151,7 @@ def _mlp_update_steps(obs: torch.Tensor, target: torch.Tensor, xi: torch.Tensor,
         reverse: list[torch.Tensor] = [grad.sum(0), grad.t().mm(h)]  # (bias, weight) gradients, head first
         upstream = grad.mm(weights[n_layers - 1])
         for i in range(n_layers - 2, -1, -1):
-            if activation == 0:
-                dz = torch.ops.aten.silu_backward(upstream, pre[i])
-            elif activation == 1:
-                dz = torch.ops.aten.tanh_backward(upstream, outs[i])
-            else:
-                dz = torch.ops.aten.threshold_backward(upstream, outs[i], 0)
+            dz = activate_backward(upstream, pre[i], outs[i], activation)
             reverse.append(dz.sum(0))
             reverse.append(dz.t().mm(inputs[i]))
             if i > 0:
@@ -171,22 +163,6 @@ def _mlp_update_steps(obs: torch.Tensor, target: torch.Tensor, xi: torch.Tensor,
                            beta2=beta2, weight_decay=weight_decay, eps=eps, maximize=False, grad_scale=None,
                            found_inf=None)
     return torch.stack(losses), grads
-
-
-@functools.cache
-def _scripted_update_steps() -> Callable[..., tuple[torch.Tensor, list[torch.Tensor]]]:
-    """:func:`_mlp_update_steps` compiled by TorchScript, once per process, at the first use (about 25 ms).
-
-    ``torch.jit.script`` warns that it is deprecated (torch 2.13) in favour of ``torch.compile``, which would need
-    a C++ compiler at run time and seconds of compilation per process; the warning is silenced here. Should a
-    later torch refuse to script it, the same function runs as plain Python (the same operations and bits,
-    without the speed)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        try:
-            return torch.jit.script(_mlp_update_steps)
-        except Exception:  # noqa: BLE001 - any scripting failure: the Python function computes the same
-            return _mlp_update_steps
 
 
 def actor_parameters(policy: ActorCriticPolicy) -> list[torch.nn.Parameter]:
@@ -341,9 +317,9 @@ class BehavioralCloning:
         noise (drawn per minibatch, as the step-by-step path does) as that path, and its bits. None otherwise."""
         if self._mlp is None or not self.use_scripted or obs.device.type != "cpu":
             return None
-        linears, activations = self._mlp
-        kinds = {type(a) for a in activations}
-        if len(kinds) > 1:  # the kernel takes one activation for all hidden layers
+        linears = self._mlp[0]
+        code = mlp_activation_code(self._mlp)
+        if code is None:  # the kernel takes one activation for all hidden layers
             return None
         adam = fused_adam_state(self.optimizer)
         log_std = self.policy.log_std
@@ -354,9 +330,9 @@ class BehavioralCloning:
         idx = torch.cat([self._epoch_batches() for _ in range(self.num_epoch)])  # (minibatches, batch size)
         shape = (idx.shape[1], self.action_dim)
         xi = torch.stack([torch.randn(shape, generator=self._torch_gen) for _ in range(idx.shape[0])])
-        losses, grads = _scripted_update_steps()(
+        losses, grads = torchscript(_mlp_update_steps)(
             obs[idx], self._demo_actions_t[idx], xi, [linear.weight for linear in linears],
-            [linear.bias for linear in linears], log_std, _ACTIVATION_CODE[kinds.pop()] if kinds else 0,
+            [linear.bias for linear in linears], log_std, code,
             self.clip_actions, self._low, self._high, adam.exp_avgs, adam.exp_avg_sqs, adam.steps, adam.lr,
             adam.beta1, adam.beta2, adam.weight_decay, adam.eps)
         for p, grad in zip(order, grads, strict=True):  # as the step-by-step path leaves them

@@ -5,7 +5,9 @@ Part of :mod:`hapticsim.il.trainer` (its module docstring describes the whole tr
 
 from __future__ import annotations
 
+import functools
 import math
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, TypeVar
@@ -17,8 +19,9 @@ from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 from torch.distributions import Normal
 
-__all__ = ["ACTIVATION_BACKWARD", "ACTIVATION_FORWARD", "MlpLayers", "MultiHeadActorCriticPolicy",
-           "UncheckedDiagGaussianDistribution", "mlp_actor_layers", "mlp_backward", "mlp_critic_layers", "mlp_forward"]
+__all__ = ["ACTIVATION_BACKWARD", "ACTIVATION_CODE", "ACTIVATION_FORWARD", "MlpLayers", "MultiHeadActorCriticPolicy",
+           "UncheckedDiagGaussianDistribution", "activate", "activate_backward", "actor_sample", "mlp_activation_code",
+           "mlp_actor_layers", "mlp_backward", "mlp_critic_layers", "mlp_forward", "torchscript"]
 
 _Self = TypeVar("_Self", bound="UncheckedDiagGaussianDistribution")
 _LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # as torch's Normal.log_prob writes it
@@ -32,43 +35,42 @@ ACTIVATION_BACKWARD: dict[type[nn.Module], Callable[[torch.Tensor, torch.Tensor,
 }
 
 
+def _plain_mlp(net: nn.Module, head: nn.Module) -> tuple[list[nn.Linear], list[nn.Module]] | None:
+    """(linear layers, activations) when ``net`` is a ``Sequential`` of (Linear with bias, SiLU/Tanh/ReLU) pairs
+    and ``head`` a Linear with bias (the last layer); None otherwise."""
+    if not isinstance(net, nn.Sequential) or len(net) % 2 or not isinstance(head, nn.Linear) or head.bias is None:
+        return None
+    modules = list(net)
+    linears, activations = modules[0::2], modules[1::2]
+    if not all(type(m) is nn.Linear and m.bias is not None for m in linears) or \
+            not all(type(a) in ACTIVATION_BACKWARD for a in activations):
+        return None
+    return [*linears, head], activations  # type: ignore[list-item]
+
+
+def _flat_box(policy: ActorCriticPolicy, extractor: nn.Module) -> bool:
+    shape = policy.observation_space.shape
+    return isinstance(extractor, FlattenExtractor) and shape is not None and len(shape) == 1
+
+
 def mlp_actor_layers(policy: ActorCriticPolicy) -> tuple[list[nn.Linear], list[nn.Module]] | None:
     """The actor of an SB3 ``ActorCriticPolicy`` as (linear layers, activations) when it is a plain MLP on flat
     observations: a ``FlattenExtractor`` over a 1-D Box, ``mlp_extractor.policy_net`` a ``Sequential`` of
     (Linear, activation) pairs with SiLU, Tanh or ReLU, ``action_net`` a Linear and SB3's own
     ``get_distribution``; the last linear layer is ``action_net``. None for anything else."""
-    shape = policy.observation_space.shape
-    if not isinstance(policy.pi_features_extractor, FlattenExtractor) or shape is None or len(shape) != 1:
+    if not _flat_box(policy, policy.pi_features_extractor) or \
+            type(policy).get_distribution is not ActorCriticPolicy.get_distribution:
         return None
-    if type(policy).get_distribution is not ActorCriticPolicy.get_distribution:
-        return None
-    net = policy.mlp_extractor.policy_net
-    if not isinstance(net, nn.Sequential) or len(net) % 2 or not isinstance(policy.action_net, nn.Linear):
-        return None
-    modules = list(net)
-    linears, activations = modules[0::2], modules[1::2]
-    if not all(type(m) is nn.Linear and m.bias is not None for m in linears) or \
-            not all(type(a) in ACTIVATION_BACKWARD for a in activations) or policy.action_net.bias is None:
-        return None
-    return [*linears, policy.action_net], activations  # type: ignore[list-item]
+    return _plain_mlp(policy.mlp_extractor.policy_net, policy.action_net)
 
 
 def mlp_critic_layers(policy: ActorCriticPolicy) -> tuple[list[nn.Linear], list[nn.Module]] | None:
     """The critic as (linear layers, activations) under the conditions of :func:`mlp_actor_layers` (a
     ``FlattenExtractor`` over a 1-D Box, shared or not: it has no parameters), ``mlp_extractor.value_net`` a
     ``Sequential`` of (Linear, activation) pairs and ``value_net`` a Linear (its last layer). None otherwise."""
-    shape = policy.observation_space.shape
-    if not isinstance(policy.vf_features_extractor, FlattenExtractor) or shape is None or len(shape) != 1:
+    if not _flat_box(policy, policy.vf_features_extractor):
         return None
-    net = policy.mlp_extractor.value_net
-    if not isinstance(net, nn.Sequential) or len(net) % 2 or not isinstance(policy.value_net, nn.Linear):
-        return None
-    modules = list(net)
-    linears, activations = modules[0::2], modules[1::2]
-    if not all(type(m) is nn.Linear and m.bias is not None for m in linears) or \
-            not all(type(a) in ACTIVATION_BACKWARD for a in activations) or policy.value_net.bias is None:
-        return None
-    return [*linears, policy.value_net], activations  # type: ignore[list-item]
+    return _plain_mlp(policy.mlp_extractor.value_net, policy.value_net)
 
 
 MlpLayers = tuple[list[nn.Linear], list[nn.Module]]
@@ -113,6 +115,79 @@ def mlp_backward(layers: MlpLayers, cache: list[torch.Tensor], grad_out: torch.T
 ACTIVATION_FORWARD: dict[type[nn.Module], Callable[[torch.Tensor], torch.Tensor]] = {
     nn.SiLU: nn.functional.silu, nn.Tanh: torch.tanh, nn.ReLU: torch.relu,
 }
+# ... and by the code the scripted functions take (:func:`actor_sample`, ``hapticsim.il.bc``)
+ACTIVATION_CODE: dict[type[nn.Module], int] = {nn.SiLU: 0, nn.Tanh: 1, nn.ReLU: 2}
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+@functools.cache
+def torchscript(fn: _F) -> _F:
+    """``fn`` compiled by TorchScript, once per process, at the first use (tens of milliseconds): the same aten
+    operations, run from C++ without Python's per-operation dispatch, which on the learner's small tensors costs
+    more than their arithmetic.
+
+    ``torch.jit.script`` warns that it is deprecated (torch 2.13) in favour of ``torch.compile``, which would
+    need a C++ compiler at run time and seconds of compilation per process; the warning is silenced here.
+    Should a later torch refuse to script ``fn``, ``fn`` itself is returned: plain Python computing the same
+    (the same operations and bits, without the speed)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        try:
+            return torch.jit.script(fn)  # type: ignore[no-any-return]
+        except Exception:  # noqa: BLE001 - any scripting failure: the Python function computes the same
+            return fn
+
+
+def mlp_activation_code(layers: MlpLayers) -> int | None:
+    """The :data:`ACTIVATION_CODE` of the MLP's hidden layers when they share one activation (0 without hidden
+    layers), None when they mix them."""
+    kinds = {type(a) for a in layers[1]}
+    return None if len(kinds) > 1 else ACTIVATION_CODE[kinds.pop()] if kinds else 0
+
+
+def activate(z: torch.Tensor, activation: int) -> torch.Tensor:
+    """The hidden activation of :data:`ACTIVATION_CODE` ``activation`` (what the module's forward calls);
+    scriptable."""
+    if activation == 0:
+        return torch.nn.functional.silu(z)
+    if activation == 1:
+        return torch.tanh(z)
+    return torch.relu(z)
+
+
+def activate_backward(upstream: torch.Tensor, z: torch.Tensor, h: torch.Tensor, activation: int) -> torch.Tensor:
+    """:func:`activate`'s backward from the upstream gradient, its input ``z`` and output ``h`` (autograd's own
+    kernels, as :data:`ACTIVATION_BACKWARD`); scriptable."""
+    if activation == 0:
+        dz: torch.Tensor = torch.ops.aten.silu_backward(upstream, z)
+    elif activation == 1:
+        dz = torch.ops.aten.tanh_backward(upstream, h)
+    else:
+        dz = torch.ops.aten.threshold_backward(upstream, h, 0)
+    return dz
+
+
+def actor_sample(obs: torch.Tensor, weights: list[torch.Tensor], biases: list[torch.Tensor], log_std: torch.Tensor,
+                 activation: int, deterministic: bool, log_sqrt_2pi: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """A plain MLP Gaussian actor's action for each observation row and its log-probability summed over the
+    action: the layers (``weights``/``biases``, the last one the mean's; hidden activation
+    :data:`ACTIVATION_CODE` ``activation``), then ``Normal(mean, ones * exp(log_std)).rsample()`` (a standard
+    normal draw from torch's global generator; the mean when ``deterministic``) and its ``log_prob`` written
+    out as torch computes them: the same operations in the same order, so the same draws and bits as SB3's
+    ``DiagGaussianDistribution``, without the distribution objects. Run scripted (:func:`torchscript`)."""
+    h = obs.float()  # SB3's preprocess_obs for a Box; flattening a (batch, features) tensor is a no-op
+    n_layers = len(weights)
+    for i in range(n_layers - 1):
+        h = activate(torch.nn.functional.linear(h, weights[i], biases[i]), activation)
+    mean = torch.nn.functional.linear(h, weights[n_layers - 1], biases[n_layers - 1])
+    std = torch.ones_like(mean) * log_std.exp()
+    if deterministic:
+        actions = mean
+    else:
+        actions = mean + torch.empty(mean.shape, dtype=mean.dtype, device=mean.device).normal_() * std
+    log_prob = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - log_sqrt_2pi).sum(dim=1)
+    return actions, log_prob
 
 
 class UncheckedDiagGaussianDistribution(DiagGaussianDistribution):
@@ -139,7 +214,9 @@ class MultiHeadActorCriticPolicy(ActorCriticPolicy):
 
     Speed (issue 15): a Gaussian policy's distribution is :class:`UncheckedDiagGaussianDistribution`; inside
     :meth:`actions_only` ``forward`` runs the actor alone and returns zero values (for a trainer that
-    recomputes the values of the whole rollout in one batch afterwards, as ``GuidedPPO`` does).
+    recomputes the values of the whole rollout in one batch afterwards, as ``GuidedPPO`` does); for a plain
+    MLP actor with one activation type that forward is :func:`actor_sample`, scripted (the same draws and
+    bits as SB3's distribution path, ``tests/py/test_il_trainer.py``).
     """
 
     def __init__(self, *args: Any, n_value_heads: int = 1, **kwargs: Any) -> None:
@@ -151,6 +228,7 @@ class MultiHeadActorCriticPolicy(ActorCriticPolicy):
     def _build(self, lr_schedule: Any) -> None:
         self._values_in_forward = True
         self._actor_mlp: tuple[list[nn.Linear], list[nn.Module]] | None = None
+        self._actor_args: tuple[list[torch.Tensor], list[torch.Tensor], int] | None = None
         if type(self.action_dist) is DiagGaussianDistribution:  # built by SB3's __init__, before _build
             self.action_dist = UncheckedDiagGaussianDistribution(self.action_dist.action_dim)
         super()._build(lr_schedule)
@@ -184,6 +262,9 @@ class MultiHeadActorCriticPolicy(ActorCriticPolicy):
         previous, self._values_in_forward = self._values_in_forward, False
         unchecked = type(self.action_dist) is UncheckedDiagGaussianDistribution
         self._actor_mlp = mlp_actor_layers(self) if unchecked else None  # looked up once per block
+        code = None if self._actor_mlp is None else mlp_activation_code(self._actor_mlp)
+        self._actor_args = None if self._actor_mlp is None or code is None else (
+            [m.weight for m in self._actor_mlp[0]], [m.bias for m in self._actor_mlp[0]], code)
         try:
             yield
         finally:
@@ -194,20 +275,10 @@ class MultiHeadActorCriticPolicy(ActorCriticPolicy):
         if self._values_in_forward:
             actions, values, log_prob = super().forward(obs, deterministic)
             return actions, values.sum(dim=-1, keepdim=True), log_prob
-        mlp = self._actor_mlp
-        if mlp is not None:
-            # the actor's layers as functions (no module calls), then Normal(mean, std).rsample() and its
-            # log_prob summed over the action, written out: the same operations in the same order, so the
-            # same draws and bits, without the distribution objects
-            h = obs.float()  # SB3's preprocess_obs for a Box; flattening a (batch, features) tensor is a no-op
-            linears, activations = mlp
-            for linear, activation in zip(linears[:-1], activations, strict=True):
-                h = ACTIVATION_FORWARD[type(activation)](nn.functional.linear(h, linear.weight, linear.bias))
-            mean = nn.functional.linear(h, linears[-1].weight, linears[-1].bias)
-            std = torch.ones_like(mean) * self.log_std.exp()
-            actions = mean if deterministic else \
-                mean + torch.empty(mean.shape, dtype=mean.dtype, device=mean.device).normal_() * std
-            log_prob = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _LOG_SQRT_2PI).sum(dim=1)
+        if self._actor_args is not None:  # scripted: the step's ~20 small operations without Python dispatch
+            weights, biases, code = self._actor_args
+            actions, log_prob = torchscript(actor_sample)(obs, weights, biases, self.log_std, code, deterministic,
+                                                          _LOG_SQRT_2PI)
         else:
             features = self.extract_features(obs, self.pi_features_extractor)
             assert isinstance(features, torch.Tensor), "Box observations: one flat features tensor"
