@@ -847,7 +847,7 @@ def test_checkpoints_from_the_single_tensor_optimizer_load_into_the_fused_one() 
 
 def test_fused_adam_step_is_the_fused_optimizer_step_bit_for_bit() -> None:
     """hapticsim.il.optim.fused_adam_step calls Adam's fused kernels directly: the same parameters and moments as
-    optimizer.step(), exactly, over several steps (the first one through optimizer.step itself); other
+    optimizer.step(), exactly, over several steps (the first one with Adam's own state initialisation); other
     optimisers, several groups and parameters without a gradient are handled as optimizer.step() does."""
     from hapticsim.il.optim import fused_adam_step
 
@@ -878,3 +878,38 @@ def test_fused_adam_step_is_the_fused_optimizer_step_bit_for_bit() -> None:
         for p_fast, p_ref in zip(fast, ref, strict=True):
             for key, value in ref_opt.state[p_ref].items():
                 assert torch.equal(fast_opt.state[p_fast][key], value), (kind, key)
+
+
+def test_optimisers_work_without_importing_dynamo_until_something_else_does() -> None:
+    """hapticsim.il.optim.defer_dynamo_import: constructing, stepping (fused_adam_step, the first step included),
+    checkpointing and loading an Adam no longer import torch._dynamo (about 1 s of a run's start-up); once
+    something imports it, the methods go through torch's own dynamo-disabling wrapper again. In a fresh
+    interpreter, since this test process has imported dynamo long ago."""
+    import subprocess
+
+    script = """
+import sys, torch
+from hapticsim.il.optim import _DynamoOnDemand, defer_dynamo_import, fused_adam_step
+assert "torch._dynamo" not in sys.modules
+assert defer_dynamo_import() == 4
+params = [torch.nn.Parameter(torch.ones(3)), torch.nn.Parameter(torch.zeros(2, 2))]
+opt = torch.optim.Adam(params, lr=1e-2, fused=True)
+for _ in range(3):
+    for p in params:
+        p.grad = torch.full_like(p, 0.5)
+    fused_adam_step(opt)
+opt.zero_grad()
+state = opt.state_dict()
+opt.load_state_dict(state)
+assert int(opt.state[params[0]]["step"]) == 3
+assert "torch._dynamo" not in sys.modules, "dynamo imported"
+import torch._dynamo
+fn = torch.optim.Optimizer.state_dict.__wrapped__
+assert isinstance(getattr(fn, "__dynamo_disable"), _DynamoOnDemand)
+opt.state_dict()
+assert not isinstance(getattr(fn, "__dynamo_disable"), _DynamoOnDemand)  # torch's own wrapper from now on
+assert defer_dynamo_import() == 0
+print("ok")
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]

@@ -88,6 +88,7 @@ from hapticsim.il.devices import torch_threads as _torch_threads
 from hapticsim.il.env_factory_6d import make_vec_env, training_env_config
 from hapticsim.il.factory import make_guided_ppo
 from hapticsim.il.guided_ppo import GuidedPPO
+from hapticsim.il.optim import defer_dynamo_import
 
 __all__ = ["GROUPS", "DamagedCheckpointWarning", "Group", "OldCheckpointWarning", "RunResult", "find_checkpoints",
            "train_run"]
@@ -536,6 +537,7 @@ def train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Path
     """
     if torch_threads is not None:
         check_torch_threads(torch_threads)
+    defer_dynamo_import()  # about 1 CPU s of start-up that a run does not need (hapticsim.il.optim)
     with _torch_threads(torch_threads) as threads:
         return _train_run(config, group, demo_paths, seed, out_dir, total_steps, num_envs, resume, progress, device,
                           behavior, threads)
