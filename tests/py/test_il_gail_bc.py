@@ -777,6 +777,55 @@ def test_bc_update_equals_the_reference_implementation(clip_actions: bool, sampl
     torch.testing.assert_close(fast.loss(obs[:40], act[:40]), reference.loss(obs[:40], act[:40]), rtol=0, atol=1e-6)
 
 
+@pytest.mark.parametrize(("activation", "clip_actions", "net_arch"),
+                         [("SiLU", False, [32, 32]), ("Tanh", True, [32, 32]), ("ReLU", False, [16]),
+                          ("SiLU", True, [24, 16, 8])])
+def test_bc_scripted_update_is_the_step_by_step_update_bit_for_bit(activation: str, clip_actions: bool,
+                                                                   net_arch: list[int],
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 15: a whole update's minibatch steps in one TorchScript call (from the second update on, once the
+    fused Adam state exists) give the step-by-step path's parameters, optimiser state, gradients, losses and
+    generator states exactly."""
+    from stable_baselines3 import PPO
+
+    obs, act = _demonstration(245, seed=5)
+    act = (1.2 * act).astype(np.float32)
+
+    def policy() -> object:
+        kwargs = dict(net_arch=net_arch, activation_fn=getattr(torch.nn, activation))
+        return PPO("MlpPolicy", _TinyBoxEnv(), policy_kwargs=kwargs, device="cpu", seed=4, n_steps=64,
+                   batch_size=64).policy
+
+    def normalize(o: np.ndarray) -> np.ndarray:
+        return np.clip((o - 0.1) / 1.3, -5.0, 5.0).astype(np.float32)
+
+    kernel = bc.torchscript(bc._mlp_update_steps)
+    assert isinstance(kernel, torch.jit.ScriptFunction)  # compiled, not the plain-Python fallback
+    calls: list[int] = []
+
+    def counted(*args: object) -> object:
+        calls.append(1)
+        return kernel(*args)
+
+    monkeypatch.setattr(bc, "torchscript", lambda fn: counted)
+    made = []
+    for scripted in (True, False):
+        cloning = bc.BehavioralCloning(policy(), obs, act, ppo_learning_rate=1e-3, steps=0, num_epoch=3,
+                                       batch_size=32, seed=9, clip_actions=clip_actions, obs_transform=normalize)
+        cloning.use_scripted = scripted
+        made.append((cloning, [cloning.update(0) for _ in range(5)]))
+    (fast, fast_stats), (slow, slow_stats) = made
+    assert len(calls) == 4  # the first update creates Adam's state step by step, the other four are scripted
+    assert fast_stats == slow_stats
+    for p_fast, p_slow in zip(fast.parameters, slow.parameters, strict=True):
+        assert torch.equal(p_fast, p_slow)
+        assert torch.equal(p_fast.grad, p_slow.grad)
+        for key, value in slow.optimizer.state[p_slow].items():
+            assert torch.equal(fast.optimizer.state[p_fast][key], value), key
+    assert torch.equal(fast._torch_gen.get_state(), slow._torch_gen.get_state())
+    assert fast._rng.bit_generator.state == slow._rng.bit_generator.state
+
+
 def test_checkpoints_from_the_single_tensor_optimizer_load_into_the_fused_one() -> None:
     """A bc.pt / gail.pt written before issue 15 (Adam's single-tensor default) still loads, keeps its moments
     and continues on the fused implementation."""
@@ -798,7 +847,7 @@ def test_checkpoints_from_the_single_tensor_optimizer_load_into_the_fused_one() 
 
 def test_fused_adam_step_is_the_fused_optimizer_step_bit_for_bit() -> None:
     """hapticsim.il.optim.fused_adam_step calls Adam's fused kernels directly: the same parameters and moments as
-    optimizer.step(), exactly, over several steps (the first one through optimizer.step itself); other
+    optimizer.step(), exactly, over several steps (the first one with Adam's own state initialisation); other
     optimisers, several groups and parameters without a gradient are handled as optimizer.step() does."""
     from hapticsim.il.optim import fused_adam_step
 
@@ -829,3 +878,38 @@ def test_fused_adam_step_is_the_fused_optimizer_step_bit_for_bit() -> None:
         for p_fast, p_ref in zip(fast, ref, strict=True):
             for key, value in ref_opt.state[p_ref].items():
                 assert torch.equal(fast_opt.state[p_fast][key], value), (kind, key)
+
+
+def test_optimisers_work_without_importing_dynamo_until_something_else_does() -> None:
+    """hapticsim.il.optim.defer_dynamo_import: constructing, stepping (fused_adam_step, the first step included),
+    checkpointing and loading an Adam no longer import torch._dynamo (about 1 s of a run's start-up); once
+    something imports it, the methods go through torch's own dynamo-disabling wrapper again. In a fresh
+    interpreter, since this test process has imported dynamo long ago."""
+    import subprocess
+
+    script = """
+import sys, torch
+from hapticsim.il.optim import _DynamoOnDemand, defer_dynamo_import, fused_adam_step
+assert "torch._dynamo" not in sys.modules
+assert defer_dynamo_import() == 4
+params = [torch.nn.Parameter(torch.ones(3)), torch.nn.Parameter(torch.zeros(2, 2))]
+opt = torch.optim.Adam(params, lr=1e-2, fused=True)
+for _ in range(3):
+    for p in params:
+        p.grad = torch.full_like(p, 0.5)
+    fused_adam_step(opt)
+opt.zero_grad()
+state = opt.state_dict()
+opt.load_state_dict(state)
+assert int(opt.state[params[0]]["step"]) == 3
+assert "torch._dynamo" not in sys.modules, "dynamo imported"
+import torch._dynamo
+fn = torch.optim.Optimizer.state_dict.__wrapped__
+assert isinstance(getattr(fn, "__dynamo_disable"), _DynamoOnDemand)
+opt.state_dict()
+assert not isinstance(getattr(fn, "__dynamo_disable"), _DynamoOnDemand)  # torch's own wrapper from now on
+assert defer_dynamo_import() == 0
+print("ok")
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
