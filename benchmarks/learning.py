@@ -57,7 +57,8 @@ def main() -> None:
                         help="local process pool (default) or Ray tasks (hapticsim.study.backends)")
     parser.add_argument("--address", default=None,
                         help="with --backend ray: the cluster, auto or HOST:PORT (default: a local Ray instance)")
-    parser.add_argument("--cpus-per-run", type=int, default=1, help="CPUs (torch threads) of each run")
+    parser.add_argument("--cpus-per-run", type=int, default=None,
+                        help="CPUs (torch threads) of each run (default: the configuration's study.num_cpus, 1)")
     parser.add_argument("--config", default="paper",
                         help="a shipped configuration (paper, guided) or a YAML file (default paper)")
     parser.add_argument("--out", type=Path, default=Path("results/learning"))
@@ -67,7 +68,7 @@ def main() -> None:
                         help="distance layout (default: the config's; lateral is hapticsim's extension)")
     args = parser.parse_args()
     for name in ("steps", "seeds", "trials", "workers", "cpus_per_run"):
-        if getattr(args, name) < 1:
+        if getattr(args, name) is not None and getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1")
     if args.address is not None and args.backend != "ray":
         parser.error("--address needs --backend ray")
@@ -85,6 +86,9 @@ def main() -> None:
 
     preset: Preset = dataclasses.replace(PRESETS["quick"], total_steps=args.steps, trials=args.trials)
     config = _preset_config(load_config(configs.resolve(args.config)), preset, args.distance_obs)
+    if args.cpus_per_run is not None:  # part of each run's content hash, as of its bits (StudySettings)
+        config = dataclasses.replace(config, study=dataclasses.replace(config.study, num_cpus=args.cpus_per_run))
+    cpus = config.study.num_cpus
     text = dump_config(config)
     args.out.mkdir(parents=True, exist_ok=True)
     demos = {g: collect(args.out / "demos" / g, demos=args.seeds, condition=1, seed=1000 * k, progress=False)
@@ -95,7 +99,7 @@ def main() -> None:
         for s in range(args.seeds):
             demo = demos[group][s] if group in demos else None
             specs.append(RunSpec.make(f"{group}_{s}", group, text, demo, s, args.steps, preset.num_envs, args.out))
-    with make_backend(args.backend, args.workers, args.cpus_per_run, args.address) as backend:
+    with make_backend(args.backend, args.workers, cpus, args.address) as backend:
         print(f"training {len(specs)} runs of {args.steps} steps on {backend.describe()}")
         train_all(backend, specs, uuid.uuid4().hex)
         eval_jobs, labels = [], []
@@ -104,9 +108,9 @@ def main() -> None:
             # the configuration's action selection (ML-Agents: sampled) and, for comparison, the mean action
             for det in (None, True):
                 for c in (1, 2):
-                    eval_jobs.append((str(spec.run_dir), env, c, args.trials, 10_000, det, args.cpus_per_run))
+                    eval_jobs.append((str(spec.run_dir), env, c, args.trials, 10_000, det, cpus))
                     labels.append(f"evaluation of run {spec.name} in condition {c}")
-        raw = map_jobs(backend, eval_job, eval_jobs, labels)
+        raw = map_jobs(backend, eval_job, eval_jobs, labels, cpus)
     name_of = {str(spec.run_dir): spec.name for spec in specs}
     rates: dict[tuple[str, int, bool], list[float]] = {}
     per_run: dict[str, dict[str, float]] = {}

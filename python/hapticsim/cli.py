@@ -339,7 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--storage", type=Path, default=None,
                      help="folder for demonstrations and runs, visible at the same path from every node "
                           "(default: the results folder)")
-    rep.add_argument("--cpus-per-run", type=int, default=1, help="CPUs (torch threads) of each run (default 1)")
+    rep.add_argument("--cpus-per-run", type=int, default=None,
+                     help="CPUs (torch threads) of each run; a run's bits depend on it (default: the "
+                          "configuration's study.num_cpus, 1 unless set)")
     rep.add_argument("--max-retries", type=int, default=3,
                      help="with --backend ray: how often a run whose worker or node died is run again, resuming "
                           "from its last checkpoint (default 3)")

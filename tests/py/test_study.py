@@ -242,3 +242,42 @@ def test_cli_offers_every_preset_and_budget_is_the_paper_with_one_demo() -> None
     assert sorted(preset.choices) == sorted(PRESETS)
     budget, paper = PRESETS["budget"], PRESETS["paper"]
     assert budget == dataclasses.replace(paper, demos_per_group=1, poor=())
+
+
+def test_num_cpus_comes_from_the_config_and_the_flag_overrides_it(tmp_path: Path) -> None:
+    """study.num_cpus of the configuration sets each run's torch threads; --cpus-per-run overrides it. The count
+    is part of a run's result (torch's reductions split by thread), so of its id: a configuration without the
+    study section, or with its default, keeps the text and so the run ids it had before the section existed."""
+    from hapticsim import configs
+    from hapticsim.il.config import ConfigError, dump_config, load_config_text
+    from hapticsim.study import _preset_config
+
+    paper = (CONFIGS / "paper.yaml").read_text()
+    assert "study:" not in dump_config(load_config(configs.resolve("paper")))
+    two = tmp_path / "two.yaml"
+    two.write_text(paper + "study:\n  num_cpus: 2\n")
+    assert load_config(two).study.num_cpus == 2
+    for bad, message in (("0", "must be positive, got 0"), ("true", "expected an integer"),
+                         ("2000", "must be at most 1024")):
+        with pytest.raises(ConfigError, match=f"^study.num_cpus: {message}"):
+            load_config_text(paper + f"study:\n  num_cpus: {bad}\n")
+    with pytest.raises(ConfigError, match=r"^study.cpus: unknown key \(did you mean num_cpus\?\)"):
+        load_config_text(paper + "study:\n  cpus: 2\n")
+
+    assert main(["reproduce", "--preset", "smoke", "--config", str(two), "--workers", "1", "--out",
+                 str(tmp_path / "config")]) == 0
+    assert main(["reproduce", "--preset", "smoke", "--config", str(two), "--cpus-per-run", "1", "--workers", "1",
+                 "--out", str(tmp_path / "flag")]) == 0
+    default_text = dump_config(_preset_config(load_config(configs.resolve("paper")), PRESETS["smoke"]))
+    ids = {}
+    for where, threads in (("config", 2), ("flag", 1)):
+        out = tmp_path / where / "smoke"
+        assert load_config(out / "config.yaml").study.num_cpus == threads
+        summary = json.loads((out / "summary.json").read_text())
+        ids[where] = {run: fields["run_id"] for run, fields in summary["runs"].items()}
+        for run_id in ids[where].values():
+            done = json.loads((out / "runs" / run_id / "done.json").read_text())
+            assert (done["torch_threads"], done["ray_cpus"]) == (threads, None), (where, run_id)
+    # the flag's 1 is the default: the configuration text, so the run ids, of the shipped paper configuration
+    assert (tmp_path / "flag" / "smoke" / "config.yaml").read_text() == default_text
+    assert all(ids["config"][run] != ids["flag"][run] for run in RUNS)

@@ -30,6 +30,7 @@ import pytest
 ray = pytest.importorskip("ray")
 
 import torch  # noqa: E402
+from study_fixtures import collect_study_demos  # noqa: E402
 
 from hapticsim.errors import UsageError  # noqa: E402
 from hapticsim.study import PRESETS, reproduce  # noqa: E402
@@ -52,12 +53,7 @@ def ray_instance() -> Iterator[None]:
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A storage folder holding the study's demonstrations only (collected once; collect keeps them)."""
-    from hapticsim.dci.collect import collect
-
-    root = tmp_path_factory.mktemp("demos")
-    for k, group in enumerate(("force", "visual")):
-        collect(root / "demos" / group, demos=PRESET.demos_per_group, condition=1, seed=1000 * k, progress=False)
-    return root
+    return collect_study_demos(tmp_path_factory.mktemp("demos"), PRESET.demos_per_group)
 
 
 def _study(root: Path, demos: Path, backend: Any = "ray", log: Any = None, **kw: Any) -> tuple[Path, list[str]]:
@@ -134,7 +130,7 @@ def test_ray_gives_the_local_pools_results_bit_for_bit(local_study: Path, ray_st
         assert any(n.startswith(node_id) for n in node_ids), (run, fields["node"])
         done = json.loads((_run_dirs(out)[run] / "done.json").read_text())
         assert done["node_id"] in node_ids and done["attempts"] == 1
-        assert done["torch_threads"] == 1, run  # the task's CPUs (cpus_per_run, 1 by default)
+        assert (done["torch_threads"], done["ray_cpus"]) == (1, 1), run  # study.num_cpus, 1 by default
     # progress: one "finished" line per run with its steps, success rate and node, and the overall bar; while
     # runs train, "running" lines with their steps so far and node (at most every progress_s = 0.5 s here, so
     # a run that starts and ends between two reports has none: at least one of the five has)
@@ -232,19 +228,23 @@ def test_a_study_stopped_and_restarted_skips_its_finished_runs(
 
 
 def test_a_run_trains_on_as_many_torch_threads_as_its_cpus(tmp_path: Path) -> None:
-    """--cpus-per-run 2: the Ray task asks for 2 CPUs and trains on 2 torch threads, the local pool's run too,
-    with the same bits."""
+    """study.num_cpus 2 (what --cpus-per-run 2 writes into the configuration): the Ray task reserves 2 CPUs
+    and trains on 2 torch threads, whatever the backend's own default (1); the local pool's run trains on 2
+    threads too, with the same bits."""
     from hapticsim import configs
-    from hapticsim.il.config import dump_config, load_config
+    from hapticsim.il.config import StudySettings, dump_config, load_config
     from hapticsim.study import _preset_config
 
-    text = dump_config(_preset_config(load_config(configs.resolve("paper")), PRESET))
+    config = _preset_config(load_config(configs.resolve("paper")), PRESET)
+    text = dump_config(dataclasses.replace(config, study=StudySettings(num_cpus=2)))
     specs = {where: RunSpec.make("rl", "rl", text, None, 0, 64, 2, tmp_path / where) for where in ("ray", "local")}
-    with RayBackend(cpus_per_run=2) as backend:
+    assert specs["ray"].num_cpus == 2
+    with RayBackend() as backend:
         on_ray = train_all(backend, [specs["ray"]], "session", log=lambda _: None)["rl"]
-    with LocalPool(workers=1, cpus_per_run=2) as pool:
+    with LocalPool(workers=1) as pool:
         on_pool = train_all(pool, [specs["local"]], "session", log=lambda _: None)["rl"]
     assert (on_ray["torch_threads"], on_pool["torch_threads"]) == (2, 2)
+    assert (on_ray["ray_cpus"], on_pool["ray_cpus"]) == (2, None)
     pa, pb = _policy(specs["ray"].run_dir), _policy(specs["local"].run_dir)
     assert pa.keys() == pb.keys() and all(torch.equal(pa[k], pb[k]) for k in pa)
 
@@ -363,3 +363,41 @@ def test_a_wrong_address_of_the_learning_benchmark_fails_before_any_work(tmp_pat
     assert result.stderr.strip().splitlines()[-1].startswith(
         "learning.py: error: --address: cannot connect to a Ray cluster at 'bogus:1' ("), result.stderr
     assert not out.exists()
+
+
+def test_the_learning_benchmark_through_ray_gives_the_local_pools_runs(tmp_path: Path, demos: Path) -> None:
+    """benchmarks/learning.py --backend ray --address (this module's instance) end to end, tiny settings (the
+    smoke preset's PPO buffers, 128 steps per run, 2 trials): every run's final model and evaluation are those of
+    the same command on the local pool."""
+    from hapticsim import configs
+    from hapticsim.il.config import dump_config, load_config
+    from hapticsim.study import _preset_config
+
+    config = tmp_path / "tiny.yaml"
+    config.write_text(dump_config(_preset_config(load_config(configs.resolve("paper")), PRESET)))
+    address = ray.get_runtime_context().gcs_address
+    runs: dict[str, dict[str, Path]] = {}
+    per_run: dict[str, Any] = {}
+    for backend, extra in (("local", []), ("ray", ["--address", address])):
+        out = tmp_path / backend
+        shutil.copytree(demos / "demos", out / "demos")  # learning.py collects the same (seeds 0 and 1000)
+        result = subprocess.run(
+            [sys.executable, str(ROOT / "benchmarks" / "learning.py"), "--steps", "128", "--seeds", "1", "--trials",
+             "2", "--groups", "force", "rl", "--config", str(config), "--out", str(out), "--backend", backend, *extra],
+            capture_output=True, text=True, timeout=600, check=False)
+        assert result.returncode == 0, result.stderr
+        lines = result.stdout.strip().splitlines()
+        where = f"Ray at {address} (2 CPUs, 1 node(s), 1 per run)" if backend == "ray" else "2 worker(s)"
+        assert lines[0] == f"training 2 runs of 128 steps on {where}", lines[0]
+        assert json.loads(lines[-1])["env_steps"] == 128
+        per_run[backend] = json.loads((out / "per_run.json").read_text())
+        runs[backend] = {d.name: d for d in sorted((out / "runs").iterdir())}
+        for run_dir in runs[backend].values():
+            done = json.loads((run_dir / "done.json").read_text())
+            assert done["ray_cpus"] == (1 if backend == "ray" else None), run_dir
+    assert sorted(n.rsplit("-", 1)[0] for n in runs["ray"]) == ["force_0", "rl_0"]
+    assert sorted(runs["ray"]) == sorted(runs["local"])  # the same run ids (content hashes)
+    for name, run_dir in runs["ray"].items():  # the same final parameters, bit for bit
+        pa, pb = _policy(run_dir), _policy(runs["local"][name])
+        assert pa.keys() == pb.keys() and all(torch.equal(pa[k], pb[k]) for k in pa), name
+    assert per_run["ray"] == per_run["local"] and sorted(per_run["ray"]) == ["force_0", "rl_0"]

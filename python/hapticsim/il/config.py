@@ -17,6 +17,8 @@ An ML-Agents trainer configuration file is accepted as is::
       condition: 1
     guidance:             # hapticsim's extension (GuidanceSettings): DIL initialisation before PPO
       bc_pretrain_updates: 0
+    study:                # hapticsim's extension (StudySettings): how each run of a study is run
+      num_cpus: 1         # CPUs (torch threads) per run; reproduce --cpus-per-run overrides it
 
 The dataclasses below carry ML-Agents' key names and ML-Agents' defaults. Defaults are those of
 ``ml-agents/mlagents/trainers/settings.py`` (release 20+, the plugin-based one with
@@ -85,6 +87,7 @@ from hapticsim.il.settings import (
     PPOHyperparameters,
     RewardSignalSettings,
     StudyConfig,
+    StudySettings,
     TrainerSettings,
 )
 from hapticsim.il.structure import (
@@ -117,6 +120,7 @@ __all__ = [
     "RewardSignalSettings",
     "SCHEDULES",
     "StudyConfig",
+    "StudySettings",
     "TRAINER_TYPES_ML_AGENTS",
     "TrainerSettings",
     "UnsupportedConfigWarning",
@@ -367,7 +371,7 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
         data = {}
     if not isinstance(data, Mapping):
         raise ConfigError("", f"the configuration must be a mapping of sections, got {short_repr(data)}")
-    allowed = ("behaviors", "default_settings", "hapticsim", "guidance", *RUN_SECTIONS_UNSUPPORTED)
+    allowed = ("behaviors", "default_settings", "hapticsim", "guidance", "study", *RUN_SECTIONS_UNSUPPORTED)
     for key in data:
         if key not in allowed:
             raise ConfigError(key_name(key), did_you_mean(key, allowed))
@@ -416,6 +420,9 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
     raw_guidance = data.get("guidance")
     with at_key("guidance"):
         guidance = build(GuidanceSettings, raw_guidance if raw_guidance is not None else {})
+    raw_study = data.get("study")
+    with at_key("study"):
+        study = build(StudySettings, raw_study if raw_study is not None else {})
     if default_settings is None:  # with default_settings, ML-Agents gives an unlisted behavior those
         for group, override in guidance.groups.items():
             if override.behavior is not None and override.behavior not in behaviors:
@@ -423,7 +430,7 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
                                   did_you_mean(override.behavior, behaviors).replace("unknown key",
                                                                                       "unknown behavior"))
     return StudyConfig(behaviors=behaviors, hapticsim=env, guidance=guidance, source=source,
-                       default_settings=default_settings, task=task)
+                       default_settings=default_settings, task=task, study=study)
 
 
 def dump_config(config: StudyConfig) -> str:
@@ -434,6 +441,8 @@ def dump_config(config: StudyConfig) -> str:
     data["behaviors"] = {name: _settings_dict(s) for name, s in config.behaviors.items()}
     data["hapticsim"] = task_section(config.task, config.hapticsim)
     data["guidance"] = dataclasses.asdict(config.guidance)
+    if config.study != StudySettings():  # only when set: the text (so run ids) of other configurations unchanged
+        data["study"] = dataclasses.asdict(config.study)
     header = ("# hapticsim study configuration (ML-Agents trainer format + hapticsim and guidance sections), "
               "written by dump_config\n")
     text: str = yaml.safe_dump(data, sort_keys=False, default_flow_style=False)

@@ -53,6 +53,7 @@ __all__ = [
     "RewardSignalSettings",
     "SCHEDULES",
     "StudyConfig",
+    "StudySettings",
     "TRAINER_TYPES_ML_AGENTS",
     "TrainerSettings",
 ]
@@ -377,10 +378,37 @@ class GuidanceSettings:
         return self.bc_pretrain_updates if override is None else override
 
 
+# A sanity bound on study.num_cpus: more torch threads than any node has only oversubscribes it, and Ray would
+# never schedule a task asking for more CPUs than a node offers.
+MAX_NUM_CPUS = 1024
+
+
+@dataclass
+class StudySettings:
+    """``study:``, hapticsim's extension: how each run of a study (``hapticsim-train reproduce``,
+    ``benchmarks/learning.py``) is run; not an ML-Agents section.
+
+    ``num_cpus``: the CPUs of each training and evaluation run: its torch threads on the local pool and on
+    Ray, and the CPUs its Ray task asks for (``--cpus-per-run`` overrides it). It is part of what determines a
+    run's result: torch splits its reductions by thread, so the same run on 1 and on 2 threads ends with
+    parameters that differ in their last bits (every group, already at the smoke preset's 512 steps). A run's
+    id hashes the configuration text, so it changes with ``num_cpus``; :func:`hapticsim.il.config.dump_config`
+    writes this section only when it differs from the defaults, so that the text, and every run id, of a
+    configuration without it is what it was before the section existed.
+    """
+
+    num_cpus: int = 1
+
+    def __post_init__(self) -> None:
+        coerce_fields(self)
+        check_positive(self, "num_cpus")
+        check_at_most(self, "num_cpus", MAX_NUM_CPUS, "more threads than any node has")
+
+
 @dataclass
 class StudyConfig:
     """A loaded configuration: ML-Agents behaviors, the environment (``hapticsim:``) and hapticsim's
-    ``guidance:`` extension."""
+    ``guidance:`` and ``study:`` extensions."""
 
     behaviors: dict[str, TrainerSettings] = field(default_factory=dict)
     hapticsim: EnvConfig = field(default_factory=EnvConfig)
@@ -388,6 +416,7 @@ class StudyConfig:
     source: Path | None = field(default=None, compare=False)  # the file it was read from, if any
     default_settings: TrainerSettings | None = None  # ML-Agents' default_settings (already merged into behaviors)
     task: str = "3d"  # hapticsim.task: "3d" (the paper's task) | "6d" (hapticsim.il.env_factory_6d)
+    study: StudySettings = field(default_factory=StudySettings)
 
     def group_behavior(self, group: str) -> str | None:
         """The behavior name ``group``'s runs use: ``guidance.groups.<group>.behavior`` if given, else the

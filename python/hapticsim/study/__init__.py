@@ -34,10 +34,16 @@ from pathlib import Path
 from hapticsim import configs
 from hapticsim.errors import UsageError
 from hapticsim.il.config import StudyConfig, TrainerSettings, dump_config, load_config
-from hapticsim.study.backends import Backend, make_backend, map_jobs, train_all
+from hapticsim.study.backends import Backend, Hook, make_backend, map_jobs, train_all
 from hapticsim.study.runs import RunSpec, _node_label, eval_job
 
 DEMO_GROUPS = ("force", "visual")
+# The points at which reproduce calls its hook, in order: after each group's demonstrations ("demonstrations"),
+# at each progress report while runs train ("training"), after training ("trained"), after each evaluation
+# result while others run ("evaluation"), after evaluation ("evaluated"), after the tables ("tables"), after the
+# figures, before summary.json ("figures"). A study interrupted at any of them and started again ends with the
+# same summary.json values (tests/py/test_study_restart.py).
+STUDY_POINTS = ("demonstrations", "training", "trained", "evaluation", "evaluated", "tables", "figures")
 BASELINES = {"rl": "rl", "force_baseline": "force-baseline", "visual_baseline": "visual-baseline"}
 
 
@@ -99,8 +105,9 @@ def _preset_config(config: StudyConfig, preset: Preset, distance_obs: str | None
 def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] = "results", name: str | None = None,
               config_path: str | os.PathLike[str] = "paper", workers: int = 2, seed: int = 0,
               log: Callable[[str], None] = print, distance_obs: str | None = None, backend: str | Backend = "local",
-              address: str | None = None, storage: str | os.PathLike[str] | None = None, cpus_per_run: int = 1,
-              max_retries: int = 3, progress_s: float = 10.0) -> Path:
+              address: str | None = None, storage: str | os.PathLike[str] | None = None,
+              cpus_per_run: int | None = None, max_retries: int = 3, progress_s: float = 10.0,
+              hook: Hook | None = None) -> Path:
     """Run the study for ``preset`` (a name of :data:`PRESETS`, or a Preset with ``name`` given); returns
     ``results/<name>`` (``name`` defaults to the preset's name). ``config_path`` is a shipped
     configuration's name (``paper``, ``guided``) or a file; ``distance_obs`` ("scalar" | "lateral")
@@ -108,10 +115,14 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
 
     ``backend``: "local" (``workers`` processes on this machine) or "ray" (tasks on the Ray cluster at
     ``address``, "auto" or "HOST:PORT"; without it a local Ray instance with ``workers * cpus_per_run``
-    CPUs), or a :class:`~hapticsim.study.backends.Backend` (started and closed here). Each run uses ``cpus_per_run``
-    torch threads (and asks Ray for that many CPUs); Ray runs a task again up to ``max_retries`` times when
-    its worker or node dies. Demonstrations and runs are written under ``storage`` (default the results
-    folder), which every node must see at the same path; progress is logged every ``progress_s`` s.
+    CPUs), or a :class:`~hapticsim.study.backends.Backend` (started and closed here). Each run uses
+    ``cpus_per_run`` torch threads (and asks Ray for that many CPUs); None takes the configuration's
+    ``study.num_cpus`` (1 unless set), a number overrides it and is written to ``config.yaml``; the count is
+    part of each run's content hash, as it changes the run's bits (:class:`~hapticsim.il.config.StudySettings`).
+    Ray runs a task again up to ``max_retries`` times when its worker or node dies. Demonstrations and runs
+    are written under ``storage`` (default the results folder), which every node must see at the same path;
+    progress is logged every ``progress_s`` s. ``hook`` is called with each of :data:`STUDY_POINTS` as the
+    study reaches it (an exception it raises stops the study there, as a Ctrl-C would).
 
     Re-running continues: demonstrations and finished runs (same content hash: configuration, group,
     demonstration, seed, steps) are kept and skipped, unfinished runs resume from their last checkpoint,
@@ -128,14 +139,21 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
         raise UsageError(f"workers: expected an integer >= 1, got {workers!r}")
     if not progress_s > 0:
         raise UsageError(f"progress_s: expected a positive number of seconds, got {progress_s!r}")
-    runner = backend if isinstance(backend, Backend) else make_backend(backend, workers, cpus_per_run, address,
+    if cpus_per_run is not None and (isinstance(cpus_per_run, bool) or not isinstance(cpus_per_run, int)
+                                     or cpus_per_run < 1):
+        raise UsageError(f"cpus_per_run: expected an integer >= 1, got {cpus_per_run!r}")
+    config = _preset_config(load_config(configs.resolve(config_path)), p, distance_obs)
+    if cpus_per_run is not None:
+        config = dataclasses.replace(config, study=dataclasses.replace(config.study, num_cpus=cpus_per_run))
+    cpus = config.study.num_cpus
+    runner = backend if isinstance(backend, Backend) else make_backend(backend, workers, cpus, address,
                                                                        max_retries)
+    point = hook if hook is not None else (lambda name: None)
     from hapticsim.dci.collect import collect
     from hapticsim.eval.evaluate import EvalResult
     from hapticsim.eval.report import write_figures, write_tables
     from hapticsim.il.train import GROUPS
 
-    config = _preset_config(load_config(configs.resolve(config_path)), p, distance_obs)
     steps = {group: config.group_settings(group).max_steps for group in (*DEMO_GROUPS, *BASELINES.values())}
     out = Path(out_root) / (name or preset_name)
     out.mkdir(parents=True, exist_ok=True)
@@ -153,6 +171,7 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
         for k, group in enumerate(DEMO_GROUPS):
             demos[group] = collect(store / "demos" / group, demos=p.demos_per_group, condition=1,
                                    seed=seed + 1000 * k, poor=p.poor, progress=False)
+            point("demonstrations")
 
         specs: list[RunSpec] = []
         group_of: dict[str, str] = {}
@@ -168,16 +187,17 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
         run_dir = {spec.name: spec.run_dir for spec in specs}
         steps_per_run = steps["force"] if len(set(steps.values())) == 1 else steps
         log(f"[2/4] training {len(specs)} runs of {steps_per_run} steps on {runner.describe()}")
-        outcomes = train_all(runner, specs, session, log, progress_s)
+        outcomes = train_all(runner, specs, session, log, progress_s, hook)
+        point("trained")
         log(f"[3/4] evaluating every run over {p.trials} trials in conditions 1 and 2")
         eval_jobs, labels = [], []
         for run, group in group_of.items():
             env = dataclasses.replace(config.hapticsim, obs_mode=GROUPS[group].obs_mode).to_dict()
             for condition in (1, 2):
-                eval_jobs.append((str(run_dir[run]), env, condition, p.trials, seed + 10_000, None,
-                                  runner.cpus_per_run))
+                eval_jobs.append((str(run_dir[run]), env, condition, p.trials, seed + 10_000, None, cpus))
                 labels.append(f"evaluation of run {run} in condition {condition}")
-        raw = map_jobs(runner, eval_job, eval_jobs, labels)
+        raw = map_jobs(runner, eval_job, eval_jobs, labels, cpus, hook)
+        point("evaluated")
     results: dict[str, dict[int, EvalResult]] = {}
     deterministic: dict[str, bool] = {}
     run_of = {str(d): run for run, d in run_dir.items()}
@@ -188,8 +208,10 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
 
     log("[4/4] writing tables and figures")
     write_tables(results, group_of, out)
+    point("tables")
     curves = {run: run_dir[run] / "episodes.csv" for run in group_of}
     write_figures(curves, results, group_of, out)
+    point("figures")
     def finite(value: float) -> float | None:  # JSON has no NaN: a mean over no successful trial is null
         return value if math.isfinite(value) else None
 

@@ -5,6 +5,9 @@ and write to the same storage, so a run gives the same bits on either at the sam
 (``cpus_per_run``, one by default). :func:`train_all` and :func:`map_jobs` are the driver's side, shared by
 ``hapticsim-train reproduce`` and ``benchmarks/learning.py``: finished runs are skipped, the others started
 or resumed, one progress line per run (steps, success rate so far, node) and an overall bar are logged.
+A training job runs on its configuration's ``study.num_cpus`` torch threads (:attr:`RunSpec.num_cpus
+<hapticsim.study.runs.RunSpec.num_cpus>`), which is also what its Ray task asks for; the local pool runs
+``workers`` jobs at a time whatever their threads.
 
 :class:`RayBackend` imports ``ray`` only when it starts (``pip install "hapticsim[ray]"``); nothing else in
 the package does. Every task is submitted with ``max_retries`` set (a worker process or node that dies makes
@@ -40,6 +43,10 @@ from hapticsim.study.runs import (
 
 BACKENDS = ("local", "ray")
 Log = Callable[[str], None]
+# Called by the driver with the name of the point it has reached (hapticsim.study.STUDY_POINTS): "training" at
+# each progress report while runs train, "evaluation" after each evaluation result while others run. An
+# exception it raises leaves the loop as a Ctrl-C there would (tests inject interruptions with it).
+Hook = Callable[[str], None]
 # The Ray instance a study starts on this machine runs its workers at the local pool's priority (nice 0):
 # Ray's default, 15, makes a run yield to every other process here, the driver's included, so that the two
 # backends' runs would not compare (benchmarks/bench_study.py). A cluster started with `ray start` keeps
@@ -81,7 +88,9 @@ class Backend(ABC):
         """Where the jobs run, for the log ("2 worker(s)", "Ray at 10.0.0.1:6379 (8 CPUs, 2 nodes)")."""
 
     @abstractmethod
-    def submit(self, fn: Callable[..., Any], args: tuple[Any, ...], label: str) -> Any: ...
+    def submit(self, fn: Callable[..., Any], args: tuple[Any, ...], label: str, cpus: int | None = None) -> Any:
+        """Start ``fn(*args)``; ``cpus``: the CPUs the job uses (default :attr:`cpus_per_run`), which Ray
+        reserves for it; the local pool runs ``workers`` jobs at a time whatever their CPUs."""
 
     @abstractmethod
     def wait(self, handles: Sequence[Any], timeout: float) -> list[Any]:
@@ -120,7 +129,7 @@ class LocalPool(Backend):
     def describe(self) -> str:
         return f"{self.workers} worker(s)"
 
-    def submit(self, fn: Callable[..., Any], args: tuple[Any, ...], label: str) -> Any:
+    def submit(self, fn: Callable[..., Any], args: tuple[Any, ...], label: str, cpus: int | None = None) -> Any:
         if self._pool is None:
             raise RuntimeError("LocalPool.submit before start()")
         return self._pool.submit(fn, *args)
@@ -286,13 +295,14 @@ class RayBackend(Backend):
         where = self.address or "a local Ray instance"
         return f"Ray at {where} ({cpus} CPUs, {len(nodes)} node(s), {self.cpus_per_run} per run)"
 
-    def submit(self, fn: Callable[..., Any], args: tuple[Any, ...], label: str) -> Any:
+    def submit(self, fn: Callable[..., Any], args: tuple[Any, ...], label: str, cpus: int | None = None) -> Any:
         import ray
 
         remote = self._remote.get(fn)
         if remote is None:
             remote = self._remote[fn] = ray.remote(fn)
-        ref = remote.options(num_cpus=self.cpus_per_run, max_retries=self.max_retries, retry_exceptions=False,
+        num_cpus = self.cpus_per_run if cpus is None else _positive_int("cpus", cpus)
+        ref = remote.options(num_cpus=num_cpus, max_retries=self.max_retries, retry_exceptions=False,
                              name=label.replace(" ", ":")).remote(*args)
         self._submitted.append(ref)
         return ref
@@ -352,10 +362,12 @@ def _raise_collected(errors: list[HapticsimError]) -> None:
 
 
 def map_jobs(backend: Backend, fn: Callable[..., Any], jobs: Sequence[tuple[Any, ...]],
-             labels: Sequence[str]) -> list[Any]:
-    """``fn(*job)`` for every job on ``backend``, results in order; every job runs to its end before the
-    failures (if any) are raised together."""
-    handles = [backend.submit(fn, job, label) for job, label in zip(jobs, labels, strict=True)]
+             labels: Sequence[str], cpus: int | None = None, hook: Hook | None = None,
+             point: str = "evaluation") -> list[Any]:
+    """``fn(*job)`` for every job on ``backend`` (each on ``cpus`` CPUs, default the backend's), results in
+    order; every job runs to its end before the failures (if any) are raised together. ``hook(point)`` is
+    called after each result that leaves jobs running."""
+    handles = [backend.submit(fn, job, label, cpus) for job, label in zip(jobs, labels, strict=True)]
     label_of = dict(zip(map(id, handles), labels, strict=True))
     pending = list(handles)
     results: dict[int, Any] = {}
@@ -367,6 +379,8 @@ def map_jobs(backend: Backend, fn: Callable[..., Any], jobs: Sequence[tuple[Any,
                 results[id(h)] = backend.result(h, label_of[id(h)])
             except HapticsimError as exc:
                 errors.append(exc)
+            if hook is not None and pending:
+                hook(point)
     _raise_collected(errors)
     return [results[id(h)] for h in handles]
 
@@ -383,11 +397,12 @@ def _progress_line(spec: RunSpec, p: Progress, state: str) -> str:
 
 
 def train_all(backend: Backend, specs: Sequence[RunSpec], session: str, log: Log = print,
-              progress_s: float = 10.0) -> dict[str, dict[str, Any]]:
-    """Train every run of ``specs`` on ``backend`` (started): runs whose ``done.json`` is there are skipped,
-    the others run with ``resume=True``. Logs a line per run when it starts, advances (at most every
-    ``progress_s`` s) and finishes, and an overall bar. Returns each run's ``done.json`` record (with
-    ``skipped``) by name; failures are raised together once every other run has ended."""
+              progress_s: float = 10.0, hook: Hook | None = None) -> dict[str, dict[str, Any]]:
+    """Train every run of ``specs`` on ``backend`` (started), each on its own ``num_cpus``: runs whose
+    ``done.json`` is there are skipped, the others run with ``resume=True``. Logs a line per run when it
+    starts, advances (at most every ``progress_s`` s) and finishes, and an overall bar; ``hook("training")``
+    after each report while runs are left. Returns each run's ``done.json`` record (with ``skipped``) by
+    name; failures are raised together once every other run has ended."""
     outcomes: dict[str, dict[str, Any]] = {}
     todo: list[RunSpec] = []
     for spec in specs:
@@ -398,8 +413,7 @@ def train_all(backend: Backend, specs: Sequence[RunSpec], session: str, log: Log
         else:
             todo.append(spec)
     total_steps = sum(s.total_steps for s in specs)
-    handles = [backend.submit(train_job, (spec, session, backend.cpus_per_run), f"run {spec.name}")
-               for spec in todo]
+    handles = [backend.submit(train_job, (spec, session), f"run {spec.name}", spec.num_cpus) for spec in todo]
     spec_of = dict(zip(map(id, handles), todo, strict=True))
     pending = list(handles)
     shown: dict[str, tuple[int, int, str | None]] = {}
@@ -437,5 +451,7 @@ def train_all(backend: Backend, specs: Sequence[RunSpec], session: str, log: Log
                 last_bar = (len(outcomes), steps)
                 log(f"[train] {_bar(steps / max(1, total_steps))} {len(outcomes)}/{len(specs)} runs finished, "
                     f"{steps}/{total_steps} steps, {now - t0:.0f} s")
+            if hook is not None and pending:
+                hook("training")
     _raise_collected(errors)
     return outcomes

@@ -12,7 +12,7 @@ path on every node: an NFS mount or similar), holding what :func:`hapticsim.il.t
     worker.pid       the pid of the process running the newest attempt
     done.json        written (atomically) once the run has finished: the run id, steps, where it ran, its
                      attempts and retries, the last attempt's wall and CPU time, its process's torch and
-                     OS threads and niceness, the final model's SHA-256
+                     OS threads and niceness, the CPUs its Ray task reserved, the final model's SHA-256
 
 A study that finds ``done.json`` with the run's own id and ``final_model.zip`` skips the run; any other run
 is (re)started with ``resume=True``, which continues exactly from its newest checkpoint.
@@ -96,6 +96,14 @@ class RunSpec:
         return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
     @property
+    def num_cpus(self) -> int:
+        """The run's CPUs, its torch threads: the configuration's ``study.num_cpus`` (part of its result, so
+        of its content hash: :class:`hapticsim.il.config.StudySettings`)."""
+        from hapticsim.il.config import load_config_text
+
+        return load_config_text(self.config_text).study.num_cpus
+
+    @property
     def run_id(self) -> str:
         return f"{self.name}-{self.content_hash[:12]}"
 
@@ -142,17 +150,20 @@ def _append(path: Path, text: str) -> None:
         os.fsync(fh.fileno())
 
 
-def _node() -> tuple[str, str | None]:
-    """This process's host name and, inside a Ray worker, the Ray node id (imported only when Ray is)."""
+def _node() -> tuple[str, str | None, float | None]:
+    """This process's host name and, inside a Ray worker, the Ray node id and the CPUs Ray reserved for the
+    task (imported only when Ray is)."""
     import sys
 
-    node_id = None
+    node_id = cpus = None
     if "ray" in sys.modules:
         import ray
 
         if ray.is_initialized():
-            node_id = ray.get_runtime_context().get_node_id()
-    return socket.gethostname(), node_id
+            context = ray.get_runtime_context()
+            node_id = context.get_node_id()
+            cpus = context.get_assigned_resources().get("CPU")
+    return socket.gethostname(), node_id, cpus
 
 
 @dataclass(frozen=True)
@@ -208,9 +219,10 @@ def _thread_count() -> int | None:
         return None
 
 
-def train_job(spec: RunSpec, session: str, cpus: int) -> dict[str, Any]:
-    """Run (or resume, or confirm finished) one training run in this process with ``cpus`` torch threads;
-    returns its ``done.json`` record. Input errors are re-raised as RunInputError naming the run."""
+def train_job(spec: RunSpec, session: str) -> dict[str, Any]:
+    """Run (or resume, or confirm finished) one training run in this process on its configuration's
+    ``study.num_cpus`` torch threads; returns its ``done.json`` record. Input errors are re-raised as
+    RunInputError naming the run."""
     import torch
 
     from hapticsim.il.artifacts import find_checkpoints
@@ -225,7 +237,7 @@ def train_job(spec: RunSpec, session: str, cpus: int) -> dict[str, Any]:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise RunInputError(f"run {spec.name}: cannot create {run_dir}: {exc.strerror or exc}") from None
-    host, node_id = _node()
+    host, node_id, ray_cpus = _node()
     checkpoints = find_checkpoints(run_dir)
     resume_step = checkpoints[-1][0] if checkpoints else 0
     attempt = len([a for a in read_attempts(run_dir) if a.get("session") == session]) + 1
@@ -237,10 +249,11 @@ def train_job(spec: RunSpec, session: str, cpus: int) -> dict[str, Any]:
     how = (f"resuming from checkpoint {checkpoints[-1][1].name}" if checkpoints else "starting fresh")
     _append(run_dir / LOG_FILE, f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {spec.run_id}: {where}: {how}\n")
 
-    torch.set_num_threads(cpus)
     t0, c0 = time.perf_counter(), time.process_time()
     try:
         config = load_config_text(spec.config_text)
+        cpus = config.study.num_cpus
+        torch.set_num_threads(cpus)
         train_run(config, spec.group, [Path(spec.demo)] if spec.demo else None, spec.seed, run_dir,
                   total_steps=spec.total_steps, num_envs=spec.num_envs, resume=True, progress=False,
                   torch_threads=cpus)
@@ -256,6 +269,7 @@ def train_job(spec: RunSpec, session: str, cpus: int) -> dict[str, Any]:
             "steps_per_s": round((spec.total_steps - resume_step) / wall, 1) if wall > 0 else None,
             "cpu_s": round(cpu, 3),  # this process's CPU time (all its threads): less sensitive to other load
             "torch_threads": torch.get_num_threads(), "threads": _thread_count(),
+            "ray_cpus": ray_cpus,  # the CPUs the Ray task reserved (None on the local pool)
             "niceness": os.nice(0) if hasattr(os, "nice") else None,  # Ray's workers: 15 unless set
             "steps_per_cpu_s": round((spec.total_steps - resume_step) / cpu, 1) if cpu > 0 else None,
             "final_model_sha256": file_sha256(run_dir / "final_model.zip"), "finished_at": time.time()}
