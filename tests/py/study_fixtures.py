@@ -13,3 +13,9 @@ def collect_study_demos(root: Path, demos_per_group: int) -> Path:
     for k, group in enumerate(("force", "visual")):
         collect(root / "demos" / group, demos=demos_per_group, condition=1, seed=1000 * k, progress=False)
     return root
+
+
+def checkpointed_unfinished(storage: Path) -> list[Path]:
+    """Run folders under ``storage`` with a complete checkpoint and no done.json: runs between two checkpoints."""
+    return [d for d in (storage / "runs").glob("*-*") if not (d / "done.json").exists()
+            and any(not p.name.endswith(".tmp") for p in (d / "checkpoints").glob("step-*"))]

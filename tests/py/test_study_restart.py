@@ -16,12 +16,15 @@ from __future__ import annotations
 import dataclasses
 import json
 import shutil
+import subprocess
+import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
-from study_fixtures import collect_study_demos
+from study_fixtures import checkpointed_unfinished, collect_study_demos
 
 from hapticsim.study import PRESETS, STUDY_POINTS, Preset, reproduce
 from hapticsim.study.runs import read_attempts
@@ -72,12 +75,6 @@ def straight(tmp_path_factory: pytest.TempPathFactory, demos: Path) -> Callable[
     return values
 
 
-def _checkpointed_unfinished(out: Path) -> list[Path]:
-    """Run folders with a complete checkpoint and no done.json: runs between two checkpoints."""
-    return [d for d in (out / "runs").glob("*-*") if not (d / "done.json").exists()
-            and any(not p.name.endswith(".tmp") for p in (d / "checkpoints").glob("step-*"))]
-
-
 @pytest.mark.parametrize("point", STUDY_POINTS)
 def test_a_study_interrupted_and_restarted_ends_with_the_straight_runs_summary(
         point: str, tmp_path: Path, demos: Path, straight: Callable[[Preset], dict[str, Any]]) -> None:
@@ -91,7 +88,7 @@ def test_a_study_interrupted_and_restarted_ends_with_the_straight_runs_summary(
         if name != point:
             return
         if point == "training":
-            between.extend(_checkpointed_unfinished(out))
+            between.extend(checkpointed_unfinished(out))
             if not between:
                 return  # no run between two checkpoints yet
         raise _Interrupt
@@ -120,3 +117,44 @@ def test_a_study_interrupted_and_restarted_ends_with_the_straight_runs_summary(
         attempts = read_attempts(run_dir)
         assert len(attempts) == 2 and 0 < attempts[1]["resume_step"] < LONG.total_steps, attempts
         assert f"resuming from checkpoint step-{attempts[1]['resume_step']:09d}" in (run_dir / "run.log").read_text()
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, dead but not yet reaped by whoever adopted it, does not)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2] != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the pool's workers die with the driver on Linux")
+def test_a_driver_killed_outright_mid_training_leaves_no_worker_and_the_restart_ends_the_same(
+        tmp_path: Path, demos: Path, straight: Callable[[Preset], dict[str, Any]]) -> None:
+    """The driver ends with os._exit (no cleanup, as a SIGKILL or a crash) while a run is between two
+    checkpoints: its local pool workers die with it (none goes on writing a run folder), and the restarted
+    study ends with the straight run's summary.json values."""
+    out = tmp_path / "study"
+    shutil.copytree(demos / "demos", out / "demos")
+    code = (
+        "import dataclasses, os, sys\n"
+        "from pathlib import Path\n"
+        f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+        "from study_fixtures import checkpointed_unfinished\n"
+        "from hapticsim.study import PRESETS, reproduce\n"
+        f"out = Path({str(out)!r})\n"
+        "def hook(point):\n"
+        "    if point == 'training' and checkpointed_unfinished(out):\n"
+        "        os._exit(3)\n"
+        f"reproduce(dataclasses.replace(PRESETS['smoke'], total_steps={LONG.total_steps}), out_root=out.parent,\n"
+        "          name='study', workers=2, progress_s=0.05, hook=hook, log=lambda line: None)\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=False)
+    assert result.returncode == 3, result.stderr
+    pids = {int((d / "worker.pid").read_text()) for d in (out / "runs").iterdir() if (d / "worker.pid").exists()}
+    assert pids
+    deadline = time.monotonic() + 30
+    while any(_alive(pid) for pid in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in pids), pids
+    assert len(list(out.glob("runs/*/done.json"))) < len(RUNS)
+    assert _values(_study(tmp_path, LONG)) == straight(LONG)

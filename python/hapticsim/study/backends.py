@@ -21,6 +21,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import logging
 import multiprocessing
+import os
 import socket
 import subprocess
 import sys
@@ -100,8 +101,26 @@ class Backend(ABC):
     def result(self, handle: Any, label: str) -> Any: ...
 
 
+def _die_with_parent(parent: int) -> None:
+    """A local pool worker's initializer: on Linux the worker is killed when the driver process dies, even
+    killed outright (SIGKILL, a crash: no cleanup of the driver's runs), so that no orphaned worker goes on
+    writing a run folder that a restarted study resumes (PR_SET_PDEATHSIG; the signal comes when the thread
+    that started the worker ends, the driver's thread that submitted the first jobs). Elsewhere nothing: a
+    killed driver's workers finish their current job."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    pr_set_pdeathsig = 1  # <linux/prctl.h>
+    ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGKILL))
+    if os.getppid() != parent:  # the driver died before the prctl: no signal will come
+        os._exit(1)
+
+
 class LocalPool(Backend):
-    """``workers`` processes on this machine (concurrent.futures), ``cpus_per_run`` torch threads each."""
+    """``workers`` processes on this machine (concurrent.futures), ``cpus_per_run`` torch threads each; they
+    end with the driver, however it ends (:func:`_die_with_parent`)."""
 
     name = "local"
 
@@ -115,7 +134,8 @@ class LocalPool(Backend):
         # except in a process that is a Ray driver: a fork would copy its threads and connections.
         ray = sys.modules.get("ray")
         method = "spawn" if ray is not None and ray.is_initialized() else None
-        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context(method))
+        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context(method),
+                                            initializer=_die_with_parent, initargs=(os.getpid(),))
 
     def close(self, abort: bool = False) -> None:
         if self._pool is None:
