@@ -69,6 +69,7 @@ py::array_t<double> StatesArray(const BasicBatchStepper<Task>& b) {
 template <typename Task>
 struct BatchStepResultOf : Rows<typename BatchTraits<Task>::Result> {
   py::array_t<double> obs;
+  std::vector<std::string> refusals;  // per environment: a refused tick's message, "" for none
 };
 using BatchStepResult = BatchStepResultOf<PipeInsertionTask>;
 using BatchStepResult6D = BatchStepResultOf<PipeInsertion6DTask>;
@@ -153,6 +154,9 @@ void BindBatch(py::module_& m, const char* name, const char* result_name, const 
                            "one row per environment.")
           .c_str());
   batch_result.def_readonly("obs", &Holder::obs, "next observations (N, obs_dim) float64 (read-only)");
+  batch_result.def_readonly("refusals", &Holder::refusals,
+                            "per environment, the message of a tick refused at this step (its episode truncated), "
+                            "'' for none (list of str)");
   DefColumns<Holder, Result>(batch_result, "(one row per environment)");
   batch_result.def("__repr__", [result_name](const Holder& r) {
     return std::string(result_name) + "(num_envs=" + std::to_string(r.rows.size()) + ")";
@@ -218,14 +222,15 @@ void BindBatch(py::module_& m, const char* name, const char* result_name, const 
             Holder out;
             out.obs = py::array_t<double>({n, static_cast<py::ssize_t>(b.obs_dim())});
             out.rows.resize(static_cast<size_t>(n));
+            out.refusals.resize(static_cast<size_t>(n));
             std::vector<double> reward(static_cast<size_t>(n));
             std::vector<std::uint8_t> terminated(static_cast<size_t>(n)), truncated(static_cast<size_t>(n)),
                 success(static_cast<size_t>(n));
             double* obs = out.obs.mutable_data();
             {
               py::gil_scoped_release release;
-              b.Step(a.data(), obs, reward.data(), terminated.data(), truncated.data(), success.data(),
-                     out.rows.data());
+              b.Step(a.data(), obs, reward.data(), terminated.data(), truncated.data(), success.data(), out.rows.data(),
+                     out.refusals.data());
             }
             out.obs.attr("flags").attr("writeable") = false;
             return out;
@@ -241,15 +246,19 @@ void BindEnv6D(py::module_& m) {
   BindResult<StepResult6D>(m, "StepResult6D", "One policy step of PipeInsertion6DTask (read-only).");
   m.attr("FORCE_OBS_DIM_6D") = kForceObsDim6D;
   m.attr("POSITION_OBS_DIM_6D") = kPositionObsDim6D;
+  m.attr("VISUAL_OBS_DIM_6D") = kVisualObsDim6D;
   m.attr("ACTION_DIM_6D") = kActionDim6D;
-  m.def("observation_dim_6d", &ObservationDim6D, py::arg("mode"),
-        "Observation length of an ObsMode in the 6-DOF task (FORCE 14, POSITION 5; ValueError for VISUAL).");
+  m.def("observation_dim_6d", &ObservationDim6D, py::arg("mode"), py::arg("distance") = DistanceObs::kScalar,
+        "Observation length of an ObsMode and DistanceObs in the 6-DOF task (FORCE 14, VISUAL 261, POSITION 5; one "
+        "more each with LATERAL).");
 
   using P = PipeInsertion6DParams;
   py::class_<P>(m, "PipeInsertion6DParams", "Parameters of the 6-DOF pipe-insertion task.")
       .def(py::init<>())
       .def_readwrite("body", &P::body, "PipeBody6DofParams: the pipe, its grip and its contact")
-      .def_readwrite("obs_mode", &P::obs_mode, "ObsMode.FORCE (14) or POSITION (5)")
+      .def_readwrite("obs_mode", &P::obs_mode, "ObsMode.FORCE (14), VISUAL (261) or POSITION (5)")
+      .def_readwrite("distance_obs", &P::distance_obs, "DistanceObs.SCALAR or LATERAL (+1 value: the tip's y, z)")
+      .def_readwrite("visual", &P::visual, "VisualSensorParams of the VISUAL rays (cast from the pipe's frame I)")
       .def_readwrite("decision_period_ticks", &P::decision_period_ticks, "haptic ticks per policy step, >= 1")
       .def_readwrite("max_episode_steps", &P::max_episode_steps,
                      "episode limit (truncation) and the reward's MaxStep, >= 1")
@@ -261,7 +270,7 @@ void BindEnv6D(py::module_& m) {
            "Raise ValueError naming the first bad field (body.* for the body's, against the scene's pipe).")
       .def(FieldPickle("PipeInsertion6DParams", &P::body, &P::obs_mode, &P::decision_period_ticks,
                        &P::max_episode_steps, &P::max_action_force_n, &P::max_action_torque_n_m,
-                       &P::reward_equal_tolerance_n));
+                       &P::reward_equal_tolerance_n, &P::distance_obs, &P::visual));
 
   py::class_<StartState6D>(m, "StartState6D",
                            "6-DOF episode start: the outer pipe's pose and the inner pipe's frame I (world).")
@@ -364,8 +373,9 @@ void BindEnv6D(py::module_& m) {
   BindBatch<PipeInsertion6DTask>(
       m, "BatchStepper6D", "BatchStepResult6D", "TaskState6D.to_array()'s (TASK_STATE_6D_SIZE,) array",
       "Step every environment with actions (num_envs, 6); returns a BatchStepResult6D: obs (N, D) and every "
-      "StepResult6D field stacked, one row per environment. ValueError on a wrong shape or NaN/Inf, RuntimeError "
-      "naming the env if one is done (reset it first); no state changes on error.");
+      "StepResult6D field stacked, one row per environment, and refusals. A tick the body refuses truncates that "
+      "environment's episode (tick_refused, its message in refusals; the others step on). ValueError on a wrong "
+      "shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.");
 }
 
 }  // namespace

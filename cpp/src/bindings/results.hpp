@@ -108,6 +108,7 @@ struct Fields<StepResult6D> {
       "the step's mean contact torque about the centre of mass (3,), N·m");
     v("applied_force_n", &T::applied_force_n, "the clipped, scaled force of the action (3,), N");
     v("applied_torque_n_m", &T::applied_torque_n_m, "the clipped, scaled torque of the action (3,), N·m");
+    v("tick_refused", &T::tick_refused, "a tick the body refused ended the episode (batched steps only)");
   }
 };
 

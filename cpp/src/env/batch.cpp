@@ -74,7 +74,8 @@ void BasicBatchStepper<Task>::Reset(int env, const Start& start, double* obs_row
 
 template <typename Task>
 void BasicBatchStepper<Task>::Step(const double* actions, double* obs, double* rewards, std::uint8_t* terminated,
-                                   std::uint8_t* truncated, std::uint8_t* success, Result* results) {
+                                   std::uint8_t* truncated, std::uint8_t* success, Result* results,
+                                   std::string* refusals) {
   if (actions == nullptr || obs == nullptr || rewards == nullptr || terminated == nullptr || truncated == nullptr ||
       success == nullptr) {
     throw std::invalid_argument(std::string(Traits::kName) +
@@ -99,8 +100,10 @@ void BasicBatchStepper<Task>::Step(const double* actions, double* obs, double* r
   auto step_range = [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       Result r;
-      task_.Step(states_[static_cast<size_t>(i)], actions + kActionDim * i, obs + static_cast<std::ptrdiff_t>(i) * dim,
-                 &r);
+      std::string refusal;
+      Traits::Step(task_, states_[static_cast<size_t>(i)], actions + kActionDim * i,
+                   obs + static_cast<std::ptrdiff_t>(i) * dim, &r, &refusal);
+      if (refusals != nullptr) refusals[i] = std::move(refusal);
       rewards[i] = r.reward;
       terminated[i] = r.terminated ? 1 : 0;
       truncated[i] = r.truncated ? 1 : 0;

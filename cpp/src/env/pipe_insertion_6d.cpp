@@ -18,16 +18,18 @@ void RequireAtLeastOne(const char* field, int value) {
 
 }  // namespace
 
-int ObservationDim6D(ObsMode mode) {
+int ObservationDim6D(ObsMode mode, DistanceObs distance) {
+  // The 3-DOF layouts' checks and growth by one for kLateral; the 6-DOF extras on top of them.
+  const int extra = ObservationDim(mode, distance) - ObservationDim(mode, DistanceObs::kScalar);
   switch (mode) {
     case ObsMode::kForce:
-      return kForceObsDim6D;
-    case ObsMode::kPosition:
-      return kPositionObsDim6D;
+      return kForceObsDim6D + extra;
     case ObsMode::kVisual:
-      throw std::invalid_argument("obs_mode: the 6-DOF task offers kForce (0) or kPosition (2), got kVisual (1)");
+      return kVisualObsDim6D + extra;
+    case ObsMode::kPosition:
+      return kPositionObsDim6D + extra;
   }
-  throw std::invalid_argument("obs_mode: the 6-DOF task offers kForce (0) or kPosition (2), got " +
+  throw std::invalid_argument("obs_mode: must be kForce (0), kVisual (1) or kPosition (2), got " +
                               std::to_string(static_cast<int>(mode)));
 }
 
@@ -37,7 +39,8 @@ void PipeInsertion6DParams::Validate(const PipeScene& scene) const {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("body.") + e.what());
   }
-  ObservationDim6D(obs_mode);  // throws on kVisual or an unknown mode
+  ObservationDim6D(obs_mode, distance_obs);  // throws on an unknown mode or distance layout
+  ValidateNested("visual", visual);
   RequireAtLeastOne("decision_period_ticks", decision_period_ticks);
   RequireAtLeastOne("max_episode_steps", max_episode_steps);
   RequirePositive("max_action_force_n", max_action_force_n);
@@ -46,7 +49,7 @@ void PipeInsertion6DParams::Validate(const PipeScene& scene) const {
 }
 
 PipeInsertion6DTask::PipeInsertion6DTask(const PipeScene& scene, const PipeInsertion6DParams& params)
-    : params_((params.Validate(scene), params)), body_(scene, params.body), query_(scene) {}
+    : params_((params.Validate(scene), params)), body_(scene, params.body), query_(scene), rays_(scene) {}
 
 void PipeInsertion6DTask::Reset(TaskState6D& state, const StartState6D& start, double* obs) const {
   if (obs == nullptr) throw std::invalid_argument("obs: must not be null");
@@ -70,6 +73,18 @@ void PipeInsertion6DTask::Reset(TaskState6D& state, const StartState6D& start, d
 }
 
 void PipeInsertion6DTask::Step(TaskState6D& state, const double* action, double* obs, StepResult6D* result) const {
+  StepImpl(state, action, obs, result, false, nullptr);
+}
+
+void PipeInsertion6DTask::StepOrTruncate(TaskState6D& state, const double* action, double* obs, StepResult6D* result,
+                                         std::string* refusal) const {
+  StepImpl(state, action, obs, result, true, refusal);
+}
+
+// truncate_refused false: Step (the body's refusal throws); true: StepOrTruncate (header).
+void PipeInsertion6DTask::StepImpl(TaskState6D& state, const double* action, double* obs, StepResult6D* result,
+                                   bool truncate_refused, std::string* refusal) const {
+  if (refusal != nullptr) refusal->clear();
   if (action == nullptr) throw std::invalid_argument("action: must not be null");
   if (obs == nullptr) throw std::invalid_argument("obs: must not be null");
   if (state.done) {
@@ -96,7 +111,25 @@ void PipeInsertion6DTask::Step(TaskState6D& state, const double* action, double*
   Eigen::Vector3d torque_sum = Eigen::Vector3d::Zero();
   int ticks = 0;
   for (int i = 0; i < params_.decision_period_ticks; ++i) {
-    body_.Step(body, state.T_world_outer, command, &tick);
+    if (!truncate_refused) {
+      body_.Step(body, state.T_world_outer, command, &tick);
+    } else {
+      try {
+        body_.Step(body, state.T_world_outer, command, &tick);
+      } catch (const std::invalid_argument& e) {
+        // Nothing of the step is committed (`body` is a copy): the episode ends where it stood.
+        if (refusal != nullptr) *refusal = e.what();
+        StepResult6D refused;
+        refused.truncated = true;
+        refused.tick_refused = true;
+        refused.applied_force_n = r.applied_force_n;
+        refused.applied_torque_n_m = r.applied_torque_n_m;
+        state.done = true;
+        Observe(state, obs);
+        if (result != nullptr) *result = refused;
+        return;
+      }
+    }
     ++ticks;
     if (tick.in_collision) {
       ++r.contact_ticks;
@@ -152,20 +185,34 @@ void PipeInsertion6DTask::Observe(const TaskState6D& state, double* obs) const {
   const Eigen::Vector3d tip_O = T_outer_world * T_world_inner.translation();
   const Eigen::Vector3d axis_O = T_outer_world.linear() * T_world_inner.linear().col(0);
   const double lateral = std::hypot(axis_O.y(), axis_O.z());
+  // The 3-DOF task's head (forces, or the rays), then depth and distance, then the 6-DOF extras.
   double* tail = obs;
-  if (params_.obs_mode == ObsMode::kForce) {
-    for (int i = 0; i < 3; ++i) {
-      obs[i] = state.previous_normal_force_n[i];
-      obs[3 + i] = state.previous_friction_force_n[i];
+  switch (params_.obs_mode) {
+    case ObsMode::kForce:
+      for (int i = 0; i < 3; ++i) {
+        obs[i] = state.previous_normal_force_n[i];
+        obs[3 + i] = state.previous_friction_force_n[i];
+      }
+      tail = obs + 6;
+      break;
+    case ObsMode::kVisual: {
+      Eigen::Map<VisualObservation> visual(obs);  // row-major 64 x 4, written in place
+      rays_.SenseVisual(state.T_world_outer, T_world_inner, params_.visual, visual);
+      tail = obs + kVisualRays * 4;
+      break;
     }
-    obs[6] = tip_O.x();
-    obs[7] = std::hypot(tip_O.y(), tip_O.z());
-    for (int i = 0; i < 3; ++i) obs[8 + i] = state.previous_contact_torque_n_m[i];
-    tail = obs + 11;
+    case ObsMode::kPosition:
+      break;
+  }
+  *tail++ = tip_O.x();
+  if (params_.distance_obs == DistanceObs::kLateral) {
+    *tail++ = tip_O.y();
+    *tail++ = tip_O.z();
   } else {
-    obs[0] = tip_O.x();
-    obs[1] = std::hypot(tip_O.y(), tip_O.z());
-    tail = obs + 2;
+    *tail++ = std::hypot(tip_O.y(), tip_O.z());
+  }
+  if (params_.obs_mode == ObsMode::kForce) {
+    for (int i = 0; i < 3; ++i) *tail++ = state.previous_contact_torque_n_m[i];
   }
   tail[0] = std::atan2(lateral, axis_O.x());
   tail[1] = axis_O.y();

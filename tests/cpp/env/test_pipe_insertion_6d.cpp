@@ -10,6 +10,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hapticsim/env/batch.hpp"
@@ -46,8 +47,14 @@ PipeInsertion6DParams ShortEpisodes() {
 TEST(PipeInsertion6DTest, ParamsValidateNamingTheField) {
   const PipeScene scene;
   PipeInsertion6DParams p;
-  p.obs_mode = ObsMode::kVisual;
+  p.obs_mode = static_cast<ObsMode>(7);
   ExpectInvalid([&] { p.Validate(scene); }, "obs_mode");
+  p = PipeInsertion6DParams();
+  p.distance_obs = static_cast<DistanceObs>(3);
+  ExpectInvalid([&] { p.Validate(scene); }, "distance_obs");
+  p = PipeInsertion6DParams();
+  p.visual.max_range_m = 0.0;
+  ExpectInvalid([&] { p.Validate(scene); }, "visual.max_range_m");
   p = PipeInsertion6DParams();
   p.decision_period_ticks = 0;
   ExpectInvalid([&] { p.Validate(scene); }, "decision_period_ticks");
@@ -64,7 +71,120 @@ TEST(PipeInsertion6DTest, ParamsValidateNamingTheField) {
   p.body.dt_s = -1.0;
   ExpectInvalid([&] { p.Validate(scene); }, "body.dt_s");
   EXPECT_EQ(ObservationDim6D(ObsMode::kForce), 14);
+  EXPECT_EQ(ObservationDim6D(ObsMode::kVisual), 261);
   EXPECT_EQ(ObservationDim6D(ObsMode::kPosition), 5);
+  EXPECT_EQ(ObservationDim6D(ObsMode::kForce, DistanceObs::kLateral), 15);
+  EXPECT_EQ(ObservationDim6D(ObsMode::kVisual, DistanceObs::kLateral), 262);
+  EXPECT_EQ(ObservationDim6D(ObsMode::kPosition, DistanceObs::kLateral), 6);
+}
+
+// The visual rays are the 3-DOF sensor's cast from the tilted pipe's frame I, the lateral layout splits the
+// distance into the tip's y, z in frame O, and every layout carries the same tail (tilt, axis y, z).
+TEST(PipeInsertion6DTest, VisualAndLateralLayouts) {
+  const PipeScene scene;
+  const StartState6D start = Start(-0.05, 0.01, -0.004, 0.04, {0.05, -0.02, 0.03});
+  auto observe = [&](ObsMode mode, DistanceObs distance) {
+    PipeInsertion6DParams p;
+    p.obs_mode = mode;
+    p.distance_obs = distance;
+    p.visual.mount_offset_m = 0.01;
+    const PipeInsertion6DTask task(scene, p);
+    TaskState6D state;
+    std::vector<double> obs(static_cast<size_t>(task.obs_dim()));
+    task.Reset(state, start, obs.data());
+    const double step[6] = {0.3, 0.2, 0.0, 0.0, 0.0, 0.1};
+    task.Step(state, step, obs.data(), nullptr);  // a tilted pipe off its start pose
+    std::vector<double> again(obs.size());
+    task.Observe(state, again.data());
+    EXPECT_EQ(obs, again);
+    return std::make_pair(obs, task.T_world_inner(state));
+  };
+  const auto [force, T_world_inner] = observe(ObsMode::kForce, DistanceObs::kScalar);
+  const auto [visual, T_visual] = observe(ObsMode::kVisual, DistanceObs::kScalar);
+  const auto [position, T_position] = observe(ObsMode::kPosition, DistanceObs::kScalar);
+  ASSERT_EQ(visual.size(), 261u);
+  EXPECT_EQ(T_visual.matrix(), T_world_inner.matrix());
+  EXPECT_EQ(T_position.matrix(), T_world_inner.matrix());
+  VisualSensorParams rays;
+  rays.mount_offset_m = 0.01;
+  const VisualObservation expected = RayCaster(scene).SenseVisual(start.T_world_outer, T_world_inner, rays);
+  for (int r = 0; r < kVisualRays; ++r) {
+    for (int c = 0; c < 4; ++c) ASSERT_EQ(visual[static_cast<size_t>(4 * r + c)], expected(r, c)) << r << ", " << c;
+  }
+  bool hit = false;  // some ray sees the outer pipe
+  for (int r = 0; r < kVisualRays; ++r) hit = hit || expected(r, 0) == 1.0;
+  EXPECT_TRUE(hit);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(visual[256 + static_cast<size_t>(i)], position[static_cast<size_t>(i)]);
+
+  const Eigen::Vector3d tip_O = start.T_world_outer.inverse(Eigen::Isometry) * T_world_inner.translation();
+  const auto [lateral, T_lateral] = observe(ObsMode::kForce, DistanceObs::kLateral);
+  ASSERT_EQ(lateral.size(), 15u);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(lateral[static_cast<size_t>(i)], force[static_cast<size_t>(i)]);
+  EXPECT_EQ(lateral[7], tip_O.y());
+  EXPECT_EQ(lateral[8], tip_O.z());
+  EXPECT_EQ(std::hypot(lateral[7], lateral[8]), force[7]);
+  for (int i = 8; i < 14; ++i) EXPECT_EQ(lateral[static_cast<size_t>(i) + 1], force[static_cast<size_t>(i)]);
+  const auto [visual_lateral, T_vl] = observe(ObsMode::kVisual, DistanceObs::kLateral);
+  const auto [position_lateral, T_pl] = observe(ObsMode::kPosition, DistanceObs::kLateral);
+  ASSERT_EQ(visual_lateral.size(), 262u);
+  ASSERT_EQ(position_lateral.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(visual_lateral[256 + static_cast<size_t>(i)], position_lateral[static_cast<size_t>(i)]);
+  }
+  EXPECT_EQ(position_lateral[1], tip_O.y());
+  EXPECT_EQ(position_lateral[2], tip_O.z());
+}
+
+// A constant torque about all three axes spins the pipe until the body's speed guard refuses a tick: Step
+// throws, StepOrTruncate ends the episode where it stood (truncated, tick_refused, the message).
+TEST(PipeInsertion6DTest, RefusedTickTruncatesInStepOrTruncate) {
+  const PipeScene scene;
+  const PipeInsertion6DTask task(scene);
+  TaskState6D state;
+  std::vector<double> obs(14), before_obs(14);
+  task.Reset(state, StartState6D(), obs.data());  // in front of the rim face, 5 cm off the axis
+  const double spin[6] = {1.0, 0.0, 0.0, 1.0, 1.0, 1.0};
+  int steps = 0;
+  std::string message;
+  for (; steps < 1000; ++steps) {
+    TaskState6D probe = state;
+    try {
+      task.Step(probe, spin, obs.data(), nullptr);
+    } catch (const std::invalid_argument& e) {
+      message = e.what();
+      EXPECT_EQ(GetTaskState(probe), GetTaskState(state));  // unchanged by the refusal
+      break;
+    }
+    StepResult6D r;
+    std::string refusal = "stale";
+    task.StepOrTruncate(state, spin, obs.data(), &r, &refusal);
+    ASSERT_FALSE(r.tick_refused);
+    EXPECT_EQ(refusal, "");
+    ASSERT_FALSE(state.done);
+  }
+  ASSERT_LT(steps, 1000) << "the spin was never refused";
+  EXPECT_NE(message.find("tunnelling bound"), std::string::npos) << message;
+  const TaskState6D before = state;
+  task.Observe(before, before_obs.data());
+  StepResult6D r;
+  r.reward = 5.0;
+  std::string refusal;
+  task.StepOrTruncate(state, spin, obs.data(), &r, &refusal);
+  EXPECT_EQ(refusal, message);
+  EXPECT_TRUE(r.tick_refused && r.truncated && !r.terminated && !r.success);
+  EXPECT_EQ(r.reward, 0.0);
+  EXPECT_EQ(r.contact_ticks, 0);
+  EXPECT_EQ(r.applied_torque_n_m, Eigen::Vector3d::Constant(5.0));
+  EXPECT_EQ(obs, before_obs);
+  EXPECT_TRUE(state.done);
+  EXPECT_EQ(state.steps, before.steps);
+  TaskState6D expected = before;
+  expected.done = true;
+  EXPECT_EQ(GetTaskState(state), GetTaskState(expected));
+  EXPECT_THROW(task.StepOrTruncate(state, spin, obs.data(), &r, &refusal), std::logic_error);
+  const double nan_action[6] = {std::nan(""), 0, 0, 0, 0, 0};
+  TaskState6D fresh = before;
+  ExpectInvalid([&] { task.StepOrTruncate(fresh, nan_action, obs.data(), &r, &refusal); }, "action");
 }
 
 TEST(PipeInsertion6DTest, ResetObservesTheTiltedStartAndRefusesContact) {
@@ -377,6 +497,54 @@ TEST(BatchStepper6DTest, EqualsSingleEnvironmentsBitForBit) {
       }
     }
     for (int e = 0; e < kEnvs; ++e) ASSERT_EQ(batched[e], singles[e]) << "env " << e << " threads " << threads;
+  }
+}
+
+// One environment's refused tick truncates its episode only: the others step on as single environments.
+TEST(BatchStepper6DTest, ARefusedTickTruncatesOneEnvironment) {
+  const PipeScene scene;
+  const PipeInsertion6DTask task(scene);
+  for (int threads : {1, 2}) {
+    BatchStepper6D batch(scene, PipeInsertion6DParams(), 2, threads);
+    std::vector<double> row(14), obs(28), rew(2), single_obs(14);
+    std::vector<std::uint8_t> term(2), trunc(2), succ(2);
+    std::vector<StepResult6D> results(2);
+    std::vector<std::string> refusals(2, "stale");
+    const StartState6D spun, calm = Start(-0.2, 0.0, 0.0, 0.01);
+    batch.Reset(0, spun, row.data());
+    batch.Reset(1, calm, row.data());
+    TaskState6D single;
+    task.Reset(single, calm, single_obs.data());
+    const std::vector<double> actions = {1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0};
+    int steps = 0;
+    for (; steps < 1000 && !batch.state(0).done; ++steps) {
+      const std::vector<double> before = batch.GetState(0);
+      batch.Step(actions.data(), obs.data(), rew.data(), term.data(), trunc.data(), succ.data(), results.data(),
+                 refusals.data());
+      StepResult6D r;
+      task.Step(single, actions.data() + 6, single_obs.data(), &r);
+      ASSERT_EQ(std::vector<double>(obs.begin() + 14, obs.end()), single_obs) << "step " << steps;
+      EXPECT_EQ(rew[1], r.reward);
+      EXPECT_EQ(refusals[1], "");
+      if (results[0].tick_refused) {
+        EXPECT_NE(refusals[0].find("tunnelling bound"), std::string::npos) << refusals[0];
+        EXPECT_TRUE(trunc[0] && !term[0] && !succ[0]);
+        EXPECT_EQ(rew[0], 0.0);
+        std::vector<double> expected(before);
+        TaskState6D s;
+        SetTaskState(s, expected.data(), expected.size());
+        std::vector<double> expected_obs(14);
+        task.Observe(s, expected_obs.data());
+        EXPECT_EQ(std::vector<double>(obs.begin(), obs.begin() + 14), expected_obs);
+        s.done = true;
+        EXPECT_EQ(batch.GetState(0), GetTaskState(s));
+      } else {
+        EXPECT_EQ(refusals[0], "");
+      }
+    }
+    ASSERT_LT(steps, 1000) << "the spin was never refused";
+    EXPECT_TRUE(results[0].tick_refused);
+    EXPECT_FALSE(batch.state(1).done);
   }
 }
 

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "hapticsim/common/thread_pool.hpp"
@@ -28,6 +29,11 @@ struct BatchTraits<PipeInsertionTask> {
   static constexpr int kActionDim = 3;
   static constexpr int kStateSize = kTaskStateSize;
   static constexpr const char* kName = "BatchStepper";
+  // One environment's step in the batch (the 3-DOF task refuses no tick: `refusal` stays empty).
+  static void Step(const PipeInsertionTask& task, State& state, const double* action, double* obs, Result* result,
+                   std::string* /*refusal*/) {
+    task.Step(state, action, obs, result);
+  }
 };
 
 template <>
@@ -39,6 +45,12 @@ struct BatchTraits<PipeInsertion6DTask> {
   static constexpr int kActionDim = kActionDim6D;
   static constexpr int kStateSize = kTaskState6DSize;
   static constexpr const char* kName = "BatchStepper6D";
+  // A tick the body refuses truncates that environment's episode (PipeInsertion6DTask::StepOrTruncate):
+  // the other environments step on.
+  static void Step(const PipeInsertion6DTask& task, State& state, const double* action, double* obs, Result* result,
+                   std::string* refusal) {
+    task.StepOrTruncate(state, action, obs, result, refusal);
+  }
 };
 
 // N environments stepped in one call on contiguous arrays, optionally on worker threads; the
@@ -79,8 +91,10 @@ class BasicBatchStepper {
 
   void Reset(int env, const Start& start, double* obs_row);
   // actions: num_envs x kActionDim row-major; obs: num_envs x obs_dim; the per-env outputs num_envs each.
+  // refusals (optional, num_envs): the message of a tick refused at this step ("" for none; the 6-DOF
+  // task's refused tick truncates its environment's episode, BatchTraits::Step).
   void Step(const double* actions, double* obs, double* rewards, std::uint8_t* terminated, std::uint8_t* truncated,
-            std::uint8_t* success, Result* results = nullptr);
+            std::uint8_t* success, Result* results = nullptr, std::string* refusals = nullptr);
 
  private:
   Task task_;
