@@ -33,26 +33,16 @@ void VisitTaskState(State& s, V&& v) {
 }
 
 constexpr auto kVisit = [](auto& state, auto&& v) { VisitTaskState(state, v); };
-const state_codec::Reader kReader("task state");
+const state_codec::Codec<TaskState, decltype(kVisit)> kCodec(kVisit, kTaskStateVersion, kTaskStateSize, "task state");
 
 }  // namespace
 
-std::vector<StateField> TaskStateLayout() { return state_codec::Layout<TaskState>(kVisit, kTaskStateSize); }
-
-void GetTaskState(const TaskState& state, double* out) {
-  state_codec::Write(state, kVisit, kTaskStateVersion, kTaskStateSize, out);
-}
-
-std::vector<double> GetTaskState(const TaskState& state) {
-  std::vector<double> out(static_cast<std::size_t>(kTaskStateSize));
-  GetTaskState(state, out.data());
-  return out;
-}
+std::vector<StateField> TaskStateLayout() { return kCodec.Layout(); }
+void GetTaskState(const TaskState& state, double* out) { kCodec.Get(state, out); }
+std::vector<double> GetTaskState(const TaskState& state) { return kCodec.Get(state); }
 
 void SetTaskState(TaskState& state, const double* data, std::size_t size) {
-  kReader.CheckHeader(data, size, kTaskStateVersion, kTaskStateSize);
-  TaskState next;
-  state_codec::Read(kReader, data, kVisit, next);
+  const TaskState next = kCodec.Read(data, size);
   if (next.steps < 0) throw std::invalid_argument("task state: steps: must be >= 0, got " + std::to_string(next.steps));
   if (next.last_tick.delta_mov != 0 && next.last_tick.delta_mov != 1) {
     throw std::invalid_argument("task state: last_tick.delta_mov: must be 0 or 1, got " +

@@ -86,7 +86,8 @@ void VisitTaskState6D(State& s, V&& v) {
 }
 
 constexpr auto kVisit = [](auto& state, auto&& v) { VisitTaskState6D(state, v); };
-const state_codec::Reader kReader("6-DOF task state");
+const state_codec::Codec<TaskState6D, decltype(kVisit)> kCodec(kVisit, kTaskState6DVersion, kTaskState6DSize,
+                                                               "6-DOF task state");
 
 void RequireCount(const char* field, int value) {
   if (value < 0 || value > kMaxContactPoints) {
@@ -97,22 +98,12 @@ void RequireCount(const char* field, int value) {
 
 }  // namespace
 
-std::vector<StateField> TaskState6DLayout() { return state_codec::Layout<TaskState6D>(kVisit, kTaskState6DSize); }
-
-void GetTaskState(const TaskState6D& state, double* out) {
-  state_codec::Write(state, kVisit, kTaskState6DVersion, kTaskState6DSize, out);
-}
-
-std::vector<double> GetTaskState(const TaskState6D& state) {
-  std::vector<double> out(static_cast<std::size_t>(kTaskState6DSize));
-  GetTaskState(state, out.data());
-  return out;
-}
+std::vector<StateField> TaskState6DLayout() { return kCodec.Layout(); }
+void GetTaskState(const TaskState6D& state, double* out) { kCodec.Get(state, out); }
+std::vector<double> GetTaskState(const TaskState6D& state) { return kCodec.Get(state); }
 
 void SetTaskState(TaskState6D& state, const double* data, std::size_t size) {
-  kReader.CheckHeader(data, size, kTaskState6DVersion, kTaskState6DSize);
-  TaskState6D next;
-  state_codec::Read(kReader, data, kVisit, next);
+  const TaskState6D next = kCodec.Read(data, size);
   if (next.steps < 0) {
     throw std::invalid_argument("6-DOF task state: steps: must be >= 0, got " + std::to_string(next.steps));
   }

@@ -165,5 +165,35 @@ void Read(const Reader& reader, const double* data, Visit visit, State& state) {
   });
 }
 
+// One state type's array codec: its visitor, version and size, and the name its messages start with.
+// state_io.hpp's and state_io_6d.hpp's functions are these; each adds the checks of its own state.
+template <typename State, typename Visit>
+class Codec {
+ public:
+  Codec(Visit visit, int version, int size, const char* what)
+      : visit_(visit), version_(version), size_(size), reader_(what) {}
+
+  std::vector<StateField> Layout() const { return state_codec::Layout<State>(visit_, size_); }
+  void Get(const State& state, double* out) const { Write(state, visit_, version_, size_, out); }
+  std::vector<double> Get(const State& state) const {
+    std::vector<double> out(static_cast<std::size_t>(size_));
+    Get(state, out.data());
+    return out;
+  }
+  // The state of `size` doubles, header and fields checked (std::invalid_argument naming the field).
+  State Read(const double* data, std::size_t size) const {
+    reader_.CheckHeader(data, size, version_, size_);
+    State next;
+    state_codec::Read(reader_, data, visit_, next);
+    return next;
+  }
+
+ private:
+  Visit visit_;
+  int version_;
+  int size_;
+  Reader reader_;
+};
+
 }  // namespace state_codec
 }  // namespace hapticsim
