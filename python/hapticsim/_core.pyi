@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ACTION_DIM_6D', 'AnchorMode', 'BatchStepResult', 'BatchStepResult6D', 'BatchStepper', 'BatchStepper6D', 'BridgeCounters', 'ContactFeatureParams', 'ContactForceParams', 'ContactPoint', 'ContactPointForce', 'ContactQuery', 'ContactRequest', 'ContactResult', 'ContactWrenchParams', 'DeviceBridge', 'DeviceBridgeParams', 'DeviceInput', 'DistanceObs', 'FORCE_OBS_DIM', 'FORCE_OBS_DIM_6D', 'FeedbackFlags', 'GripComplianceParams', 'HandleCommand', 'HandleCommandMode', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HandleTickOutput', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepOutput', 'HapticStepParams', 'HapticStepState', 'HapticStepTrace', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'MassProperties', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'POSITION_OBS_DIM_6D', 'PandaModel', 'PandaParams', 'PipeBody6Dof', 'PipeBody6DofParams', 'PipeBody6DofState', 'PipeBody6DofTrace', 'PipeInsertion6DParams', 'PipeInsertion6DTask', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'PipeStep6DofOutput', 'RayCaster', 'RayHit', 'RayHitType', 'RealtimeScheduling', 'RewardParams', 'RigidBodyState', 'StartState', 'StartState6D', 'StepResult', 'StepResult6D', 'TASK_STATE_6D_SIZE', 'TASK_STATE_6D_VERSION', 'TASK_STATE_SIZE', 'TASK_STATE_VERSION', 'TaskState', 'TaskState6D', 'TickEvent', 'TickStats', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'observation_dim_6d', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward', 'task_state_6d_layout', 'task_state_layout', 'tube_mass_properties']
+__all__: list[str] = ['ACTION_DIM_6D', 'AnchorMode', 'BatchStepResult', 'BatchStepResult6D', 'BatchStepper', 'BatchStepper6D', 'BridgeCounters', 'ContactFeatureParams', 'ContactForceParams', 'ContactPoint', 'ContactPointForce', 'ContactQuery', 'ContactRequest', 'ContactResult', 'ContactWrenchParams', 'DeviceBridge', 'DeviceBridgeParams', 'DeviceInput', 'DistanceObs', 'FORCE_OBS_DIM', 'FORCE_OBS_DIM_6D', 'FeedbackFlags', 'GripComplianceParams', 'HandleCommand', 'HandleCommandMode', 'HandleDynamics', 'HandleDynamicsParams', 'HandleState', 'HandleTickOutput', 'HapticLoop', 'HapticLoopParams', 'HapticStep', 'HapticStepOutput', 'HapticStepParams', 'HapticStepState', 'HapticStepTrace', 'IkRequest', 'IkResult', 'ImpedanceOutput', 'ImpedanceParams', 'ImpedanceState', 'InnerPipeParams', 'MAX_NORMAL_RAYS', 'MassProperties', 'NormalEstimate', 'NormalEstimatorParams', 'ObsMode', 'OuterPipeParams', 'POSITION_OBS_DIM', 'POSITION_OBS_DIM_6D', 'PandaModel', 'PandaParams', 'PipeBody6Dof', 'PipeBody6DofParams', 'PipeBody6DofState', 'PipeBody6DofTrace', 'PipeInsertion6DParams', 'PipeInsertion6DTask', 'PipeInsertionParams', 'PipeInsertionTask', 'PipeScene', 'PipeSceneParams', 'PipeStep6DofOutput', 'RayCaster', 'RayHit', 'RayHitType', 'RealtimeScheduling', 'RewardParams', 'RigidBodyState', 'StartState', 'StartState6D', 'StepResult', 'StepResult6D', 'TASK_STATE_6D_SIZE', 'TASK_STATE_6D_VERSION', 'TASK_STATE_SIZE', 'TASK_STATE_VERSION', 'TaskState', 'TaskState6D', 'TickEvent', 'TickStats', 'UNIT_NORMAL_TOLERANCE', 'VISUAL_AZIMUTHS', 'VISUAL_OBS_DIM', 'VISUAL_OBS_DIM_6D', 'VISUAL_RAYS', 'VISUAL_RINGS', 'VisualSensorParams', 'eq11_reward', 'handle_velocity', 'impedance_force', 'impulse_direction', 'motion_indicator', 'observation_dim', 'observation_dim_6d', 'pre_collision_impulse', 'pre_collision_impulse_from_motion', 'pre_collision_impulse_magnitude', 'project_proxy_anchor', 'render_impedance', 'run_visual', 'safe_feedback', 'split_contact_force', 'step_reward', 'task_progress_reward', 'task_state_6d_layout', 'task_state_layout', 'tube_mass_properties']
 class OuterPipeParams:
     """
     Outer (fixed) pipe: bore radius, wall thickness, length, in metres.
@@ -2268,6 +2268,11 @@ class BatchStepResult:
         next observations (N, obs_dim) float64 (read-only)
         """
     @property
+    def refusals(self) -> list[str]:
+        """
+        per environment, the message of a tick refused at this step (its episode truncated), '' for none (list of str)
+        """
+    @property
     def reward(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         Eq. 11 plus the task term (one row per environment)
@@ -2343,7 +2348,7 @@ class StepResult6D:
     """
     One policy step of PipeInsertion6DTask (read-only).
     """
-    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'num_contacts', 'tilt_rad', 'normal_force_n', 'friction_force_n', 'contact_torque_n_m', 'applied_force_n', 'applied_torque_n_m')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'num_contacts', 'tilt_rad', 'normal_force_n', 'friction_force_n', 'contact_torque_n_m', 'applied_force_n', 'applied_torque_n_m', 'tick_refused')
     def __repr__(self) -> str:
         ...
     @property
@@ -2402,6 +2407,11 @@ class StepResult6D:
         success
         """
     @property
+    def tick_refused(self) -> bool:
+        """
+        a tick the body refused ended the episode (batched steps only)
+        """
+    @property
     def tilt_rad(self) -> float:
         """
         the pipe's tilt from the bore axis after the step (rad)
@@ -2415,7 +2425,7 @@ class PipeInsertion6DParams:
     """
     Parameters of the 6-DOF pipe-insertion task.
     """
-    def __getstate__(self) -> tuple[typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any]:
+    def __getstate__(self) -> tuple[typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any, typing.Any]:
         ...
     def __init__(self) -> None:
         ...
@@ -2440,6 +2450,14 @@ class PipeInsertion6DParams:
         """
     @decision_period_ticks.setter
     def decision_period_ticks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def distance_obs(self) -> DistanceObs:
+        """
+        DistanceObs.SCALAR or LATERAL (+1 value: the tip's y, z)
+        """
+    @distance_obs.setter
+    def distance_obs(self, arg0: DistanceObs) -> None:
         ...
     @property
     def max_action_force_n(self) -> float:
@@ -2468,7 +2486,7 @@ class PipeInsertion6DParams:
     @property
     def obs_mode(self) -> ObsMode:
         """
-        ObsMode.FORCE (14) or POSITION (5)
+        ObsMode.FORCE (14), VISUAL (261) or POSITION (5)
         """
     @obs_mode.setter
     def obs_mode(self, arg0: ObsMode) -> None:
@@ -2480,6 +2498,14 @@ class PipeInsertion6DParams:
         """
     @reward_equal_tolerance_n.setter
     def reward_equal_tolerance_n(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def visual(self) -> VisualSensorParams:
+        """
+        VisualSensorParams of the VISUAL rays (cast from the pipe's frame I)
+        """
+    @visual.setter
+    def visual(self, arg0: VisualSensorParams) -> None:
         ...
 class StartState6D:
     """
@@ -2613,7 +2639,7 @@ class BatchStepResult6D:
     """
     BatchStepper6D.step's results: obs (N, obs_dim) and one read-only numpy array per result field, one row per environment.
     """
-    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'num_contacts', 'tilt_rad', 'normal_force_n', 'friction_force_n', 'contact_torque_n_m', 'applied_force_n', 'applied_torque_n_m')
+    _fields: typing.ClassVar[tuple[str, ...]] = ('reward', 'terminated', 'truncated', 'success', 'contact_ticks', 'max_depth_m', 'num_contacts', 'tilt_rad', 'normal_force_n', 'friction_force_n', 'contact_torque_n_m', 'applied_force_n', 'applied_torque_n_m', 'tick_refused')
     def __len__(self) -> int:
         ...
     def __repr__(self) -> str:
@@ -2664,6 +2690,11 @@ class BatchStepResult6D:
         next observations (N, obs_dim) float64 (read-only)
         """
     @property
+    def refusals(self) -> list[str]:
+        """
+        per environment, the message of a tick refused at this step (its episode truncated), '' for none (list of str)
+        """
+    @property
     def reward(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         Eq. 11 plus the task term (one row per environment)
@@ -2677,6 +2708,11 @@ class BatchStepResult6D:
     def terminated(self) -> numpy.typing.NDArray[numpy.bool]:
         """
         success (one row per environment)
+        """
+    @property
+    def tick_refused(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        a tick the body refused ended the episode (batched steps only) (one row per environment)
         """
     @property
     def tilt_rad(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -2729,7 +2765,7 @@ class BatchStepper6D:
         """
     def step(self, actions: numpy.typing.ArrayLike) -> BatchStepResult6D:
         """
-        Step every environment with actions (num_envs, 6); returns a BatchStepResult6D: obs (N, D) and every StepResult6D field stacked, one row per environment. ValueError on a wrong shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.
+        Step every environment with actions (num_envs, 6); returns a BatchStepResult6D: obs (N, D) and every StepResult6D field stacked, one row per environment, and refusals. A tick the body refuses truncates that environment's episode (tick_refused, its message in refusals; the others step on). ValueError on a wrong shape or NaN/Inf, RuntimeError naming the env if one is done (reset it first); no state changes on error.
         """
     @property
     def num_envs(self) -> int:
@@ -3443,9 +3479,9 @@ def observation_dim(mode: ObsMode, distance_obs: DistanceObs = ...) -> int:
     """
     Observation length of an ObsMode with the distance layout `distance_obs` (one more with LATERAL).
     """
-def observation_dim_6d(mode: ObsMode) -> int:
+def observation_dim_6d(mode: ObsMode, distance_obs: DistanceObs = ...) -> int:
     """
-    Observation length of an ObsMode in the 6-DOF task (FORCE 14, POSITION 5; ValueError for VISUAL).
+    Observation length of an ObsMode and DistanceObs in the 6-DOF task (FORCE 14, VISUAL 261, POSITION 5; one more each with LATERAL).
     """
 def pre_collision_impulse(magnitude_n: typing.SupportsFloat | typing.SupportsIndex, direction: numpy.typing.ArrayLike) -> numpy.typing.NDArray[numpy.float64]:
     """
@@ -3512,6 +3548,7 @@ TASK_STATE_VERSION: int = 1
 UNIT_NORMAL_TOLERANCE: float = 1e-06
 VISUAL_AZIMUTHS: int = 16
 VISUAL_OBS_DIM: int = 258
+VISUAL_OBS_DIM_6D: int = 261
 VISUAL_RAYS: int = 64
 VISUAL_RINGS: int = 4
 __version__: str = '0.1.0'

@@ -1,6 +1,6 @@
-"""Shared set-up of the training-run tests (test_il_train.py, test_il_train_midepisode.py): the demonstrations,
-a run folder's configuration, reading a run's results, and a run killed with SIGKILL after its first
-checkpoint."""
+"""Shared set-up of the training-run tests (test_il_train.py, test_il_train_midepisode.py, test_train_6d.py): a tiny
+configuration, the demonstrations, a run folder's configuration, reading a run's results, and a run killed with
+SIGKILL after its first checkpoint."""
 
 from __future__ import annotations
 
@@ -26,6 +26,32 @@ from hapticsim.il.train import RunResult, find_checkpoints
 PYTHON_DIR = Path(hapticsim.__file__).resolve().parents[1]
 
 _demos: dict[str, Path] = {}
+
+
+def tiny_training_config(hapticsim: str, *, behavioral_cloning: str = "steps: 0, batch_size: 32",
+                         max_steps: int = 128, time_horizon: int = 8, keep_checkpoints: int = 3,
+                         summary_freq: int | None = None, bc_pretrain_updates: int = 3) -> str:
+    """A tiny guided configuration's YAML: PPO + GAIL + BC on 16-unit networks, a 64-step rollout and a checkpoint
+    every 64 steps, ``hapticsim:`` the given flow mapping (e.g. ``"{obs_mode: force, condition: 1}"``)."""
+    summary = "" if summary_freq is None else f"\n    summary_freq: {summary_freq}"
+    return f"""
+behaviors:
+  PipeInsertion:
+    trainer_type: ppo
+    hyperparameters: {{batch_size: 32, buffer_size: 64, learning_rate: 3.0e-4, num_epoch: 1}}
+    network_settings: {{hidden_units: 16, num_layers: 2, normalize: true}}
+    reward_signals:
+      extrinsic: {{strength: 1.0, gamma: 0.99}}
+      gail: {{strength: 0.01, gamma: 0.99, demo_path: demos/, use_actions: true,
+             network_settings: {{hidden_units: 16, num_layers: 2}}}}
+    behavioral_cloning: {{demo_path: demos/, strength: 1.0, {behavioral_cloning}}}
+    max_steps: {max_steps}
+    time_horizon: {time_horizon}{summary}
+    keep_checkpoints: {keep_checkpoints}
+    checkpoint_interval: 64
+hapticsim: {hapticsim}
+guidance: {{bc_pretrain_updates: {bc_pretrain_updates}}}
+"""
 
 
 def run_setup(tmp_path_factory: pytest.TempPathFactory, name: str, config_text: str) -> tuple[Path, Path]:

@@ -143,7 +143,17 @@ def test_6d_pairs_and_compatibility(demos_6d: list[Path]) -> None:
     with pytest.raises(ValueError, match="max_action_torque_n_m"):
         demo.check_compatible(Task6DConfig(max_action_torque_n_m=2.0))
     with pytest.raises(ValueError, match="6-DOF demonstration has"):
-        demo.observations("visual")
+        demo.observations("camera")
+    # the visual layout: the rays cast from the recorded poses are the environment's (float32) observations
+    visual = demo.observations("visual", include_final=True, distance_obs="lateral")
+    assert visual.shape == (demo.length + 1, 262)
+    assert np.array_equal(visual[:, 256:], demo.observations("position", include_final=True, distance_obs="lateral"))
+    replayed = demo.replay("visual", distance_obs="lateral")
+    rays, replayed_rays = visual[:, :256].reshape(-1, 64, 4), replayed[:, :256].reshape(-1, 64, 4)
+    assert np.array_equal(rays[..., :3], replayed_rays[..., :3])  # what each ray hits
+    np.testing.assert_allclose(rays[..., 3], replayed_rays[..., 3], rtol=0, atol=1e-6)  # where (m)
+    assert (rays[..., 0] == 1.0).any()
+    assert np.array_equal(replayed[:, 256:], visual[:, 256:])
     three_d = write_demonstration(demos_6d[0].parent / "three_d", *record_rollout(condition=1, seed=0))
     with pytest.raises(ValueError, match="recorded on the 3-DOF task, the environment is the 6-DOF task"):
         load_pairs(three_d, env_config=Task6DConfig())

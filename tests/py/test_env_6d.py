@@ -51,12 +51,42 @@ def test_start_tilt_is_random_within_three_degrees_and_contact_free() -> None:
     assert fixed[11] == 0.0
 
 
-def test_env_checkers() -> None:
+@pytest.mark.parametrize(("obs_mode", "distance_obs"), [("force", "scalar"), ("visual", "scalar"),
+                                                        ("visual", "lateral"), ("position", "lateral")])
+def test_env_checkers(obs_mode: str, distance_obs: str) -> None:
     from gymnasium.utils.env_checker import check_env as gym_check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    gym_check_env(gym.make(ENV_ID_6D, condition=1, max_episode_steps=50, render_mode="rgb_array").unwrapped)
-    sb3_check_env(PipeInsertion6DEnv(condition=2, max_episode_steps=50), warn=True)
+    gym_check_env(gym.make(ENV_ID_6D, condition=1, max_episode_steps=50, render_mode="rgb_array", obs_mode=obs_mode,
+                           distance_obs=distance_obs).unwrapped)
+    sb3_check_env(PipeInsertion6DEnv(condition=2, max_episode_steps=50, obs_mode=obs_mode, distance_obs=distance_obs),
+                  warn=True)
+
+
+def test_visual_and_lateral_layouts() -> None:
+    """The visual rays are the 3-DOF sensor cast from the tilted pipe's frame I; every layout shares the tail."""
+    from hapticsim import _core
+
+    dims = {"force": 14, "visual": 261, "position": 5}
+    obs = {}
+    action = np.array([0.5, 0.1, 0.0, 0.0, 0.2, 0.0])
+    for mode in dims:
+        for layout in ("scalar", "lateral"):
+            env = PipeInsertion6DEnv(condition=2, obs_mode=mode, distance_obs=layout)
+            env.reset(seed=4)
+            for _ in range(5):
+                o, *_ = env.step(action)
+            assert o.shape == (dims[mode] + (layout == "lateral"),) and env.observation_space.contains(o)
+            obs[mode, layout] = o
+    # the layout does not change the physics: the last environment's pose is every one's
+    expected = _core.RayCaster(env.scene).sense_visual(np.asarray(env.state.T_world_outer), env.T_world_inner(),
+                                                       _core.VisualSensorParams())
+    assert np.array_equal(obs["visual", "scalar"][:256], expected.reshape(-1).astype(np.float32))
+    assert (expected[:, 0] == 1.0).any()  # some rays see the outer pipe
+    assert np.array_equal(obs["visual", "scalar"][256:], obs["position", "scalar"])
+    assert np.array_equal(obs["visual", "lateral"][256:], obs["position", "lateral"])
+    np.testing.assert_allclose(obs["position", "lateral"][1:3], env.tip_in_outer_frame()[1:3], rtol=0, atol=1e-7)
+    assert np.array_equal(np.delete(obs["force", "lateral"], [7, 8]), np.delete(obs["force", "scalar"], 7))
 
 
 def test_render_draws_the_scene() -> None:
@@ -102,7 +132,9 @@ def test_errors_and_episode_end() -> None:
     with pytest.raises(ValueError, match="max_initial_tilt_rad"):
         Env6DConfig(max_initial_tilt_rad=1.0)
     with pytest.raises(ValueError, match="obs_mode"):
-        Env6DConfig(obs_mode="visual")
+        Env6DConfig(obs_mode="camera")
+    with pytest.raises(ValueError, match="distance_obs"):
+        Env6DConfig(distance_obs="vector")
     limited = gym.make(ENV_ID_6D, max_episode_steps=7)
     assert limited.unwrapped.config.max_episode_steps == 7  # type: ignore[attr-defined]
 

@@ -6,6 +6,7 @@ continuing bit for bit, the core objects' pickles, rendering."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import pickle
@@ -122,10 +123,12 @@ def _info_bytes(info: dict[str, Any]) -> dict[str, Any]:
     return {k: np.asarray(v).tobytes() + str(np.asarray(v).dtype).encode() for k, v in info.items()}
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_vec_env_equals_single_envs_bit_for_bit(threads: int) -> None:
+@pytest.mark.parametrize(("threads", "obs_mode", "distance_obs"),
+                         [(1, "force", "scalar"), (2, "force", "scalar"), (2, "visual", "lateral"),
+                          (1, "position", "lateral")])
+def test_vec_env_equals_single_envs_bit_for_bit(threads: int, obs_mode: str, distance_obs: str) -> None:
     n, steps = 4, 40
-    config = CONFIG
+    config = dataclasses.replace(CONFIG, obs_mode=obs_mode, distance_obs=distance_obs)
     venv = PipeInsertion6DVecEnv(n, config=config, num_threads=threads)
     starts = [near_pad_start(), None, near_pad_start(-0.001, -0.003), None]
     venv.seed(21)

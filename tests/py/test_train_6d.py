@@ -1,25 +1,30 @@
-"""Training on the 6-DOF task (``hapticsim: {task: 6d}``): the configuration, the training environment, a tiny
-guided run (BC pretraining + GAIL + BC + PPO) through ``hapticsim-train train`` and ``evaluate``, and resume."""
+"""Training on the 6-DOF task (``hapticsim: {task: 6d}``): the configuration, the training environment (the batched
+VecEnv, bit for bit the single environments), a tiny guided run (BC pretraining + GAIL + BC + PPO) through
+``hapticsim-train train`` and ``evaluate``, the same run through the single environments, a resume mid-episode,
+and refused ticks."""
 
 from __future__ import annotations
 
 import csv
 import json
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from il_train_fixtures import assert_same_run, episodes, policy_params, tiny_training_config
 
+from hapticsim import _core
 from hapticsim.cli import main
-from hapticsim.errors import UsageError
+from hapticsim.envs.vec_env_6d import PipeInsertion6DVecEnv
 from hapticsim.il.config import ConfigError, dump_config, load_config, load_config_text
 from hapticsim.il.env_factory_6d import (
-    EpisodesRestartWarning,
-    LateralDistance6D,
     SingleEnvs6DVecEnv,
     Task6DConfig,
+    Task6DSettings,
+    TickGuard6D,
     make_env_6d,
     make_vec_env,
     training_env_config,
@@ -28,24 +33,8 @@ from hapticsim.il.train import find_checkpoints, train_run
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*recorded with other dynamics:RuntimeWarning")
 
-TINY_6D = """
-behaviors:
-  PipeInsertion:
-    trainer_type: ppo
-    hyperparameters: {batch_size: 32, buffer_size: 64, learning_rate: 3.0e-4, num_epoch: 1}
-    network_settings: {hidden_units: 16, num_layers: 2, normalize: true}
-    reward_signals:
-      extrinsic: {strength: 1.0, gamma: 0.99}
-      gail: {strength: 0.01, gamma: 0.99, demo_path: demos/, use_actions: true,
-             network_settings: {hidden_units: 16, num_layers: 2}}
-    behavioral_cloning: {demo_path: demos/, strength: 1.0, steps: 0, batch_size: 32}
-    max_steps: 128
-    time_horizon: 8
-    keep_checkpoints: 3
-    checkpoint_interval: 64
-hapticsim: {task: 6d, obs_mode: force, condition: 1, max_episode_steps: 20, distance_obs: lateral}
-guidance: {bc_pretrain_updates: 3}
-"""
+TINY_6D = tiny_training_config("{task: 6d, obs_mode: force, condition: 1, max_episode_steps: 20, "
+                               "distance_obs: lateral}")
 
 
 @pytest.fixture(scope="module")
@@ -70,12 +59,25 @@ def test_config_task_field() -> None:
 
     paper = load_config(resolve("paper"))
     assert paper.task == "3d" and "task" not in dump_config(paper)  # a 3-DOF configuration dumps as before
+    # the 6-DOF-only settings: dumped where they differ from the defaults (so a default one dumps as before)
+    assert "max_action_torque_n_m" not in dump_config(config) and config.task_6d == Task6DSettings()
+    tuned = load_config_text(TINY_6D.replace("distance_obs: lateral", "distance_obs: lateral, "
+                                             "max_action_torque_n_m: 2.0, max_initial_tilt_rad: 0.02"))
+    assert tuned.task_6d == Task6DSettings(max_action_torque_n_m=2.0, max_initial_tilt_rad=0.02)
+    assert "max_action_torque_n_m: 2.0" in dump_config(tuned) and load_config_text(dump_config(tuned)) == tuned
+    env = training_env_config(tuned.task, tuned.hapticsim, tuned.task_6d)
+    assert isinstance(env, Task6DConfig) and (env.max_action_torque_n_m, env.max_initial_tilt_rad) == (2.0, 0.02)
+    visual = load_config_text(TINY_6D.replace("obs_mode: force", "obs_mode: visual"))
+    assert training_env_config(visual.task, visual.hapticsim).obs_dim == 262  # the rays, lateral layout
     bad = {
         "task: 2d": "hapticsim.task: expected one of ['3d', '6d'], got '2d'",
-        "task: 6d, obs_mode: visual": "hapticsim.obs_mode: the 6-DOF task (task: 6d) observes force or position",
         "task: 6d, handle_mass_kg: 3.0": "hapticsim.handle_mass_kg: not a parameter of the 6-DOF task",
-        "task: 6d, max_initial_tilt_rad: 0.1": "hapticsim.max_initial_tilt_rad: unknown key",
         "task: 6d, outer_bore_radius_m: 0.05": "hapticsim.inner_outer_radius_m: the inner pipe must fit the bore",
+        "task: 6d, max_initial_tilt_rad: 0.5": "hapticsim.max_initial_tilt_rad: must be in [0, 10 deg)",
+        "task: 6d, max_action_torque_n_m: -1.0": "hapticsim.max_action_torque_n_m: must be > 0",
+        "task: 6d, max_action_torque_n_m: yes": "hapticsim.max_action_torque_n_m: expected a finite number",
+        "task: 3d, max_action_torque_n_m: 2.0": "hapticsim.max_action_torque_n_m: a parameter of the 6-DOF task only",
+        "obs_mode: force, max_initial_tilt_rad: 0.01": "hapticsim.max_initial_tilt_rad: a parameter of the 6-DOF",
     }
     for section, words in bad.items():
         with pytest.raises(ConfigError) as err:
@@ -84,38 +86,71 @@ def test_config_task_field() -> None:
         assert words in str(err.value) and "\n" not in str(err.value), (section, str(err.value))
 
 
-@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version")
+def _run_both(batched: PipeInsertion6DVecEnv, single: SingleEnvs6DVecEnv, actions: np.ndarray) -> int:
+    """Step both VecEnvs with the same actions, asserting the same observations, rewards, dones and infos (SB3's
+    DummyVecEnv writes ``TimeLimit.truncated: False`` where the batched VecEnv leaves the key out); returns the
+    number of refused ticks."""
+    refused = 0
+    for a in actions:
+        obs_b, rew_b, done_b, infos_b = batched.step(a)
+        obs_s, rew_s, done_s, infos_s = single.step(a)
+        infos_s = [{k: v for k, v in info.items() if not (k == "TimeLimit.truncated" and v is False)}
+                   for info in infos_s]
+        assert np.array_equal(obs_b, obs_s) and np.array_equal(rew_b, rew_s) and np.array_equal(done_b, done_s)
+        for i, (info_b, info_s) in enumerate(zip(infos_b, infos_s, strict=True)):
+            assert info_b.keys() == info_s.keys()
+            for key in info_b:
+                assert np.array_equal(info_b[key], info_s[key]), key
+            if "tick_refused" in info_b:
+                assert "tunnelling bound" in info_b["tick_refused"] and info_b["TimeLimit.truncated"]
+                assert info_b["is_success"] is False and rew_b[i] == 0.0 and done_b[i]
+                refused += 1
+    return refused
+
+
 def test_training_environment_of_the_6d_task() -> None:
     config = load_config_text(TINY_6D)
     env_config = training_env_config(config.task, config.hapticsim)
     assert isinstance(env_config, Task6DConfig) and env_config.obs_dim == 15
-    assert env_config.to_dict()["task"] == "6d" and env_config.env_config().obs_dim == 14
+    assert env_config.to_dict()["task"] == "6d" and env_config.env_config().obs_dim == 15
     env = make_env_6d(env_config)
-    assert isinstance(env, LateralDistance6D) and env.observation_space.shape == (15,)
+    assert isinstance(env, TickGuard6D) and env.observation_space.shape == (15,)
     from gymnasium.utils.env_checker import check_env
 
-    check_env(env, skip_render_check=True)
+    check_env(env.unwrapped, skip_render_check=True)
     obs, _ = env.reset(seed=3)
     tip = env.unwrapped.tip_in_outer_frame()  # type: ignore[attr-defined]
     plain = gym.make("hapticsim/PipeInsertion6D-v0", condition=1, max_episode_steps=20).unwrapped
     plain_obs, _ = plain.reset(seed=3)
-    assert np.array_equal(obs[7:9], tip[1:3].astype(np.float32))
+    np.testing.assert_allclose(obs[7:9], tip[1:3], rtol=0, atol=1e-7)  # the tip's y, z in frame O
     assert np.array_equal(np.delete(obs, [7, 8]), np.delete(plain_obs, 7))
-    with pytest.raises(UsageError, match="no .visual. observations"):
-        training_env_config("6d", config.hapticsim.__class__(obs_mode="visual"))
-    venv = make_vec_env(2, env_config)
-    assert isinstance(venv, SingleEnvs6DVecEnv) and venv.action_space.shape == (6,)
+
+    venv = make_vec_env(2, env_config)  # the batched VecEnv
+    assert isinstance(venv, PipeInsertion6DVecEnv) and venv.action_space.shape == (6,)
+    assert venv.observation_space == env.observation_space
+    single = SingleEnvs6DVecEnv(2, env_config)
     venv.seed(5)
+    single.seed(5)
     first = venv.reset()
-    venv.step(np.zeros((2, 6)))
-    state = json.loads(json.dumps(venv.get_state()))
-    with pytest.warns(EpisodesRestartWarning):
-        venv.set_state(state)
+    assert np.array_equal(first, single.reset())
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.2, 1.2, (50, 2, 6))  # episodes of 20 steps: resets within
+    _run_both(venv, single, actions[:25])
+    # the states hold the episodes part-way: a fresh pair set to them continues as the originals
+    states = json.loads(json.dumps(venv.get_state())), json.loads(json.dumps(single.get_state()))
+    again, again_single = make_vec_env(2, env_config), SingleEnvs6DVecEnv(2, env_config)
+    again.set_state(states[0])
+    again_single.set_state(states[1])
+    _run_both(again, again_single, actions[25:])
+    _run_both(venv, single, actions[25:])
+    assert np.array_equal(again.get_state()["task_states"], venv.get_state()["task_states"])
+    with pytest.raises(ValueError, match="num_envs"):
+        make_vec_env(3, env_config).set_state(states[0])
     with pytest.raises(ValueError, match="state.num_envs"):
-        make_vec_env(3, env_config).set_state(state)
-    again = make_vec_env(2, env_config)
-    again.seed(5)
-    assert np.array_equal(again.reset(), first)  # env i starts from seed + i, as PipeInsertionVecEnv
+        SingleEnvs6DVecEnv(3, env_config).set_state(states[1])
+    fresh = make_vec_env(2, env_config)
+    fresh.seed(5)
+    assert np.array_equal(fresh.reset(), first)  # env i starts from seed + i, as PipeInsertionVecEnv
 
 
 def test_cli_train_and_evaluate_6d(setup: tuple[Path, Path], tmp_path: Path,
@@ -142,10 +177,13 @@ def test_cli_train_and_evaluate_6d(setup: tuple[Path, Path], tmp_path: Path,
 
     policy = load_policy(out)
     assert policy.obs_dim == 15 and policy.model.action_space.shape == (6,)
-    # a 6-DOF group without a mode there, and 3-DOF demonstrations for the 6-DOF task, are refused in one line
+    # the visual group trains on the 6-DOF task too (its rays cast from the tilted pipe, the demonstrations'
+    # visual observations from their recorded poses)
     assert main(["train", "--config", str(config), "--group", "visual", "--demos", str(demos), "--out",
-                 str(tmp_path / "visual"), "--steps", "64"]) == 2
-    assert "no 'visual' observations" in capsys.readouterr().err
+                 str(tmp_path / "visual"), "--steps", "64", "--envs", "2", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert load_policy(tmp_path / "visual").obs_dim == 262
+    # 3-DOF demonstrations for the 6-DOF task are refused in one line
     from hapticsim.dci.collect import collect
 
     three_d = collect(tmp_path / "demos3d", demos=1, progress=False)
@@ -154,18 +192,45 @@ def test_cli_train_and_evaluate_6d(setup: tuple[Path, Path], tmp_path: Path,
     assert "recorded on the 3-DOF task, the environment is the 6-DOF task" in capsys.readouterr().err
 
 
-def test_resume_of_a_6d_run_restarts_its_episodes(setup: tuple[Path, Path], tmp_path: Path) -> None:
+def test_a_run_through_the_batched_vecenv_equals_one_through_single_envs(
+        setup: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     config_path, demos = setup
     config = load_config(config_path)
+    batched = train_run(config, "force", demos, seed=3, out_dir=tmp_path / "batched", total_steps=128, num_envs=2,
+                        progress=False)
+    import hapticsim.il.train as train_module
+
+    monkeypatch.setattr(train_module, "make_vec_env", lambda n, c: SingleEnvs6DVecEnv(n, c))
+    single = train_run(config, "force", demos, seed=3, out_dir=tmp_path / "single", total_steps=128, num_envs=2,
+                       progress=False)
+    ref_params, params = policy_params(batched.final_model_path), policy_params(single.final_model_path)
+    assert ref_params.keys() == params.keys()
+    for key in ref_params:
+        assert torch.equal(ref_params[key], params[key]), key  # bit for bit
+    assert episodes(batched.reward_curve_path) == episodes(single.reward_curve_path)
+
+
+def test_resume_mid_episode_of_a_6d_run_equals_the_uninterrupted_run(setup: tuple[Path, Path],
+                                                                      tmp_path: Path) -> None:
+    config_path, demos = setup
+    config = load_config(config_path)
+    reference = train_run(config, "force", demos, seed=1, out_dir=tmp_path / "ref", total_steps=128, num_envs=2,
+                          progress=False)
     out = tmp_path / "run"
     train_run(config, "force", demos, seed=1, out_dir=out, total_steps=128, num_envs=2, progress=False)
     import shutil
 
     shutil.rmtree(find_checkpoints(out)[-1][1])  # as if killed before the last checkpoint
-    with pytest.warns(EpisodesRestartWarning):
-        result = train_run(config, "force", demos, seed=1, out_dir=out, total_steps=128, num_envs=2,
-                           resume=True, progress=False)
-    assert [s for s, _ in find_checkpoints(out)] == [64, 128] and result.final_model_path.is_file()
+    first = find_checkpoints(out)[-1][1]
+    states = np.asarray(json.loads((first / "state.json").read_text())["rollout"]["venv"]["task_states"])
+    offsets = {name: offset for name, offset, _ in _core.task_state_6d_layout()}
+    assert ((states[:, offsets["done"]] == 0) & (states[:, offsets["steps"]] > 0)).all()  # episodes part-way
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)  # no episodes restart any more
+        resumed = train_run(config, "force", demos, seed=1, out_dir=out, total_steps=128, num_envs=2, resume=True,
+                            progress=False)
+    assert [s for s, _ in find_checkpoints(out)] == [64, 128]
+    assert_same_run(reference, resumed)
 
 
 def test_a_refused_tick_ends_the_training_episode() -> None:
@@ -198,11 +263,11 @@ def test_a_refused_tick_ends_the_training_episode() -> None:
         env.step(np.array([np.nan] * 6))
     env.reset(seed=1)
     env.step(np.zeros(6))  # usable again after a reset
-    venv = make_vec_env(1, Task6DConfig(condition=1))
+    # the batched VecEnv truncates the same way as the single environments, the other environment stepping on
+    venv, single = make_vec_env(2, Task6DConfig(condition=1)), SingleEnvs6DVecEnv(2, Task6DConfig(condition=1))
     venv.seed(0)
-    venv.reset()
-    for _ in range(1000):
-        _, _, dones, infos = venv.step(action[None])
-        if dones[0]:
-            break
-    assert "tick_refused" in infos[0] and infos[0]["TimeLimit.truncated"] and "terminal_observation" in infos[0]
+    single.seed(0)
+    assert np.array_equal(venv.reset(), single.reset())
+    actions = np.stack([action, np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])])
+    assert _run_both(venv, single, np.repeat(actions[None], 300, axis=0)) >= 1
+    assert single.envs[0].refused_ticks >= 1 and single.envs[1].refused_ticks == 0  # type: ignore[attr-defined]

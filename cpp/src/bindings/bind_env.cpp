@@ -248,7 +248,8 @@ void BindEnv6D(py::module_& m) {
   m.attr("POSITION_OBS_DIM_6D") = kPositionObsDim6D;
   m.attr("VISUAL_OBS_DIM_6D") = kVisualObsDim6D;
   m.attr("ACTION_DIM_6D") = kActionDim6D;
-  m.def("observation_dim_6d", &ObservationDim6D, py::arg("mode"), py::arg("distance") = DistanceObs::kScalar,
+  m.def("observation_dim_6d", &ObservationDim6D, py::arg("mode"),
+        py::arg_v("distance_obs", DistanceObs::kScalar, "DistanceObs.SCALAR"),
         "Observation length of an ObsMode and DistanceObs in the 6-DOF task (FORCE 14, VISUAL 261, POSITION 5; one "
         "more each with LATERAL).");
 

@@ -57,7 +57,7 @@ class QuasiStaticConfig:
     angular_drag_n_m_s_per_rad: float = 2.0
     support_bending_stiffness_n_m_per_rad: float = 200.0  # `supported_push`'s RCC (the grip's default)
     support_speed_m_per_s: float = 0.05  # `supported_push`'s handle speed while its force is below the maximum
-    match_radius_m: float = 1.0  # ContactWrenchParams.match_radius_m (see QuasiStaticRig._params)
+    match_radius_m: float = 1.0  # ContactWrenchParams.match_radius_m: wider than the bore (QuasiStaticRig._params)
     onset_speed_m_per_s: float = 0.02  # handle speed of `two_point_onset`
     onset_preload_n: float = 0.5  # lateral force pressing the tip onto its wall during `two_point_onset`
 
@@ -148,10 +148,11 @@ class QuasiStaticRig:
         p.contact.impedance.stiffness_n_per_m = cfg.contact_stiffness_n_per_m
         p.contact.impedance.damping_n_s_per_m = cfg.contact_damping_n_s_per_m
         p.contact.impedance.friction_coefficient = cfg.friction_coefficient
-        # A pipe lying flush on a wall is one line-contact feature whose reported point jumps between the ends of
-        # the line; within the default 10 mm match radius every jump starts a new point (its stick spring
-        # reset, so the pipe creeps under a force the friction cone holds). Features are told apart by their
-        # normals here (opposite walls), so any distance along the pipe continues the same point.
+        # ContactWrenchParams matches a point to the previous tick's across the pipe's axis only (contact_wrench.hpp),
+        # so a line contact's point jumping along the pipe continues its point with the default 10 mm radius too.
+        # The rig widens the radius to 1 m, more than the bore's diameter: across the axis as well a point
+        # continues however far it moves, and features are told apart by their normals alone (opposite walls);
+        # the Whitney checks (tests/py/test_whitney_analysis.py) are made with it.
         p.contact.match_radius_m = cfg.match_radius_m
         # POSE mode: the handle body's mass, inertia and damping are unused but enter Validate's stability bound.
         p.handle_mass_kg = 1.0e3

@@ -78,6 +78,9 @@ hapticsim:                            # hapticsim.envs.EnvConfig fields (SI unit
                                       # (also the MaxStep of Eq. 11)
   decision_period_ticks: 20           # not in the paper: hapticsim's 50 Hz policy over the 1 kHz haptic loop
   max_action_force_n: 50.0            # not in the paper: hapticsim's action scale (N per axis)
+  # task: 6d                          # the 6-DOF task (README "The 6-DOF task"); it adds the keys
+  # max_action_torque_n_m: 5.0        #   its torque action scale (N·m per axis)
+  # max_initial_tilt_rad: 0.0524      #   its start tilt, uniform in [0, this] (3 deg)
 
 guidance:                             # hapticsim's extension (hapticsim.il.config.GuidanceSettings)
   bc_pretrain_updates: 1000           # guided (2): DIL initialisation, 1000 BC updates before the first rollout

@@ -9,10 +9,12 @@ flattened row-major, depth_m, distance_m; ``position`` (2) = depth_m, distance_m
 They are the C++ task's observations of that layout (the Gymnasium env returns them as float32).
 
 6-DOF demonstrations (``Demonstration.task == "6d"``, ``hapticsim/PipeInsertion6D-v0``): ``force`` (14) =
-normal_force_n, friction_force_n, depth_m, distance_m, contact_torque_n_m, tilt_rad, axis_yz; ``position`` (5) =
-depth_m, distance_m, tilt_rad, axis_yz; ``distance_obs="lateral"`` replaces distance_m by lateral_offset_m (15,
-6). Those are the environment's float32 observations (stored exactly); actions are (N, 6). There is no visual
-mode, and replay steps a fresh PipeInsertion6DEnv from the recorded start pose.
+normal_force_n, friction_force_n, depth_m, distance_m, contact_torque_n_m, tilt_rad, axis_yz; ``visual`` (261) =
+the 64 x 4 visual sensor cast from the recorded pose of the pipe (tip_position_m, orientation_wxyz; the
+environment's rays, float64 here, the environment's float32 values to rounding), depth_m, distance_m, tilt_rad,
+axis_yz; ``position`` (5) = depth_m, distance_m, tilt_rad, axis_yz; ``distance_obs="lateral"`` replaces
+distance_m by lateral_offset_m (15, 262, 6). The recorded ones are the environment's float32 observations
+(stored exactly); actions are (N, 6). Replay steps a fresh PipeInsertion6DEnv from the recorded start pose.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ OBS_DIMS = {"force": int(_core.FORCE_OBS_DIM), "visual": int(_core.VISUAL_OBS_DI
             "position": int(_core.POSITION_OBS_DIM)}
 DISTANCE_LAYOUTS = ("scalar", "lateral")
 # The 6-DOF task's observation dimensions with the scalar distance (Env6DConfig.obs_dim).
-OBS_DIMS_6D = {"force": 14, "position": 5}
+OBS_DIMS_6D = {"force": 14, "visual": int(_core.VISUAL_OBS_DIM_6D), "position": 5}
 
 # EnvConfig fields that change what an observation or an action means (plus any "visual*" field).
 LAYOUT_FIELDS = ("decision_period_ticks", "dt_s", "max_action_force_n", "num_normal_rays",
@@ -181,12 +183,35 @@ class Demonstration:
         if obs_mode == "force":
             obs = np.concatenate([a["normal_force_n"], a["friction_force_n"], a["depth_m"][:, None], distance,
                                   a["contact_torque_n_m"], tilt], axis=1)
+        elif obs_mode == "visual":
+            obs = np.concatenate([self._visual_6d(rows), a["depth_m"][:rows, None], distance[:rows], tilt[:rows]],
+                                 axis=1)
         elif obs_mode == "position":
             obs = np.concatenate([a["depth_m"][:, None], distance, tilt], axis=1)
         else:
             raise ValueError(f"obs_mode: a 6-DOF demonstration has {sorted(OBS_DIMS_6D)} observations, not "
                              f"{obs_mode!r}")
         return np.ascontiguousarray(obs[:rows], dtype=np.float64)
+
+    def _visual_6d(self, rows: int) -> np.ndarray:
+        """(rows, 256) the 6-DOF environment's visual sensor (default VisualSensorParams) cast from the recorded
+        poses of frame I (tip_position_m, orientation_wxyz) in the recorded scene."""
+        from hapticsim.envs.pipe_insertion_6d import Env6DConfig
+
+        a = self.arrays
+        known = set(Env6DConfig.__dataclass_fields__)
+        config = Env6DConfig(**{k: v for k, v in self.env_config.items() if k in known})
+        q = np.asarray(a["orientation_wxyz"][:rows], dtype=np.float64)
+        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        poses = np.zeros((rows, 4, 4))
+        poses[:, 0] = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y), 0 * w], axis=1)
+        poses[:, 1] = np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x), 0 * w], axis=1)
+        poses[:, 2] = np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y), 0 * w], axis=1)
+        poses[:, :3, 3] = a["tip_position_m"][:rows]
+        poses[:, 3, 3] = 1.0
+        rays = _core.RayCaster(_core.PipeScene(config.scene_params()))
+        visual, _ = _core.run_visual(rays, np.asarray(self.meta["start"]["T_world_outer"], dtype=np.float64), poses)
+        return np.asarray(visual, dtype=np.float64).reshape(rows, -1)
 
     def actions(self) -> np.ndarray:
         """(N, 3) float64 actions in the environment's units (1.0 = max_action_force_n per axis); (N, 6) for a
@@ -244,7 +269,7 @@ class Demonstration:
                              obs_mode=obs_mode)
         env = PipeInsertion6DEnv(config=config)
 
-        distance_column = 1 if obs_mode == "position" else 7
+        distance_column = {"force": 7, "visual": 4 * int(_core.VISUAL_RAYS) + 1, "position": 1}[obs_mode]
 
         def row(obs: np.ndarray) -> np.ndarray:
             values = np.asarray(obs, dtype=np.float64)

@@ -17,7 +17,14 @@ Observation (float32), by ``obs_mode``:
               contact torque about the pipe's centre of mass (3, N m), the tilt (rad) of the pipe's axis
               from the bore axis and the axis' y, z components in the outer pipe's frame O (the tilt's
               direction; sin tilt = their norm)
+  visual (261): the 3-DOF task's visual sensor, 64 rays x [hit outer pipe, hit pad, hit nothing, hit
+              distance (m)] flattened row-major (``RayCaster.sense_visual`` with the default
+              ``VisualSensorParams``), cast from the tilted pipe's frame I (tip centre, axis +x: the rays
+              turn with the pipe), then depth, distance, tilt, axis y, axis z
   position (5): depth, distance, tilt, axis y, axis z
+With ``distance_obs="lateral"`` the distance is replaced by its components, the tip centre's y and z in frame O
+(m), as in the 3-DOF task, and every layout grows by one (force 15, visual 262, position 6): the distance's
+column(s) follow depth, the rest move up by one.
 Forces and torque are the means over the step's ticks of the contact wrench's normal and friction parts
 summed over the contact points (world frame); depth and distance are the 3-DOF ones (tip centre in O). On the
 step that reaches the pad the mean is over the ticks run up to the pad contact, as in the 3-DOF task (the Python
@@ -60,14 +67,17 @@ from hapticsim.envs.task_env import TaskEnv, info_value, resolve_config
 POSITION_BOUND_M = 1000.0
 FORCE_BOUND_N = 1.0e5
 TORQUE_BOUND_N_M = 1.0e5
-OBS_MODES_6D: dict[str, Any] = {"force": _core.ObsMode.FORCE, "position": _core.ObsMode.POSITION}
+OBS_MODES_6D: dict[str, Any] = {"force": _core.ObsMode.FORCE, "visual": _core.ObsMode.VISUAL,
+                                 "position": _core.ObsMode.POSITION}
+DISTANCE_OBS_6D: dict[str, Any] = {"scalar": _core.DistanceObs.SCALAR, "lateral": _core.DistanceObs.LATERAL}
 # The core's parameter paths, as its validation names them, and the fields here that set them.
 _CORE_FIELD_6D = {"body.dt_s": "dt_s", "body.contact.impedance.friction_coefficient": "friction_coefficient"}
 
 
 @dataclass
 class Env6DConfig:
-    obs_mode: str = "force"                 # force (14) | position (5)
+    obs_mode: str = "force"                 # force (14) | visual (261) | position (5)
+    distance_obs: str = "scalar"            # scalar (the paper's) | lateral (+1 value: y, z of the tip, m)
     condition: str | int = 1                # "fixed" | 1 | 2 (tip start distribution, Sec. 5.2/5.3)
     decision_period_ticks: int = 20         # 1 kHz ticks per policy step (20 ms)
     max_episode_steps: int = 1000           # policy steps before truncation; also the reward's MaxStep
@@ -88,9 +98,11 @@ class Env6DConfig:
         """Raise ValueError naming the first bad field."""
         if self.obs_mode not in OBS_MODES_6D:
             raise ValueError(f"obs_mode: expected one of {list(OBS_MODES_6D)}, got {self.obs_mode!r}")
+        if self.distance_obs not in DISTANCE_OBS_6D:
+            raise ValueError(f"distance_obs: expected one of {list(DISTANCE_OBS_6D)}, got {self.distance_obs!r}")
         self.condition = normalize_condition(self.condition)
         for f in dataclasses.fields(self):
-            if f.name in ("obs_mode", "condition"):
+            if f.name in ("obs_mode", "distance_obs", "condition"):
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -119,7 +131,7 @@ class Env6DConfig:
 
     @property
     def obs_dim(self) -> int:
-        return int(_core.observation_dim_6d(OBS_MODES_6D[self.obs_mode]))
+        return int(_core.observation_dim_6d(OBS_MODES_6D[self.obs_mode], DISTANCE_OBS_6D[self.distance_obs]))
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -145,6 +157,7 @@ class Env6DConfig:
         p = _core.PipeInsertion6DParams()
         p.body = self.body_params(scene)
         p.obs_mode = OBS_MODES_6D[self.obs_mode]
+        p.distance_obs = DISTANCE_OBS_6D[self.distance_obs]
         p.decision_period_ticks = self.decision_period_ticks
         p.max_episode_steps = self.max_episode_steps
         p.max_action_force_n = self.max_action_force_n
@@ -154,11 +167,19 @@ class Env6DConfig:
 
 
 def observation_space_6d(config: Env6DConfig) -> spaces.Box:
-    pos_low, pos_high = [-POSITION_BOUND_M, 0.0], [POSITION_BOUND_M, POSITION_BOUND_M]
+    """The Box of `config`'s layout (module docstring) with the bounds each component can take."""
+    if config.distance_obs == "lateral":
+        pos_low, pos_high = [-POSITION_BOUND_M] * 3, [POSITION_BOUND_M] * 3
+    else:
+        pos_low, pos_high = [-POSITION_BOUND_M, 0.0], [POSITION_BOUND_M, POSITION_BOUND_M]
     tilt_low, tilt_high = [0.0, -1.0, -1.0], [math.pi, 1.0, 1.0]
     if config.obs_mode == "force":
         low = [-FORCE_BOUND_N] * 6 + pos_low + [-TORQUE_BOUND_N_M] * 3 + tilt_low
         high = [FORCE_BOUND_N] * 6 + pos_high + [TORQUE_BOUND_N_M] * 3 + tilt_high
+    elif config.obs_mode == "visual":
+        max_range = _core.VisualSensorParams().max_range_m
+        low = [0.0, 0.0, 0.0, 0.0] * _core.VISUAL_RAYS + pos_low + tilt_low
+        high = [1.0, 1.0, 1.0, max_range] * _core.VISUAL_RAYS + pos_high + tilt_high
     else:
         low, high = pos_low + tilt_low, pos_high + tilt_high
     return spaces.Box(np.array(low, dtype=np.float32), np.array(high, dtype=np.float32), dtype=np.float32)

@@ -6,6 +6,12 @@ GIL released, optional worker threads; SB3's auto-reset with ``terminal_observat
 observations, rewards, dones and infos included; deepcopy, pickle and ``get_state()`` / ``set_state()`` as plain
 JSON values). Each step's infos carry the single environment's keys: ``is_success``, ``contact_ticks``,
 ``max_depth_m``, ``num_contacts``, ``tilt_rad``, ``applied_force_n``, ``applied_torque_n_m``.
+
+A tick the 6-DOF pipe refuses (its speed guard, where a single environment's step raises ValueError) ends that
+environment's episode as truncated, the others step on: reward 0, the observation of the state before the step
+as ``terminal_observation``, and the info ``{"is_success": False, "tick_refused": <the message>,
+"TimeLimit.truncated": True}`` (the semantics of ``hapticsim.il.env_factory_6d.TickGuard6D`` on a single
+environment); the environment is then reset as after any episode end.
 """
 
 from __future__ import annotations
@@ -62,6 +68,8 @@ class PipeInsertion6DVecEnv(BatchVecEnv):
         check_action_6d(action, name=name)
 
     def _info(self, out: Any, i: int) -> dict[str, Any]:
+        if out.tick_refused[i]:
+            return {"is_success": False, "tick_refused": out.refusals[i]}  # TimeLimit.truncated: step_wait
         return info_from_step_6d(_Row(out, i), terminated=True, truncated=False)  # the terminal keys: step_wait
 
     def _check_start(self, value: Any, name: str) -> Start6D:

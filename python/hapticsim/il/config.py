@@ -410,9 +410,9 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
 
     raw_env = data.get("hapticsim")
     with at_key("hapticsim"):
-        task, raw_env = split_task(raw_env)  # task: 3d | 6d (hapticsim.il.env_factory_6d)
+        task, raw_env, settings_6d = split_task(raw_env)  # task: 3d | 6d (hapticsim.il.env_factory_6d)
         env = build(EnvConfig, raw_env if raw_env is not None else {})
-        check_task(task, env)
+        check_task(task, env, settings_6d)
     raw_guidance = data.get("guidance")
     with at_key("guidance"):
         guidance = build(GuidanceSettings, raw_guidance if raw_guidance is not None else {})
@@ -423,7 +423,7 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
                                   did_you_mean(override.behavior, behaviors).replace("unknown key",
                                                                                       "unknown behavior"))
     return StudyConfig(behaviors=behaviors, hapticsim=env, guidance=guidance, source=source,
-                       default_settings=default_settings, task=task)
+                       default_settings=default_settings, task=task, task_6d=settings_6d)
 
 
 def dump_config(config: StudyConfig) -> str:
@@ -432,7 +432,7 @@ def dump_config(config: StudyConfig) -> str:
     if config.default_settings is not None:
         data["default_settings"] = _settings_dict(config.default_settings)
     data["behaviors"] = {name: _settings_dict(s) for name, s in config.behaviors.items()}
-    data["hapticsim"] = task_section(config.task, config.hapticsim)
+    data["hapticsim"] = task_section(config.task, config.hapticsim, config.task_6d)
     data["guidance"] = dataclasses.asdict(config.guidance)
     header = ("# hapticsim study configuration (ML-Agents trainer format + hapticsim and guidance sections), "
               "written by dump_config\n")

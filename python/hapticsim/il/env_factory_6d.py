@@ -6,39 +6,42 @@ pipe, 6-D force + torque action, tilted starts). With ``task: 6d`` the section's
 fields the 6-DOF task shares (:data:`SHARED_FIELDS`: obs_mode ``force`` or ``position``, condition,
 decision_period_ticks, max_episode_steps, max_action_force_n, dt_s, friction_coefficient, the radii and the pad
 depth) and ``distance_obs``; a key the 6-DOF task does not use (the 3-DOF handle and contact-model parameters,
-the visual sensor, the outer and inner lengths) is refused, naming it. The 6-DOF-only parameters
-(``max_action_torque_n_m``, ``max_initial_tilt_rad``) keep :class:`~hapticsim.envs.pipe_insertion_6d.Env6DConfig`'s
-defaults. Groups: ``force`` (14 values, 15 with ``distance_obs: lateral``), ``rl`` (position: 5, 6 lateral)
-and ``force-baseline``; the visual groups are refused (no visual mode in the 6-DOF task).
+the outer and inner lengths) is refused, naming it. The 6-DOF-only parameters (:data:`ONLY_6D_FIELDS`:
+``max_action_torque_n_m``, ``max_initial_tilt_rad``) are set in the same section (:class:`Task6DSettings`,
+defaults :class:`~hapticsim.envs.pipe_insertion_6d.Env6DConfig`'s; a dumped configuration lists the ones that
+differ from the defaults, so the configurations and run hashes of before are unchanged); on a ``task: 3d``
+configuration they are refused, naming the key. Every group trains on the 6-DOF task: ``force`` and
+``force-baseline`` (14 values, 15 with ``distance_obs: lateral``), ``visual`` and ``visual-baseline`` (261, 262:
+the 3-DOF task's rays cast from the tilted pipe) and ``rl`` (position: 5, 6).
 
 A tick the 6-DOF pipe refuses (``PipeBody6Dof`` raises ValueError when a command would move a point of the pipe
-faster than its tunnelling bound, e.g. a pipe spun and tilted far outside the outer pipe by a policy's
-torques) ends the episode as truncated, with ``info["tick_refused"]`` holding the message (:class:`TickGuard6D`):
-an exploring policy must not stop a training run, and an evaluation counts it as a failed trial. The
-environment itself raising there is the environment's to change; this guard is for training and evaluation.
+faster than its tunnelling bound, e.g. a pipe spun and tilted far outside the outer pipe by a policy's torques)
+ends the episode as truncated, reward 0, the last observation, ``info["tick_refused"]`` holding the message and
+``is_success`` False: an exploring policy must not stop a training run, and an evaluation counts it as a failed
+trial. The batched VecEnv does it in C++ (``PipeInsertion6DTask::StepOrTruncate``, the other environments step
+on); a single environment raises, and :class:`TickGuard6D` gives it the same semantics.
 
 ``distance_obs: lateral`` (the guided setup's change 1) works as in the 3-DOF task: the scalar distance is
-replaced by the tip centre's y, z in the outer pipe's frame (:class:`LateralDistance6D`, from the environment's
-pose of the pipe), as the 6-DOF demonstrations record it (``lateral_offset_m``).
+replaced by the tip centre's y, z in the outer pipe's frame (the environment's own layout,
+``Env6DConfig.distance_obs``), as the 6-DOF demonstrations record it (``lateral_offset_m``).
 
 :func:`make_vec_env` builds the VecEnv of either task, for training (``hapticsim.il.train``) and evaluation
-(``hapticsim.eval``). Until the batched 6-DOF VecEnv exists, the 6-DOF one is :class:`SingleEnvs6DVecEnv`,
-SB3's DummyVecEnv over single environments (auto-reset, ``terminal_observation``, ``seed(s)`` giving env i
-the seed s + i at the next reset, as ``PipeInsertionVecEnv``). Its ``get_state``/``set_state`` hold the start
-generators only, not the episodes in progress (the 6-DOF environment has no state get/set yet): a 6-DOF run
-resumed from a checkpoint starts fresh episodes there (a :class:`EpisodesRestartWarning` says so), so it does
-not continue step for step as a 3-DOF run does. Swapping in the batched VecEnv is the one line marked in
-:func:`make_vec_env`.
+(``hapticsim.eval``): for the 6-DOF task the batched
+:class:`~hapticsim.envs.vec_env_6d.PipeInsertion6DVecEnv` (one C++ call per step; ``get_state``/``set_state``
+hold every episode in progress, so a checkpointed run resumes step for step as a 3-DOF one does).
+:class:`SingleEnvs6DVecEnv` is the same VecEnv over single environments (SB3's DummyVecEnv of
+:class:`TickGuard6D` environments, with the same state hooks): bit for bit the same observations, rewards, dones
+and infos (tests/py/test_train_6d.py trains a run through each and compares them).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import warnings
+import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -50,9 +53,9 @@ from hapticsim.envs.pipe_insertion_6d import Env6DConfig, PipeInsertion6DEnv, ch
 from hapticsim.errors import UsageError
 from hapticsim.il.structure import config_error, short_repr
 
-__all__ = ["SHARED_FIELDS", "TASKS", "EpisodesRestartWarning", "LateralDistance6D", "SingleEnvs6DVecEnv",
-           "Task6DConfig", "TickGuard6D", "check_task", "env_config_from_dict", "evaluation_config", "make_env_6d",
-           "make_vec_env", "observation_space_for", "split_task", "task_section", "training_env_config"]
+__all__ = ["ONLY_6D_FIELDS", "SHARED_FIELDS", "TASKS", "SingleEnvs6DVecEnv", "Task6DConfig", "Task6DSettings",
+           "TickGuard6D", "check_task", "env_config_from_dict", "evaluation_config", "make_env_6d", "make_vec_env",
+           "observation_space_for", "split_task", "task_section", "training_env_config"]
 
 TASK_3D, TASK_6D = "3d", "6d"
 TASKS = (TASK_3D, TASK_6D)
@@ -60,97 +63,133 @@ TASKS = (TASK_3D, TASK_6D)
 SHARED_FIELDS = ("obs_mode", "condition", "decision_period_ticks", "max_episode_steps", "max_action_force_n", "dt_s",
                  "friction_coefficient", "outer_bore_radius_m", "inner_outer_radius_m", "inner_wall_thickness_m",
                  "pad_depth_m")
-OBS_MODES_6D = ("force", "position")
+# Env6DConfig fields of the 6-DOF task alone, set in the hapticsim: section with task: 6d (Task6DSettings).
+ONLY_6D_FIELDS = ("max_action_torque_n_m", "max_initial_tilt_rad")
+OBS_MODES_6D = ("force", "visual", "position")
 DISTANCE_LAYOUTS = ("scalar", "lateral")
 _STATE_FORMAT = "hapticsim.single_envs_6d"
 
 
 @dataclass
 class Task6DConfig(Env6DConfig):
-    """The 6-DOF training environment: :class:`Env6DConfig` plus the distance layout (``distance_obs``:
-    "scalar", the environment's own, or "lateral", :class:`LateralDistance6D`)."""
-
-    distance_obs: str = "scalar"
-
-    def validate(self) -> None:
-        """ValueError naming the first bad field (the environment's fields checked by Env6DConfig itself)."""
-        if self.distance_obs not in DISTANCE_LAYOUTS:
-            raise ValueError(f"distance_obs: expected one of {list(DISTANCE_LAYOUTS)}, got {self.distance_obs!r}")
-        self.condition = self.env_config().condition  # validated and normalised there
-
-    @property
-    def obs_dim(self) -> int:
-        return super().obs_dim + (1 if self.distance_obs == "lateral" else 0)
+    """The 6-DOF training environment's configuration: :class:`Env6DConfig` tagged with its task (``to_dict``
+    records ``task: "6d"``, which :func:`env_config_from_dict` reads back)."""
 
     def to_dict(self) -> dict[str, Any]:
         """The fields and ``task: "6d"`` (what a run's manifest records; :func:`env_config_from_dict` reads it)."""
         return {**asdict(self), "task": TASK_6D}
 
     def env_config(self) -> Env6DConfig:
-        """The environment's own configuration (without the layout)."""
+        """The environment's own configuration (the same fields, untagged)."""
         return Env6DConfig(**{f.name: getattr(self, f.name) for f in dataclasses.fields(Env6DConfig)})
 
 
+def _default_6d(name: str) -> Any:
+    return Env6DConfig.__dataclass_fields__[name].default
+
+
+@dataclass
+class Task6DSettings:
+    """The 6-DOF-only keys of the ``hapticsim:`` section (``task: 6d``), mirroring the YAML; the defaults are
+    :class:`Env6DConfig`'s. :meth:`validate` names the key of a bad value."""
+
+    max_action_torque_n_m: float = _default_6d("max_action_torque_n_m")  # action 1.0 = this torque per axis (N m)
+    max_initial_tilt_rad: float = _default_6d("max_initial_tilt_rad")    # start tilt uniform in [0, this], < 10 deg
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """ValueError "<field>: ..." for a value Env6DConfig refuses."""
+        for name in ONLY_6D_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{name}: expected a finite number, got {short_repr(value)}")
+        Env6DConfig(**dataclasses.asdict(self))  # its ranges, naming the field
+
+    def non_defaults(self) -> dict[str, Any]:
+        """The keys set to another value than the default (what a dumped configuration writes)."""
+        return {name: getattr(self, name) for name in ONLY_6D_FIELDS if getattr(self, name) != _default_6d(name)}
+
+
 # ------------------------------------------------------------------------------------- configuration
-def split_task(raw: Any) -> tuple[str, Any]:
-    """(task, the rest of the ``hapticsim:`` section) of a raw section (a mapping or None); ConfigError
-    naming ``hapticsim.task`` for an unknown task, or the first key the 6-DOF task does not use."""
-    if not isinstance(raw, Mapping) or "task" not in raw:
-        return TASK_3D, raw
-    rest = {k: v for k, v in raw.items() if k != "task"}
-    task = raw["task"]
+def split_task(raw: Any) -> tuple[str, Any, Task6DSettings]:
+    """(task, the rest of the ``hapticsim:`` section, its 6-DOF-only settings) of a raw section (a mapping or
+    None); ConfigError naming the key for an unknown task, the first key the 6-DOF task does not use, a
+    6-DOF-only key on a 3-DOF configuration, or a bad 6-DOF-only value."""
+    task = raw.get("task", TASK_3D) if isinstance(raw, Mapping) else TASK_3D
     if task not in TASKS:
         raise config_error("task", f"expected one of {list(TASKS)}, got {short_repr(task)}")
+    if not isinstance(raw, Mapping):
+        return TASK_3D, raw, Task6DSettings()
+    only = {k: v for k, v in raw.items() if k in ONLY_6D_FIELDS}
+    rest = {k: v for k, v in raw.items() if k != "task" and k not in ONLY_6D_FIELDS}
+    if task == TASK_3D and only:
+        raise config_error(next(iter(only)), "a parameter of the 6-DOF task only: set task: 6d to use it")
+    try:
+        settings = Task6DSettings(**only)
+    except ValueError as exc:
+        name, sep, message = str(exc).partition(": ")
+        raise config_error(name if sep else "", message if sep else str(exc)) from None
+    if "task" not in raw:
+        return TASK_3D, raw, settings
     if task == TASK_6D:
         for key in rest:
             if isinstance(key, str) and key in EnvConfig.__dataclass_fields__ and key not in (*SHARED_FIELDS,
                                                                                               "distance_obs"):
                 raise config_error(key, "not a parameter of the 6-DOF task (task: 6d); it uses "
-                                        f"{', '.join((*SHARED_FIELDS, 'distance_obs'))}")
-    return str(task), rest
+                                        f"{', '.join((*SHARED_FIELDS, 'distance_obs', *ONLY_6D_FIELDS))}")
+    return str(task), rest, settings
 
 
-def check_task(task: str, env: EnvConfig) -> None:
-    """ConfigError naming the ``hapticsim:`` key when `env` does not make a valid environment of `task`."""
+def check_task(task: str, env: EnvConfig, settings_6d: Task6DSettings | None = None) -> None:
+    """ConfigError naming the ``hapticsim:`` key when `env` (and `settings_6d`) do not make a valid environment
+    of `task`."""
     if task != TASK_6D:
         return
     if env.obs_mode not in OBS_MODES_6D:
         raise config_error("obs_mode", f"the 6-DOF task (task: 6d) observes {' or '.join(OBS_MODES_6D)}, "
                                        f"not {env.obs_mode!r}")
     try:
-        _task_6d(env)
+        _task_6d(env, settings_6d=settings_6d)
     except ValueError as exc:
         name, sep, rest = str(exc).partition(": ")
         raise config_error(name if sep else "", rest if sep else str(exc)) from None
 
 
-def task_section(task: str, env: EnvConfig) -> dict[str, Any]:
+def task_section(task: str, env: EnvConfig, settings_6d: Task6DSettings | None = None) -> dict[str, Any]:
     """The ``hapticsim:`` section to write for (task, env): EnvConfig's fields for the 3-DOF task (no ``task``
-    key, so its configurations dump as before); ``task: 6d`` and the fields the 6-DOF task uses for it."""
+    key, so its configurations dump as before); ``task: 6d``, the fields the 6-DOF task uses and the 6-DOF-only
+    settings that differ from their defaults for it."""
     section = env.to_dict()
     if task == TASK_6D:
-        section = {"task": TASK_6D, **{k: v for k, v in section.items() if k in (*SHARED_FIELDS, "distance_obs")}}
+        section = {"task": TASK_6D, **{k: v for k, v in section.items() if k in (*SHARED_FIELDS, "distance_obs")},
+                   **(settings_6d or Task6DSettings()).non_defaults()}
     return section
 
 
-def _task_6d(env: EnvConfig, obs_mode: str | None = None) -> Task6DConfig:
+def _task_6d(env: EnvConfig, obs_mode: str | None = None, settings_6d: Task6DSettings | None = None
+             ) -> Task6DConfig:
     values = {name: getattr(env, name) for name in SHARED_FIELDS}
     if obs_mode is not None:
         values["obs_mode"] = obs_mode
-    return Task6DConfig(**values, distance_obs=env.distance_obs)
+    return Task6DConfig(**values, distance_obs=env.distance_obs,
+                        **dataclasses.asdict(settings_6d or Task6DSettings()))
 
 
-def training_env_config(task: str, env: EnvConfig) -> EnvConfig | Task6DConfig:
+def training_env_config(task: str, env: EnvConfig, settings_6d: Task6DSettings | None = None
+                        ) -> EnvConfig | Task6DConfig:
     """The environment configuration a run of `task` trains on: `env` itself for the 3-DOF task, its shared
-    fields as a :class:`Task6DConfig` for the 6-DOF one (UsageError for an observation mode it lacks)."""
+    fields and `settings_6d` (default: the defaults) as a :class:`Task6DConfig` for the 6-DOF one (UsageError
+    for an observation mode it lacks)."""
     if task == TASK_3D:
         return env
     if task != TASK_6D:
         raise UsageError(f"task: expected one of {list(TASKS)}, got {task!r}")
     if env.obs_mode not in OBS_MODES_6D:
-        raise UsageError(f"the 6-DOF task (task: 6d) has no {env.obs_mode!r} observations: train the force, rl or "
-                         "force-baseline group")
-    return _task_6d(env)
+        raise UsageError(f"the 6-DOF task (task: 6d) has no {env.obs_mode!r} observations: it observes "
+                         f"{', '.join(OBS_MODES_6D)}")
+    return _task_6d(env, settings_6d=settings_6d)
 
 
 def env_config_from_dict(values: Mapping[str, Any]) -> EnvConfig | Task6DConfig:
@@ -164,7 +203,7 @@ def env_config_from_dict(values: Mapping[str, Any]) -> EnvConfig | Task6DConfig:
 def observation_space_for(config: EnvConfig | Task6DConfig) -> spaces.Box:
     """The observation space of a training environment of `config`."""
     if isinstance(config, Task6DConfig):
-        return _observation_space_6d(config)
+        return observation_space_6d(config)
     from hapticsim.envs.pipe_insertion import observation_space
 
     return observation_space(config)
@@ -178,7 +217,9 @@ def evaluation_config(policy: Any, base: EnvConfig | Task6DConfig, task: str | N
     from `base`."""
     recorded = _manifest_env_config(getattr(policy, "path", None))
     if isinstance(recorded, Task6DConfig) or (recorded is None and (task == TASK_6D or isinstance(base, Task6DConfig))):
-        config = base if isinstance(base, Task6DConfig) else _task_6d(base, obs_mode=_mode_6d(base.obs_mode))
+        recorded_6d = (Task6DSettings(**{k: getattr(recorded, k) for k in ONLY_6D_FIELDS})
+                       if isinstance(recorded, Task6DConfig) else None)  # the run's torque scale and tilts
+        config = base if isinstance(base, Task6DConfig) else _task_6d(base, _mode_6d(base.obs_mode), recorded_6d)
         for obs_mode in OBS_MODES_6D:
             for distance_obs in DISTANCE_LAYOUTS:
                 candidate = dataclasses.replace(config, obs_mode=obs_mode, distance_obs=distance_obs)
@@ -214,37 +255,6 @@ def _manifest_env_config(model_path: Any) -> EnvConfig | Task6DConfig | None:
 
 
 # ------------------------------------------------------------------------------------- environments
-def _observation_space_6d(config: Task6DConfig) -> spaces.Box:
-    space = observation_space_6d(config.env_config())
-    if config.distance_obs != "lateral":
-        return space
-    column = _distance_column(config.obs_mode)
-    low = np.concatenate([space.low[:column], [-1000.0, -1000.0], space.low[column + 1:]]).astype(np.float32)
-    high = np.concatenate([space.high[:column], [1000.0, 1000.0], space.high[column + 1:]]).astype(np.float32)
-    return spaces.Box(low, high, dtype=np.float32)
-
-
-def _distance_column(obs_mode: str) -> int:
-    """Index of the scalar distance in a 6-DOF observation (force: after F_normal, F_friction, depth)."""
-    return 1 if obs_mode == "position" else 7
-
-
-class LateralDistance6D(gym.ObservationWrapper[np.ndarray, np.ndarray, np.ndarray]):
-    """A PipeInsertion6DEnv whose scalar distance is replaced by the tip centre's y, z in the outer pipe's
-    frame (m; from the environment's pose of the pipe, float64 cast to float32): force 15, position 6 values."""
-
-    def __init__(self, env: gym.Env[np.ndarray, np.ndarray], config: Task6DConfig) -> None:
-        super().__init__(env)
-        self._column = _distance_column(config.obs_mode)
-        self.observation_space = _observation_space_6d(config)
-
-    def observation(self, observation: np.ndarray) -> np.ndarray:
-        tip = np.asarray(self.env.unwrapped.tip_in_outer_frame(), dtype=np.float64)  # type: ignore[attr-defined]
-        out: np.ndarray = np.concatenate([observation[:self._column], tip[1:3].astype(np.float32),
-                                          observation[self._column + 1:]]).astype(np.float32)
-        return out
-
-
 class TickGuard6D(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
     """Ends an episode as truncated when the 6-DOF pipe refuses a tick (module docstring): the last observation,
     reward 0, ``info["tick_refused"]`` = the message, ``is_success`` False. Bad actions (wrong shape, NaN) are
@@ -279,23 +289,21 @@ class TickGuard6D(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
         self._last_obs = obs
         return obs, float(reward), bool(terminated), bool(truncated), info
 
-
-def make_env_6d(config: Task6DConfig) -> gym.Env[np.ndarray, np.ndarray]:
-    """One 6-DOF training environment of `config`: the environment, :class:`TickGuard6D`, and the lateral
-    layout when it asks for it."""
-    env: gym.Env[np.ndarray, np.ndarray] = TickGuard6D(PipeInsertion6DEnv(config=config.env_config()))
-    if config.distance_obs == "lateral":
-        return LateralDistance6D(env, config)
-    return env
+    def resume(self) -> None:
+        """After the environment's ``set_state``: its episode goes on from the state set."""
+        self._last_obs = self.env.unwrapped.observe()  # type: ignore[attr-defined]
+        self._refused = False
 
 
-class EpisodesRestartWarning(UserWarning):
-    """A 6-DOF VecEnv's state was set: its episodes in progress restart (module docstring)."""
+def make_env_6d(config: Task6DConfig) -> TickGuard6D:
+    """One 6-DOF training environment of `config`: the environment (its layout included) in :class:`TickGuard6D`."""
+    return TickGuard6D(PipeInsertion6DEnv(config=config.env_config()))
 
 
 class SingleEnvs6DVecEnv(DummyVecEnv):
-    """``num_envs`` 6-DOF environments of `config` stepped one after the other (SB3's DummyVecEnv), with the
-    state hooks training checkpoints use (module docstring: the episodes in progress are not part of it)."""
+    """``num_envs`` 6-DOF environments of `config` stepped one after the other (SB3's DummyVecEnv of
+    :func:`make_env_6d` environments), with the state hooks training checkpoints use: bit for bit the
+    batched VecEnv's behaviour (module docstring)."""
 
     def __init__(self, num_envs: int, config: Task6DConfig) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
@@ -308,39 +316,69 @@ class SingleEnvs6DVecEnv(DummyVecEnv):
         """Each environment's start generator (gymnasium's np_random)."""
         return [env.unwrapped.np_random for env in self.envs]
 
+    @property
+    def _guards(self) -> list[TickGuard6D]:
+        return cast(list[TickGuard6D], self.envs)
+
+    @property
+    def _singles(self) -> list[PipeInsertion6DEnv]:
+        return [cast(PipeInsertion6DEnv, env.unwrapped) for env in self.envs]
+
     def get_state(self) -> dict[str, Any]:
-        """Plain JSON: the start generators' states (not the episodes in progress)."""
-        return {"format": _STATE_FORMAT, "version": 1, "num_envs": self.num_envs,
-                "config": self.config.to_dict(), "rngs": [g.bit_generator.state for g in self._rngs]}
+        """Plain JSON: every environment's ``get_state()`` (its episode part-way, its generator), the seeds and
+        options pending for the next reset() and the pending actions."""
+        for i, options in enumerate(self._options):
+            if options:
+                raise ValueError(f"options[{i}]: reset options are pending ({sorted(options)}); a state holds none")
+        return {"format": _STATE_FORMAT, "version": 2, "num_envs": self.num_envs,
+                "config": self.config.to_dict(), "envs": [env.get_state() for env in self._singles],
+                "seeds": [None if s is None else int(s) for s in self._seeds],
+                "actions": None if getattr(self, "actions", None) is None
+                else np.asarray(self.actions, dtype=np.float64).tolist()}
 
     def set_state(self, state: Mapping[str, Any]) -> None:
-        """Restore :meth:`get_state`'s generators and start fresh episodes from them (EpisodesRestartWarning);
-        ValueError naming the key when `state` is not one of this VecEnv's."""
-        if not isinstance(state, Mapping) or state.get("format") != _STATE_FORMAT or state.get("version") != 1:
-            raise ValueError(f"state: not a {_STATE_FORMAT} state of version 1")
+        """Continue from a :meth:`get_state` state, every episode where it was; ValueError naming the key when
+        `state` is not one of this VecEnv's (nothing changed then)."""
+        if not isinstance(state, Mapping) or state.get("format") != _STATE_FORMAT or state.get("version") != 2:
+            raise ValueError(f"state: not a {_STATE_FORMAT} state of version 2")
         if state.get("num_envs") != self.num_envs:
             raise ValueError(f"state.num_envs: {short_repr(state.get('num_envs'))}, this VecEnv has {self.num_envs}")
         if state.get("config") != self.config.to_dict():
             raise ValueError("state.config: another environment configuration than this VecEnv's")
-        rngs = state.get("rngs")
-        if not isinstance(rngs, list) or len(rngs) != self.num_envs:
-            raise ValueError(f"state.rngs: expected {self.num_envs} generator states")
-        for generator, saved in zip(self._rngs, rngs, strict=True):
-            generator.bit_generator.state = saved
-        self._reset_seeds()
-        self.reset()
-        warnings.warn("the 6-DOF environments start fresh episodes here: their episodes in progress are not part "
-                      "of a checkpoint until the batched 6-DOF VecEnv with state get/set replaces "
-                      "SingleEnvs6DVecEnv", EpisodesRestartWarning, stacklevel=2)
+        for key in ("envs", "seeds"):
+            if not isinstance(state.get(key), list) or len(state[key]) != self.num_envs:
+                raise ValueError(f"state.{key}: expected {self.num_envs} entries")
+        for i, seed in enumerate(state["seeds"]):
+            if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+                raise ValueError(f"state.seeds[{i}]: expected an integer or None, got {seed!r}")
+        actions = None
+        if state.get("actions") is not None:
+            actions = np.asarray(state["actions"], dtype=np.float64)
+            if actions.shape != (self.num_envs, 6) or not np.all(np.isfinite(actions)):
+                raise ValueError(f"state.actions: expected ({self.num_envs}, 6) finite numbers or None")
+        backups = [env.get_state() for env in self._singles]
+        try:
+            for env, saved in zip(self._singles, state["envs"], strict=True):
+                env.set_state(saved)
+        except ValueError:
+            for env, saved in zip(self._singles, backups, strict=True):
+                env.set_state(saved)
+            raise
+        for i, guard in enumerate(self._guards):
+            guard.resume()
+            self._save_obs(i, guard.unwrapped.observe())  # type: ignore[attr-defined]
+        self._seeds = list(state["seeds"])
+        if actions is not None:
+            self.actions = actions
 
 
 def make_vec_env(num_envs: int, config: EnvConfig | Task6DConfig, num_threads: int = 1) -> Any:
-    """The VecEnv of `config`'s task: ``PipeInsertionVecEnv`` for an EnvConfig, the 6-DOF VecEnv for a
+    """The VecEnv of `config`'s task: ``PipeInsertionVecEnv`` for an EnvConfig, ``PipeInsertion6DVecEnv`` for a
     :class:`Task6DConfig` (typed Any: train and evaluate use the two through the same interface)."""
     if isinstance(config, Task6DConfig):
-        # Swap for the batched 6-DOF VecEnv here (same interface as PipeInsertionVecEnv; the lateral layout
-        # needs LateralDistance6D's columns there too).
-        return SingleEnvs6DVecEnv(num_envs, config)
+        from hapticsim.envs.vec_env_6d import PipeInsertion6DVecEnv
+
+        return PipeInsertion6DVecEnv(num_envs, config=config.env_config(), num_threads=num_threads)
     from hapticsim.envs.vec_env import PipeInsertionVecEnv
 
     return PipeInsertionVecEnv(num_envs, config=config, num_threads=num_threads)

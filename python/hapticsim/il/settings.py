@@ -15,6 +15,7 @@ from typing import Any
 
 from hapticsim.envs.config import EnvConfig
 from hapticsim.errors import UsageError
+from hapticsim.il.env_factory_6d import Task6DSettings
 from hapticsim.il.structure import (
     ConfigError,
     at_key,
@@ -388,6 +389,8 @@ class StudyConfig:
     source: Path | None = field(default=None, compare=False)  # the file it was read from, if any
     default_settings: TrainerSettings | None = None  # ML-Agents' default_settings (already merged into behaviors)
     task: str = "3d"  # hapticsim.task: "3d" (the paper's task) | "6d" (hapticsim.il.env_factory_6d)
+    # the hapticsim: section's 6-DOF-only keys (task: 6d; their defaults otherwise)
+    task_6d: Task6DSettings = field(default_factory=Task6DSettings)
 
     def group_behavior(self, group: str) -> str | None:
         """The behavior name ``group``'s runs use: ``guidance.groups.<group>.behavior`` if given, else the

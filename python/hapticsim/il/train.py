@@ -554,7 +554,8 @@ def _train_run(config: StudyConfig, group: str, demo_paths: Sequence[Path] | Pat
     if total <= 0:
         raise UsageError(f"total_steps must be positive, got {total}")
     out_dir = Path(out_dir)
-    env_config = training_env_config(config.task, dataclasses.replace(config.hapticsim, obs_mode=spec.obs_mode))
+    env_config = training_env_config(config.task, dataclasses.replace(config.hapticsim, obs_mode=spec.obs_mode),
+                                     config.task_6d)
 
     demo_obs = demo_actions = None
     if spec.demos:

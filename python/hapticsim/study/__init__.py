@@ -1,7 +1,8 @@
 """The whole study as one function (``hapticsim-train reproduce``): the paper's Sec. 5 end to end.
 
 For a preset, ``reproduce`` (1) collects demonstrations for the force and the visual group with the
-simulated expert operators (separate operators per group, as the paper's 20 + 20 human demonstrations), (2)
+simulated expert operators (separate operators per group, as the paper's 20 + 20 human demonstrations; the
+6-DOF operator's 6-DOF demonstrations for a ``task: 6d`` configuration), (2)
 trains one agent per demonstration of each group (GAIL + BC + PPO, "trained the agent with each data sample
 respectively") plus the RL baseline (position observations, no demonstrations) and the force and visual
 baselines (same observations, PPO only), on a local process pool or a Ray cluster
@@ -151,8 +152,9 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
         log(f"[1/4] collecting {p.demos_per_group} demonstrations per group")
         demos: dict[str, list[Path]] = {}
         for k, group in enumerate(DEMO_GROUPS):
+            # the configuration's task: the 6-DOF operator records 6-DOF demonstrations for task: 6d
             demos[group] = collect(store / "demos" / group, demos=p.demos_per_group, condition=1,
-                                   seed=seed + 1000 * k, poor=p.poor, progress=False)
+                                   seed=seed + 1000 * k, poor=p.poor, progress=False, task=config.task)
 
         specs: list[RunSpec] = []
         group_of: dict[str, str] = {}
