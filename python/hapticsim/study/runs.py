@@ -276,7 +276,13 @@ def eval_job(run_dir: str, env_config: dict[str, Any], condition: int, trials: i
     from hapticsim.envs.config import EnvConfig
     from hapticsim.eval.evaluate import evaluate_policy, load_policy
 
+    from hapticsim.il.env_factory_6d import Task6DConfig, evaluation_config
+
     torch.set_num_threads(cpus)
     policy = load_policy(run_dir, deterministic=deterministic)
-    result = evaluate_policy(policy, EnvConfig(**env_config), condition=condition, trials=trials, seed=seed)
+    env: EnvConfig | Task6DConfig = EnvConfig(**env_config)
+    recorded = evaluation_config(policy, env)
+    if isinstance(recorded, Task6DConfig):  # a run of the 6-DOF task: its environment, the policy's layout
+        env = recorded
+    result = evaluate_policy(policy, env, condition=condition, trials=trials, seed=seed)
     return {**result.to_dict(), "deterministic": policy.deterministic}
