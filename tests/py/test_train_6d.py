@@ -21,6 +21,7 @@ from hapticsim.cli import main
 from hapticsim.envs.vec_env_6d import PipeInsertion6DVecEnv
 from hapticsim.il.config import ConfigError, dump_config, load_config, load_config_text
 from hapticsim.il.env_factory_6d import (
+    EpisodesRestartWarning,
     SingleEnvs6DVecEnv,
     Task6DConfig,
     Task6DSettings,
@@ -151,6 +152,20 @@ def test_training_environment_of_the_6d_task() -> None:
     fresh = make_vec_env(2, env_config)
     fresh.seed(5)
     assert np.array_equal(fresh.reset(), first)  # env i starts from seed + i, as PipeInsertionVecEnv
+    # a checkpoint of before the batched VecEnv (the start generators only) resumes with fresh episodes
+    generators = [np.random.default_rng(7 + i) for i in range(2)]
+    legacy = {"format": "hapticsim.single_envs_6d", "version": 1, "num_envs": 2, "config": env_config.to_dict(),
+              "rngs": [g.bit_generator.state for g in generators]}
+    with pytest.warns(EpisodesRestartWarning, match="fresh episodes"):
+        fresh.set_state(json.loads(json.dumps(legacy)))
+    expected = SingleEnvs6DVecEnv(2, env_config)  # the same generators, fresh episodes
+    for env, saved in zip(expected.envs, legacy["rngs"], strict=True):
+        rng = np.random.default_rng()
+        rng.bit_generator.state = saved
+        env.unwrapped.np_random = rng
+    assert np.array_equal(np.asarray(fresh.get_state()["obs"], dtype=np.float32), expected.reset())
+    with pytest.raises(ValueError, match="state.config"):
+        fresh.set_state({**legacy, "config": {**legacy["config"], "pad_depth_m": 0.4}})
 
 
 def test_cli_train_and_evaluate_6d(setup: tuple[Path, Path], tmp_path: Path,

@@ -26,9 +26,11 @@ replaced by the tip centre's y, z in the outer pipe's frame (the environment's o
 ``Env6DConfig.distance_obs``), as the 6-DOF demonstrations record it (``lateral_offset_m``).
 
 :func:`make_vec_env` builds the VecEnv of either task, for training (``hapticsim.il.train``) and evaluation
-(``hapticsim.eval``): for the 6-DOF task the batched
+(``hapticsim.eval``): for the 6-DOF task :class:`TrainingVecEnv6D`, the batched
 :class:`~hapticsim.envs.vec_env_6d.PipeInsertion6DVecEnv` (one C++ call per step; ``get_state``/``set_state``
-hold every episode in progress, so a checkpointed run resumes step for step as a 3-DOF one does).
+hold every episode in progress, so a checkpointed run resumes step for step as a 3-DOF one does; a checkpoint
+written before it, which held the start generators only, still resumes, its episodes restarting with an
+:class:`EpisodesRestartWarning`).
 :class:`SingleEnvs6DVecEnv` is the same VecEnv over single environments (SB3's DummyVecEnv of
 :class:`TickGuard6D` environments, with the same state hooks): bit for bit the same observations, rewards, dones
 and infos (tests/py/test_train_6d.py trains a run through each and compares them).
@@ -38,6 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -50,12 +53,14 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from hapticsim.envs.config import EnvConfig
 from hapticsim.envs.pipe_insertion_6d import Env6DConfig, PipeInsertion6DEnv, check_action_6d, observation_space_6d
+from hapticsim.envs.vec_env_6d import PipeInsertion6DVecEnv
 from hapticsim.errors import UsageError
 from hapticsim.il.structure import config_error, short_repr
 
-__all__ = ["ONLY_6D_FIELDS", "SHARED_FIELDS", "TASKS", "SingleEnvs6DVecEnv", "Task6DConfig", "Task6DSettings",
-           "TickGuard6D", "check_task", "env_config_from_dict", "evaluation_config", "make_env_6d", "make_vec_env",
-           "observation_space_for", "split_task", "task_section", "training_env_config"]
+__all__ = ["ONLY_6D_FIELDS", "SHARED_FIELDS", "TASKS", "EpisodesRestartWarning", "SingleEnvs6DVecEnv", "Task6DConfig",
+           "Task6DSettings", "TickGuard6D", "TrainingVecEnv6D", "check_task", "env_config_from_dict",
+           "evaluation_config", "make_env_6d", "make_vec_env", "observation_space_for", "split_task", "task_section",
+           "training_env_config"]
 
 TASK_3D, TASK_6D = "3d", "6d"
 TASKS = (TASK_3D, TASK_6D)
@@ -372,13 +377,45 @@ class SingleEnvs6DVecEnv(DummyVecEnv):
             self.actions = actions
 
 
-def make_vec_env(num_envs: int, config: EnvConfig | Task6DConfig, num_threads: int = 1) -> Any:
-    """The VecEnv of `config`'s task: ``PipeInsertionVecEnv`` for an EnvConfig, ``PipeInsertion6DVecEnv`` for a
-    :class:`Task6DConfig` (typed Any: train and evaluate use the two through the same interface)."""
-    if isinstance(config, Task6DConfig):
-        from hapticsim.envs.vec_env_6d import PipeInsertion6DVecEnv
+class EpisodesRestartWarning(UserWarning):
+    """A checkpoint of a 6-DOF run written before the batched VecEnv was resumed: its state holds the start
+    generators only (SingleEnvs6DVecEnv's state version 1), so the episodes in progress restart there."""
 
-        return PipeInsertion6DVecEnv(num_envs, config=config.env_config(), num_threads=num_threads)
+
+class TrainingVecEnv6D(PipeInsertion6DVecEnv):
+    """The 6-DOF training and evaluation VecEnv: :class:`PipeInsertion6DVecEnv`, whose ``set_state`` also takes
+    the state the 6-DOF checkpoints of before held (version 1 of :class:`SingleEnvs6DVecEnv`'s: the start
+    generators, not the episodes), restoring the generators and starting fresh episodes from them with an
+    :class:`EpisodesRestartWarning`, as those runs resumed then."""
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        if not (isinstance(state, Mapping) and state.get("format") == _STATE_FORMAT and state.get("version") == 1):
+            super().set_state(state)
+            return
+        if state.get("num_envs") != self.num_envs:
+            raise ValueError(f"state.num_envs: {short_repr(state.get('num_envs'))}, this VecEnv has {self.num_envs}")
+        config = state.get("config")
+        if not isinstance(config, Mapping) or {k: v for k, v in config.items() if k != "task"} != self.config.to_dict():
+            raise ValueError("state.config: another environment configuration than this VecEnv's")
+        rngs = state.get("rngs")
+        if not isinstance(rngs, list) or len(rngs) != self.num_envs:
+            raise ValueError(f"state.rngs: expected {self.num_envs} generator states")
+        generators = [np.random.Generator(np.random.PCG64()) for _ in rngs]
+        for generator, saved in zip(generators, rngs, strict=True):
+            generator.bit_generator.state = saved
+        self._rngs = generators
+        self._reset_seeds()
+        self.reset()
+        warnings.warn("a 6-DOF checkpoint written before the batched VecEnv: its episodes in progress are not in "
+                      "it, the environments start fresh episodes here", EpisodesRestartWarning, stacklevel=2)
+
+
+def make_vec_env(num_envs: int, config: EnvConfig | Task6DConfig, num_threads: int = 1) -> Any:
+    """The VecEnv of `config`'s task: ``PipeInsertionVecEnv`` for an EnvConfig, :class:`TrainingVecEnv6D` (the
+    batched ``PipeInsertion6DVecEnv``) for a :class:`Task6DConfig` (typed Any: train and evaluate use the two
+    through the same interface)."""
+    if isinstance(config, Task6DConfig):
+        return TrainingVecEnv6D(num_envs, config=config.env_config(), num_threads=num_threads)
     from hapticsim.envs.vec_env import PipeInsertionVecEnv
 
     return PipeInsertionVecEnv(num_envs, config=config, num_threads=num_threads)

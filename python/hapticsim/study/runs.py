@@ -275,7 +275,6 @@ def eval_job(run_dir: str, env_config: dict[str, Any], condition: int, trials: i
 
     from hapticsim.envs.config import EnvConfig
     from hapticsim.eval.evaluate import evaluate_policy, load_policy
-
     from hapticsim.il.env_factory_6d import Task6DConfig, evaluation_config
 
     torch.set_num_threads(cpus)
