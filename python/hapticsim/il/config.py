@@ -12,7 +12,8 @@ An ML-Agents trainer configuration file is accepted as is::
           gail: {strength: 0.01, gamma: 0.99, demo_path: demos/, use_actions: true}
         behavioral_cloning: {demo_path: demos/, strength: 1.0, steps: 10000}
         max_steps: 5000000
-    hapticsim:            # EnvConfig fields (hapticsim.envs.config), SI units
+    hapticsim:            # EnvConfig fields (hapticsim.envs.config), SI units; task: 6d and the 6-DOF-only keys
+                          # (hapticsim.il.env_factory_6d) for the 6-DOF task
       obs_mode: force
       condition: 1
     guidance:             # hapticsim's extension (GuidanceSettings): DIL initialisation before PPO
