@@ -12,7 +12,8 @@ An ML-Agents trainer configuration file is accepted as is::
           gail: {strength: 0.01, gamma: 0.99, demo_path: demos/, use_actions: true}
         behavioral_cloning: {demo_path: demos/, strength: 1.0, steps: 10000}
         max_steps: 5000000
-    hapticsim:            # EnvConfig fields (hapticsim.envs.config), SI units
+    hapticsim:            # EnvConfig fields (hapticsim.envs.config), SI units; task: 6d and the 6-DOF-only keys
+                          # (hapticsim.il.env_factory_6d) for the 6-DOF task
       obs_mode: force
       condition: 1
     guidance:             # hapticsim's extension (GuidanceSettings): DIL initialisation before PPO
@@ -414,9 +415,9 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
 
     raw_env = data.get("hapticsim")
     with at_key("hapticsim"):
-        task, raw_env = split_task(raw_env)  # task: 3d | 6d (hapticsim.il.env_factory_6d)
+        task, raw_env, settings_6d = split_task(raw_env)  # task: 3d | 6d (hapticsim.il.env_factory_6d)
         env = build(EnvConfig, raw_env if raw_env is not None else {})
-        check_task(task, env)
+        check_task(task, env, settings_6d)
     raw_guidance = data.get("guidance")
     with at_key("guidance"):
         guidance = build(GuidanceSettings, raw_guidance if raw_guidance is not None else {})
@@ -430,7 +431,7 @@ def _parse(text: str, source: Path | None) -> StudyConfig:
                                   did_you_mean(override.behavior, behaviors).replace("unknown key",
                                                                                       "unknown behavior"))
     return StudyConfig(behaviors=behaviors, hapticsim=env, guidance=guidance, source=source,
-                       default_settings=default_settings, task=task, study=study)
+                       default_settings=default_settings, task=task, task_6d=settings_6d, study=study)
 
 
 def dump_config(config: StudyConfig) -> str:
@@ -439,7 +440,7 @@ def dump_config(config: StudyConfig) -> str:
     if config.default_settings is not None:
         data["default_settings"] = _settings_dict(config.default_settings)
     data["behaviors"] = {name: _settings_dict(s) for name, s in config.behaviors.items()}
-    data["hapticsim"] = task_section(config.task, config.hapticsim)
+    data["hapticsim"] = task_section(config.task, config.hapticsim, config.task_6d)
     data["guidance"] = dataclasses.asdict(config.guidance)
     if config.study != StudySettings():  # only when set: the text (so run ids) of other configurations unchanged
         data["study"] = dataclasses.asdict(config.study)
