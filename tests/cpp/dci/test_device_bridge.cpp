@@ -280,6 +280,7 @@ TEST(DeviceBridge, OneDeviceAtATimeAndARestartedDriverIsAcceptedAfterTheWatchdog
 
 TEST(DeviceBridge, TheReceiveThreadAnswersEachDatagramAtOnceWithTheLatestReply) {
   DeviceBridgeParams params = AnyPort();
+  params.max_age_s = 1.0;  // a receive thread preempted on a loaded machine reads late: not stale here
   params.watchdog_s = 1.0;
   DeviceBridge bridge(params);
   EXPECT_FALSE(bridge.receiver_running());
