@@ -459,3 +459,24 @@ def test_hand_written_ppo_gradients_equal_autograd(n_heads: int) -> None:
     for name, ref in reference.items():
         assert float(ref.abs().max()) > 0.0, name
         assert torch.equal(hand[name], ref), name  # the same operations in the same order: the same bits
+
+
+def test_batch_running_mean_std_is_sb3s_bit_for_bit() -> None:
+    """TrainingVecNormalize's observation statistics (BatchRunningMeanStd, np.mean's and np.var's ufunc calls
+    without their Python layers) equal SB3's RunningMeanStd exactly over many batches of very different scales;
+    other inputs (float64, one row) go through SB3's own update."""
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+    from hapticsim.il.rollout import BatchRunningMeanStd, TrainingVecNormalize
+
+    rng = np.random.default_rng(3)
+    ref, fast = RunningMeanStd(shape=(9,)), BatchRunningMeanStd(shape=(9,))
+    for i in range(2000):
+        rows = 1 + i % 7
+        x = rng.normal(size=(rows, 9)) * rng.uniform(1e-3, 1e3, size=9) + rng.normal(size=9) * 50
+        x = x.astype(np.float64 if i % 13 == 0 else np.float32)
+        ref.update(x)
+        fast.update(x)
+    assert np.array_equal(ref.mean, fast.mean) and np.array_equal(ref.var, fast.var) and ref.count == fast.count
+    venv = TrainingVecNormalize(PipeInsertionVecEnv(2, condition=1), norm_obs=True, norm_reward=False)
+    assert type(venv.obs_rms) is BatchRunningMeanStd and venv.obs_rms.count == RunningMeanStd().count

@@ -14,8 +14,29 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, unwrap_vec_normalize
 
-__all__ = ["MultiSignalRolloutBuffer", "MultiSignalRolloutBufferSamples", "RolloutRecorder", "TrainingVecNormalize",
-           "check_time_horizon", "gae", "trajectory_cuts"]
+__all__ = ["BatchRunningMeanStd", "MultiSignalRolloutBuffer", "MultiSignalRolloutBufferSamples", "RolloutRecorder",
+           "TrainingVecNormalize", "check_time_horizon", "gae", "trajectory_cuts"]
+
+
+class BatchRunningMeanStd(RunningMeanStd):
+    """SB3's ``RunningMeanStd`` whose ``update`` computes a float32 (N, D) batch's mean and variance with the
+    ufunc calls ``np.mean`` and ``np.var`` make (numpy's ``_methods._mean`` and ``_var``: sums over the rows,
+    division by the ``intp`` count into the float32 result, squared deviations from the kept-dims mean), so
+    the same bits, without their Python layers (about half of the normaliser's cost per vector step); then
+    SB3's ``update_from_moments``. Anything else goes to SB3's ``update``."""
+
+    def update(self, arr: np.ndarray) -> None:
+        if not (type(arr) is np.ndarray and arr.ndim == 2 and arr.dtype == np.float32 and arr.shape[0] > 0):
+            super().update(arr)
+            return
+        count = np.intp(arr.shape[0])
+        mean = np.add.reduce(arr, axis=0, keepdims=True)  # np.mean's sums and division (np.var's centre too)
+        np.true_divide(mean, count, out=mean, casting="unsafe")
+        dev = arr - mean
+        np.multiply(dev, dev, out=dev)
+        var = np.add.reduce(dev, axis=0)
+        np.true_divide(var, count, out=var, casting="unsafe")
+        self.update_from_moments(mean[0], var, arr.shape[0])
 
 
 class TrainingVecNormalize(VecNormalize):
@@ -23,9 +44,17 @@ class TrainingVecNormalize(VecNormalize):
 
     ``normalize_obs`` skips the defensive deep copy of an array (the normalisation builds a new array
     anyway); with ``norm_reward=False`` the discounted-return statistics (``returns``, ``ret_rms``), which
-    only reward normalisation reads, are not updated: they keep their initial values. Everything else,
-    ``obs_rms`` included, is SB3's code.
+    only reward normalisation reads, are not updated: they keep their initial values; the observation
+    statistics are a :class:`BatchRunningMeanStd` (the same values as SB3's). Everything else is SB3's code.
     """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        old: Any = self.obs_rms
+        if type(old) is RunningMeanStd:  # Box observations (a dict of them otherwise: left as SB3 builds it)
+            rms = BatchRunningMeanStd(shape=old.mean.shape)
+            rms.mean, rms.var, rms.count = old.mean, old.var, old.count
+            self.obs_rms = rms  # type: ignore[assignment]  # as SB3 assigns it (declared from its dict branch)
 
     def normalize_obs(self, obs: Any) -> Any:
         if self.norm_obs and isinstance(obs, np.ndarray) and isinstance(self.obs_rms, RunningMeanStd):
