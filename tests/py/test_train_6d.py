@@ -192,6 +192,18 @@ def test_cli_train_and_evaluate_6d(setup: tuple[Path, Path], tmp_path: Path,
 
     policy = load_policy(out)
     assert policy.obs_dim == 15 and policy.model.action_space.shape == (6,)
+    # The viewer plays the 6-DOF policy, its lateral layout rebuilt from the tip's pose as in training.
+    from live_fixtures import free_port
+
+    from hapticsim.envs.pipe_insertion_6d import Env6DConfig
+    from hapticsim.viewer.sources import PolicySource
+
+    assert main(["view", "--run", str(out), "--port", str(free_port()), "--duration", "0.3"]) == 0
+    source = PolicySource(policy, Env6DConfig(condition=1), distance_obs_6d="lateral")
+    source.reset()
+    trained_obs, _ = make_env_6d(training_env_config("6d", load_config(config).hapticsim)).reset(seed=0)
+    np.testing.assert_allclose(source._stepper.obs, trained_obs, rtol=0, atol=1e-6)
+    assert source.next().R_world_inner is not None
     # the visual group trains on the 6-DOF task too (its rays cast from the tilted pipe, the demonstrations'
     # visual observations from their recorded poses)
     assert main(["train", "--config", str(config), "--group", "visual", "--demos", str(demos), "--out",
