@@ -36,8 +36,9 @@ Then, on a 1-CPU Ray instance, one force run with the paper preset's settings (t
 ``paper_run_steps_per_s`` (steps over the task's training wall time, start-up and demonstration loading
 included), the figure the README's cluster wall times are computed from, and ``paper_run_steps_per_cpu_s``.
 
-``--quick`` halves every workload (``--steps`` 4096, ``--scaling-steps`` 8192, ``--paper-steps`` 20,480): under
-5 min of wall time on the idle 2-core machine (the full benchmark under 10).
+``--quick`` halves every workload (``--steps`` 4096, ``--scaling-steps`` 8192, ``--paper-steps`` 20,480), sized
+for under 5 min of wall time on the idle 2-core machine (about 2 min by the earlier idle per-run rates, the
+full benchmark about twice that; ``wall_s_benchmark`` says).
 
 Last line, one JSON object: the figures above, the CPU seconds of the driver, the worker processes and Ray's
 own processes while each study ran (``cpu_s_local_pool``, ``cpu_s_ray``), the processes that ran the runs
@@ -163,8 +164,6 @@ def _scaling(root: Path, demos: Path, runs: int, steps: int, backend: str, worke
     """``runs`` equal force runs (same demonstration, seed and settings: the smoke preset's) trained from
     scratch with ``workers`` workers: the training's wall time, each run's steps per second and CPU seconds,
     and the CPU seconds of the driver, the workers and Ray's processes meanwhile."""
-    import ray
-
     preset = dataclasses.replace(PRESETS["smoke"], total_steps=steps)
     text = dump_config(_preset_config(load_config(configs.resolve("paper")), preset))
     demo = sorted((demos / "force").glob("*.hsdemo"))[0]
@@ -181,6 +180,8 @@ def _scaling(root: Path, demos: Path, runs: int, steps: int, backend: str, worke
             cpu1 = _tree_cpu()
     finally:
         if backend == "ray":
+            import ray
+
             ray.shutdown()
     print(f"scaling, {backend} with {workers} worker(s): {runs} runs of {steps} steps in {wall:.1f} s", flush=True)
     return {"wall": wall, "rates": [float(d["steps_per_s"]) for d in done.values()],
@@ -218,8 +219,6 @@ def main() -> None:
         parser.error("--scaling-runs must be an even number >= 2 (equal rounds on 2 workers)")
     if paper_steps < 0:
         parser.error("--paper-steps must be >= 0")
-    import ray
-
     from hapticsim.dci.collect import collect
 
     t_start = time.perf_counter()
@@ -237,11 +236,13 @@ def main() -> None:
     import hapticsim.eval.evaluate  # noqa: F401
     import hapticsim.eval.report  # noqa: F401
 
-    # The local pool first: its workers are forks of this process, which should not hold Ray's threads yet.
+    # The local pool first: its workers are forks of this process, before it imports Ray.
     local = _study(work / "local-2", demos, preset, "local", 2)
     print(f"local pool, 2 workers: {local['wall']:.1f} s", flush=True)
     scaling = {f"local_{n}": _scaling(work / f"scaling-local-{n}", demos, args.scaling_runs, scaling_steps, "local", n)
                for n in (1, 2)}
+    import ray  # only now: the local pool forks its workers in a process that has not imported Ray (LocalPool.start)
+
     ray_start = _ray_init(2)
     try:
         ray2 = _study(work / "ray-2", demos, preset, "ray", 2)

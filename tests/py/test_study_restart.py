@@ -46,7 +46,9 @@ def demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def _study(root: Path, preset: Preset, hook: Callable[[str], None] | None = None,
            lines: list[str] | None = None) -> Path:
-    return reproduce(preset, out_root=root, name="study", workers=2, progress_s=0.05, hook=hook,
+    # One worker: after the suite's Ray tests this process has imported Ray, so the pool spawns its workers
+    # (LocalPool.start) and each pays its imports, a few CPU seconds per study.
+    return reproduce(preset, out_root=root, name="study", workers=1, progress_s=0.05, hook=hook,
                      log=(lambda line: None) if lines is None else lines.append)
 
 

@@ -131,9 +131,10 @@ class LocalPool(Backend):
 
     def start(self) -> None:
         # The platform's start method (fork on Linux: scripts need no `if __name__ == "__main__"` guard),
-        # except in a process that is a Ray driver: a fork would copy its threads and connections.
-        ray = sys.modules.get("ray")
-        method = "spawn" if ray is not None and ray.is_initialized() else None
+        # except in a process that has imported Ray: a fork would copy the threads and connections of a Ray
+        # driver, and those of one that was shut down too (gRPC's threads outlive ray.shutdown: a worker forked
+        # after a Ray study in the same process hung on a lock one of them held).
+        method = "spawn" if "ray" in sys.modules else None
         self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context(method),
                                             initializer=_die_with_parent, initargs=(os.getpid(),))
 
