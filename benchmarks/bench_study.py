@@ -13,8 +13,9 @@ process (``per_run_steps_per_cpu_s``, ``..._local_pool``: much less sensitive to
 Scaling: ``--scaling-runs`` (even, default 4) equal runs, training only: the force group with the smoke
 preset's settings, ``--scaling-steps`` steps each, one demonstration and one seed, so that every run does
 the same work (only the names, so the folders, differ). They train with 1 and with 2 workers on a fresh Ray
-instance of 1 and of 2 CPUs, and on a local pool of 1 and of 2 processes (fresh worker processes each time:
-each pays its imports in its first run). ``scaling_2_vs_1_workers`` is the Ray training wall time with 1
+instance of 1 and of 2 CPUs, and on a local pool of 1 and of 2 processes, each worker warmed up first by a
+128-step run (a process's first run pays its imports and first calls, a fixed cost that would favour one
+worker: it pays it once, two workers twice at once). ``scaling_2_vs_1_workers`` is the Ray training wall time with 1
 worker over that with 2 (goal >= 1.8), ``scaling_2_vs_1_workers_local_pool`` the same on the local pool;
 both have the ceiling ``scaling_ceiling`` = 2 (R equal runs take R rounds on one worker and R / 2 on two).
 ``parallel_efficiency`` is the Ray scaling over 2; ``scaling_per_run_steps_per_s`` and
@@ -66,8 +67,8 @@ from typing import Any
 from hapticsim import configs
 from hapticsim.il.config import dump_config, load_config
 from hapticsim.study import PRESETS, _preset_config, reproduce
-from hapticsim.study.backends import LOCAL_RAY_SYSTEM_CONFIG, LocalPool, RayBackend, train_all
-from hapticsim.study.runs import RunSpec
+from hapticsim.study.backends import LOCAL_RAY_SYSTEM_CONFIG, LocalPool, RayBackend, map_jobs, train_all
+from hapticsim.study.runs import RunSpec, train_job
 
 _TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
@@ -162,20 +163,29 @@ def _ray_init(cpus: int) -> float:
 
 def _scaling(root: Path, demos: Path, runs: int, steps: int, backend: str, workers: int) -> dict[str, Any]:
     """``runs`` equal force runs (same demonstration, seed and settings: the smoke preset's) trained from
-    scratch with ``workers`` workers: the training's wall time, each run's steps per second and CPU seconds,
-    and the CPU seconds of the driver, the workers and Ray's processes meanwhile."""
+    scratch with ``workers`` workers, started and warmed up first by a 128-step run each (a process's first
+    run pays its imports and first calls: a fixed cost, not parallel efficiency): the training's wall time,
+    each run's steps per second and CPU seconds, and the CPU seconds of the driver, the workers and Ray's
+    processes meanwhile."""
     preset = dataclasses.replace(PRESETS["smoke"], total_steps=steps)
     text = dump_config(_preset_config(load_config(configs.resolve("paper")), preset))
     demo = sorted((demos / "force").glob("*.hsdemo"))[0]
     specs = [RunSpec.make(f"force_{i}", "force", text, demo, 1, steps, preset.num_envs, root) for i in range(runs)]
+    warm_text = dump_config(_preset_config(load_config(configs.resolve("paper")),
+                                           dataclasses.replace(preset, total_steps=128)))
+    warm_specs = [RunSpec.make(f"warm_{i}", "force", warm_text, demo, 1, 128, preset.num_envs, root / "warm")
+                  for i in range(workers)]
     if backend == "ray":
         _ray_init(workers)
     try:
         runner = RayBackend() if backend == "ray" else LocalPool(workers=workers)
         with runner:
+            session = uuid.uuid4().hex
+            warm = [d["pid"] for d in map_jobs(runner, train_job, [(spec, session) for spec in warm_specs],
+                                               [f"warm-up {i}" for i in range(workers)])]
             cpu0 = _tree_cpu()
             t0 = time.perf_counter()
-            done = train_all(runner, specs, uuid.uuid4().hex, log=lambda line: None)
+            done = train_all(runner, specs, session, log=lambda line: None)
             wall = time.perf_counter() - t0
             cpu1 = _tree_cpu()
     finally:
@@ -186,7 +196,7 @@ def _scaling(root: Path, demos: Path, runs: int, steps: int, backend: str, worke
     print(f"scaling, {backend} with {workers} worker(s): {runs} runs of {steps} steps in {wall:.1f} s", flush=True)
     return {"wall": wall, "rates": [float(d["steps_per_s"]) for d in done.values()],
             "run_cpu_s": [float(d["cpu_s"]) for d in done.values()],
-            "processes": len({int(d["pid"]) for d in done.values()}),
+            "processes": len({int(d["pid"]) for d in done.values()}), "warmed_processes": len(set(warm)),
             "cpu_s": {role: round(cpu1.get(role, 0.0) - cpu0.get(role, 0.0), 2) for role in cpu1}}
 
 
@@ -268,7 +278,8 @@ def main() -> None:
               "ran the runs", flush=True)
     for key, m in scaling.items():
         print(f"scaling {key}: {m['wall']:.1f} s, per run {_mean(m['rates'])} steps/s, {_mean(m['run_cpu_s'])} CPU s; "
-              f"CPU s while it ran: {m['cpu_s']}; {m['processes']} worker process(es)", flush=True)
+              f"CPU s while it ran: {m['cpu_s']}; {m['processes']} worker process(es) ran the runs, "
+              f"{m['warmed_processes']} warmed up", flush=True)
     scale_ray = scaling["ray_1"]["wall"] / scaling["ray_2"]["wall"]
     print(json.dumps({
         "wall_s_local_pool": round(local["wall"], 2), "wall_s_ray": round(ray2["wall"], 2),
