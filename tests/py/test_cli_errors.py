@@ -178,9 +178,11 @@ def test_debug_shows_the_traceback(tmp_path: Path) -> None:
 
 def _start_study(out: Path) -> subprocess.Popen[str]:
     """`reproduce --preset smoke` in its own session, returned once it prints that training started."""
+    # No PYTHONUNBUFFERED: the study flushes each progress line itself, so a pipe sees it as it happens.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     proc = subprocess.Popen([sys.executable, "-m", "hapticsim.cli", "reproduce", "--preset", "smoke", "--out",
                              str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, env=env)
     assert proc.stdout is not None
     for line in proc.stdout:
         if line.startswith("[2/4] training"):

@@ -281,3 +281,23 @@ def test_num_cpus_comes_from_the_config_and_the_flag_overrides_it(tmp_path: Path
     # the flag's 1 is the default: the configuration text, so the run ids, of the shipped paper configuration
     assert (tmp_path / "flag" / "smoke" / "config.yaml").read_text() == default_text
     assert all(ids["config"][run] != ids["flag"][run] for run in RUNS)
+
+
+def test_runs_on_two_threads_are_not_forked_from_a_process_whose_openmp_pool_ran(tmp_path: Path) -> None:
+    """A fork copies OpenMP's pool state but not its threads: a run on 2 torch threads forked after the
+    driver ran torch on 2 threads hung in its first parallel region. The pool spawns those workers."""
+    config = tmp_path / "two.yaml"
+    config.write_text((CONFIGS / "paper.yaml").read_text() + "study:\n  num_cpus: 2\n")
+    code = f"""
+import sys, torch
+from hapticsim.study.backends import pool_start_method
+assert "ray" not in sys.modules and pool_start_method(1) is None and pool_start_method(2) == "spawn"
+torch.set_num_threads(2)
+torch.linalg.qr(torch.randn(256, 256))  # the driver's OpenMP pool runs
+from hapticsim.cli import main
+sys.exit(main(["reproduce", "--preset", "smoke", "--config", {str(config)!r}, "--workers", "1",
+               "--out", {str(tmp_path / "out")!r}]))
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=False)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert json.loads((tmp_path / "out" / "smoke" / "summary.json").read_text())["runs"]

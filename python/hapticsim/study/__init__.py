@@ -103,10 +103,14 @@ def _preset_config(config: StudyConfig, preset: Preset, distance_obs: str | None
     return dataclasses.replace(config, behaviors=behaviors, default_settings=defaults, hapticsim=env)
 
 
+def _print_flushed(line: str) -> None:
+    print(line, flush=True)
+
+
 def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] = "results", name: str | None = None,
               config_path: str | os.PathLike[str] = "paper", workers: int = 2, seed: int = 0,
-              log: Callable[[str], None] = print, distance_obs: str | None = None, backend: str | Backend = "local",
-              address: str | None = None, storage: str | os.PathLike[str] | None = None,
+              log: Callable[[str], None] | None = None, distance_obs: str | None = None,
+              backend: str | Backend = "local", address: str | None = None, storage: str | os.PathLike[str] | None = None,
               cpus_per_run: int | None = None, max_retries: int = 3, progress_s: float = 10.0,
               hook: Hook | None = None) -> Path:
     """Run the study for ``preset`` (a name of :data:`PRESETS`, or a Preset with ``name`` given); returns
@@ -122,12 +126,15 @@ def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] =
     part of each run's content hash, as it changes the run's bits (:class:`~hapticsim.il.config.StudySettings`).
     Ray runs a task again up to ``max_retries`` times when its worker or node dies. Demonstrations and runs
     are written under ``storage`` (default the results folder), which every node must see at the same path;
-    progress is logged every ``progress_s`` s. ``hook`` is called with each of :data:`STUDY_POINTS` as the
+    progress is logged every ``progress_s`` s, through ``log`` (default: printed and flushed at once, so that
+    a pipe or a log file sees each line as it happens). ``hook`` is called with each of :data:`STUDY_POINTS` as the
     study reaches it (an exception it raises stops the study there, as a Ctrl-C would).
 
     Re-running continues: demonstrations and finished runs (same content hash: configuration, group,
     demonstration, seed, steps) are kept and skipped, unfinished runs resume from their last checkpoint,
     evaluation is redone (seeded: same figures)."""
+    if log is None:
+        log = _print_flushed
     if isinstance(preset, Preset):
         if name is None:
             raise UsageError("name: required when the preset is not one of " + ", ".join(PRESETS))

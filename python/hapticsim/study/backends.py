@@ -118,6 +118,18 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+def pool_start_method(cpus_per_run: int) -> str | None:
+    """The local pool's start method: the platform's (fork on Linux: scripts need no ``if __name__ ==
+    "__main__"`` guard), but spawn in a process that has imported Ray or for runs on more than one torch
+    thread. A fork copies the locks of the other threads but not the threads: a worker forked after a Ray
+    study in the same process hung on a lock one of gRPC's threads held (they outlive ``ray.shutdown``), and a
+    worker on 2 torch threads forked from a process whose OpenMP pool had run hung in its first parallel region
+    (``torch.nn.init.orthogonal_``); on one thread OpenMP starts no team, and forks are safe."""
+    if "ray" in sys.modules or cpus_per_run > 1:
+        return "spawn"
+    return None
+
+
 class LocalPool(Backend):
     """``workers`` processes on this machine (concurrent.futures), ``cpus_per_run`` torch threads each; they
     end with the driver, however it ends (:func:`_die_with_parent`)."""
@@ -130,11 +142,7 @@ class LocalPool(Backend):
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def start(self) -> None:
-        # The platform's start method (fork on Linux: scripts need no `if __name__ == "__main__"` guard),
-        # except in a process that has imported Ray: a fork would copy the threads and connections of a Ray
-        # driver, and those of one that was shut down too (gRPC's threads outlive ray.shutdown: a worker forked
-        # after a Ray study in the same process hung on a lock one of them held).
-        method = "spawn" if "ray" in sys.modules else None
+        method = pool_start_method(self.cpus_per_run)
         self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context(method),
                                             initializer=_die_with_parent, initargs=(os.getpid(),))
 
