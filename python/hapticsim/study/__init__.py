@@ -110,7 +110,8 @@ def _print_flushed(line: str) -> None:
 def reproduce(preset: str | Preset = "quick", out_root: str | os.PathLike[str] = "results", name: str | None = None,
               config_path: str | os.PathLike[str] = "paper", workers: int = 2, seed: int = 0,
               log: Callable[[str], None] | None = None, distance_obs: str | None = None,
-              backend: str | Backend = "local", address: str | None = None, storage: str | os.PathLike[str] | None = None,
+              backend: str | Backend = "local", address: str | None = None,
+              storage: str | os.PathLike[str] | None = None,
               cpus_per_run: int | None = None, max_retries: int = 3, progress_s: float = 10.0,
               hook: Hook | None = None) -> Path:
     """Run the study for ``preset`` (a name of :data:`PRESETS`, or a Preset with ``name`` given); returns
