@@ -8,7 +8,10 @@ collected once and copied into each study's storage, so every study trains and e
 scratch. ``wall_s_local_pool``, ``wall_s_ray``, ``ray_overhead_fraction`` (wall_s_ray / wall_s_local_pool - 1;
 goal <= 0.10), ``per_run_steps_per_s`` (the mean over the Ray study's runs of steps / training wall time, two
 runs sharing the machine), ``per_run_steps_per_s_local_pool`` and the same per CPU second of the run's
-process (``per_run_steps_per_cpu_s``, ``..._local_pool``: much less sensitive to other load).
+process (``per_run_steps_per_cpu_s``, ``..._local_pool``: much less sensitive to other load). Ray costs a
+fixed ~2-2.5 s per study here (its two worker processes import torch and hapticsim once; the local pool's
+forked workers inherit the driver's), so the default of 32,768 steps per run (about 15 s each) measures what
+a study of real runs pays: at 8,192 steps (4-s runs) that fixed cost alone was 0.22 of the study.
 
 Scaling: ``--scaling-runs`` (even, default 4) equal runs, training only: the force group with the smoke
 preset's settings, ``--scaling-steps`` steps each, one demonstration and one seed, so that every run does
@@ -37,7 +40,7 @@ Then, on a 1-CPU Ray instance, one force run with the paper preset's settings (t
 ``paper_run_steps_per_s`` (steps over the task's training wall time, start-up and demonstration loading
 included), the figure the README's cluster wall times are computed from, and ``paper_run_steps_per_cpu_s``.
 
-``--quick`` halves every workload (``--steps`` 4096, ``--scaling-steps`` 8192, ``--paper-steps`` 20,480), sized
+``--quick`` halves every workload (``--steps`` 16,384, ``--scaling-steps`` 8192, ``--paper-steps`` 20,480), sized
 for under 5 min of wall time on the idle 2-core machine (about 2 min by the earlier idle per-run rates, the
 full benchmark about twice that; ``wall_s_benchmark`` says).
 
@@ -203,10 +206,10 @@ def _scaling(root: Path, demos: Path, runs: int, steps: int, backend: str, worke
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true",
-                        help="half of every workload (--steps 4096, --scaling-steps 8192, --paper-steps 20480): "
+                        help="half of every workload (--steps 16384, --scaling-steps 8192, --paper-steps 20480): "
                              "under 5 min on the idle 2-core machine")
     parser.add_argument("--steps", type=int, default=None,
-                        help="environment steps per run of the smoke study (default 8192; --quick 4096)")
+                        help="environment steps per run of the smoke study (default 32768; --quick 16384)")
     parser.add_argument("--demos-per-group", type=int, default=1,
                         help="demonstrations (so runs) per group of the smoke study (default 1: 5 runs)")
     parser.add_argument("--scaling-runs", type=int, default=4,
@@ -218,7 +221,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None, help="working folder (default: a temporary one)")
     args = parser.parse_args()
     half = 2 if args.quick else 1
-    steps = args.steps if args.steps is not None else 8192 // half
+    steps = args.steps if args.steps is not None else 32768 // half
     scaling_steps = args.scaling_steps if args.scaling_steps is not None else 16_384 // half
     paper_steps = args.paper_steps if args.paper_steps is not None else 40_960 // half
     if steps < 64 or scaling_steps < 64:
