@@ -75,9 +75,9 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
   ctest --test-dir build/asan --output-on-failure -j "$JOBS" -LE wallclock
 
 step "thread pool, batch stepper and device bridge under TSan (build/tsan)"
-# The TSan binary is built from those tests' sources only (HAPTICSIM_TEST_SOURCES_REGEX): the filter below
-# is every suite they hold, so nothing else would run in it.
-TSAN_SOURCES='tests/cpp/(common/test_thread_pool|env/test_batch|dci/test_device_bridge)\.cpp$'
+# The TSan binary is built from those tests' sources only (HAPTICSIM_TEST_SOURCES_REGEX); the filter below
+# runs their threaded suites (BatchStepper* includes the 6-DOF BatchStepper6DTest).
+TSAN_SOURCES='tests/cpp/(common/test_thread_pool|env/test_batch|env/test_pipe_insertion_6d|dci/test_device_bridge)\.cpp$'
 cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAPTICSIM_BUILD_TESTS=ON \
       -DHAPTICSIM_SANITIZE=thread "-DHAPTICSIM_TEST_SOURCES_REGEX=${TSAN_SOURCES}" >/dev/null
 cmake --build build/tsan -j "$JOBS" --target hapticsim_tests
