@@ -141,20 +141,21 @@ def _evaluate(args: argparse.Namespace) -> int:
     from hapticsim.eval.report import format_table, write_tables
     from hapticsim.il.env_factory_6d import evaluation_config
 
-    base, task = EnvConfig(), None
+    base, task, settings_6d = EnvConfig(), None, None
     if args.config is not None:
         from hapticsim.configs import resolve
         from hapticsim.il.config import load_config
 
         study = load_config(resolve(args.config))
-        base, task = study.hapticsim, study.task
+        base, task, settings_6d = study.hapticsim, study.task, study.task_6d
     if args.groups and len(args.groups) not in (1, len(args.run)):
         raise ValueError(f"--group: give one group or one per run ({len(args.run)}), got {len(args.groups)}")
     results, group_of, selection = {}, {}, {}
     for k, run in enumerate(args.run):
         policy = load_policy(run, deterministic=args.deterministic)
         name = run.stem if run.suffix == ".zip" else run.name
-        config = evaluation_config(policy, base, task)  # the run's task; the model's input size decides the layout
+        # the run's task (its manifest, else --config's); the model's input size decides the layout
+        config = evaluation_config(policy, base, task, settings_6d)
         mode = config.obs_mode
         results[name] = {c: evaluate_policy(policy, config, condition=c, trials=args.trials, seed=args.seed,
                                             num_envs=args.num_envs) for c in args.condition}

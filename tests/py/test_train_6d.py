@@ -68,6 +68,15 @@ def test_config_task_field() -> None:
     assert "max_action_torque_n_m: 2.0" in dump_config(tuned) and load_config_text(dump_config(tuned)) == tuned
     env = training_env_config(tuned.task, tuned.hapticsim, tuned.task_6d)
     assert isinstance(env, Task6DConfig) and (env.max_action_torque_n_m, env.max_initial_tilt_rad) == (2.0, 0.02)
+    # A 6-DOF model without its run's manifest (a bare .zip) is evaluated with --config's 6-DOF settings.
+    from types import SimpleNamespace
+
+    from hapticsim.il.env_factory_6d import evaluation_config
+
+    bare = SimpleNamespace(obs_dim=15, path=None)
+    judged = evaluation_config(bare, tuned.hapticsim, tuned.task, tuned.task_6d)
+    assert isinstance(judged, Task6DConfig) and judged.obs_dim == 15
+    assert (judged.max_action_torque_n_m, judged.max_initial_tilt_rad) == (2.0, 0.02)
     visual = load_config_text(TINY_6D.replace("obs_mode: force", "obs_mode: visual"))
     assert training_env_config(visual.task, visual.hapticsim).obs_dim == 262  # the rays, lateral layout
     bad = {

@@ -214,16 +214,17 @@ def observation_space_for(config: EnvConfig | Task6DConfig) -> spaces.Box:
     return observation_space(config)
 
 
-def evaluation_config(policy: Any, base: EnvConfig | Task6DConfig, task: str | None = None
-                      ) -> EnvConfig | Task6DConfig:
+def evaluation_config(policy: Any, base: EnvConfig | Task6DConfig, task: str | None = None,
+                      settings_6d: Task6DSettings | None = None) -> EnvConfig | Task6DConfig:
     """The environment a loaded policy (``hapticsim.eval.LoadedPolicy``) is evaluated in: the task of its run
     (the manifest's ``env_config``), else `task` (a ``--config``'s), else the 3-DOF task; the observation
     layout the policy's input size gives (3-DOF: ``LoadedPolicy.obs_mode``/``distance_obs``), the rest
-    from `base`."""
+    from `base`; a 6-DOF run's torque scale and start tilts from its manifest, else from `settings_6d` (a
+    ``--config``'s), else the defaults."""
     recorded = _manifest_env_config(getattr(policy, "path", None))
     if isinstance(recorded, Task6DConfig) or (recorded is None and (task == TASK_6D or isinstance(base, Task6DConfig))):
         recorded_6d = (Task6DSettings(**{k: getattr(recorded, k) for k in ONLY_6D_FIELDS})
-                       if isinstance(recorded, Task6DConfig) else None)  # the run's torque scale and tilts
+                       if isinstance(recorded, Task6DConfig) else settings_6d)  # the run's torque scale and tilts
         config = base if isinstance(base, Task6DConfig) else _task_6d(base, _mode_6d(base.obs_mode), recorded_6d)
         for obs_mode in OBS_MODES_6D:
             for distance_obs in DISTANCE_LAYOUTS:
