@@ -180,9 +180,12 @@ def _start_study(out: Path) -> subprocess.Popen[str]:
     """`reproduce --preset smoke` in its own session, returned once it prints that training started."""
     # No PYTHONUNBUFFERED: the study flushes each progress line itself, so a pipe sees it as it happens.
     env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    # SIGINT at its default, as under a terminal: a test run started in the background (`.ci/run &`) has it
+    # ignored, and a child inherits that (then no Ctrl-C reaches Python at all).
     proc = subprocess.Popen([sys.executable, "-m", "hapticsim.cli", "reproduce", "--preset", "smoke", "--out",
                              str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, env=env)
+                            start_new_session=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert proc.stdout is not None
     for line in proc.stdout:
         if line.startswith("[2/4] training"):
